@@ -1,0 +1,40 @@
+# Set-up and entry points. Everything runs inside .venv, created on first use from the
+# pinned requirements.txt; the package is installed in develop mode, and its share/
+# files (config, urdf, launch) are linked into the venv's ament prefix so that
+# ament_index lookups resolve to this checkout.
+
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := $(CURDIR)/.venv
+VPY := $(VENV)/bin/python
+STAMP := $(VENV)/.isle_academy_installed
+SHARE := $(VENV)/share/isle_academy_ros
+
+export AMENT_PREFIX_PATH := $(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+export PYTHONUNBUFFERED := 1
+
+.PHONY: venv demo test bench clean
+
+venv: $(STAMP)
+
+$(STAMP): requirements.txt setup.py setup.cfg package.xml
+	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
+	$(VPY) -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	mkdir -p $(VENV)/share/ament_index/resource_index/packages $(SHARE)
+	ln -sfn $(CURDIR)/resource/isle_academy_ros $(VENV)/share/ament_index/resource_index/packages/isle_academy_ros
+	for item in package.xml config urdf launch; do ln -sfn $(CURDIR)/$$item $(SHARE)/$$item; done
+	touch $(STAMP)
+
+demo: venv
+	$(VENV)/bin/bringup
+
+test: venv
+	$(VPY) -m pytest
+
+bench: venv
+	$(VPY) -m isle_academy_ros.benchmarks
+
+clean:
+	rm -rf $(VENV) build install log .pytest_cache

@@ -1,0 +1,89 @@
+"""Loading and validating YAML configuration, with errors that name file and field."""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+__all__ = ['ConfigError', 'load_yaml', 'field', 'number', 'package_share', 'share_path']
+
+
+class ConfigError(ValueError):
+    """A configuration file or value is unusable. The message names file and field."""
+
+
+def load_yaml(path: str | Path) -> Any:
+    """Parse one YAML file; raise :class:`ConfigError` naming the file on any failure."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding='utf-8')
+    except OSError as err:
+        raise ConfigError(f'{path}: cannot read: {err.strerror or err}') from err
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, 'problem_mark', None)
+        where = f' (line {mark.line + 1}, column {mark.column + 1})' if mark else ''
+        problem = getattr(err, 'problem', None) or str(err)
+        raise ConfigError(f'{path}: malformed YAML{where}: {problem}') from err
+
+
+def field(mapping: Any, name: str, kind: type | tuple[type, ...], *, source: str,
+          prefix: str = '', default: Any = ...) -> Any:
+    """Return ``mapping[name]`` checked against ``kind``.
+
+    ``source`` (usually the file) and ``prefix`` (the dotted path of ``mapping``) make
+    up the error message, e.g. ``wrist.yaml: field 'scoring.time.threshold_s': ...``.
+    """
+    dotted = f'{prefix}.{name}' if prefix else name
+    if not isinstance(mapping, Mapping):
+        raise ConfigError(f"{source}: field '{prefix or '<root>'}': expected a mapping, "
+                          f'got {type(mapping).__name__}')
+    if name not in mapping:
+        if default is not ...:
+            return default
+        raise ConfigError(f"{source}: field '{dotted}': missing")
+    value = mapping[name]
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    if float in kinds and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if bool not in kinds and isinstance(value, bool) or not isinstance(value, kinds):
+        expected = ' or '.join(k.__name__ for k in kinds)
+        raise ConfigError(f"{source}: field '{dotted}': expected {expected}, "
+                          f'got {type(value).__name__} {value!r}')
+    return value
+
+
+def number(mapping: Any, name: str, *, source: str, prefix: str = '', default: Any = ...,
+           minimum: float | None = None, maximum: float | None = None) -> float:
+    """A finite float field, optionally within ``[minimum, maximum]``."""
+    value = field(mapping, name, float, source=source, prefix=prefix, default=default)
+    dotted = f'{prefix}.{name}' if prefix else name
+    if not math.isfinite(value):
+        raise ConfigError(f"{source}: field '{dotted}': must be finite, got {value}")
+    if minimum is not None and value < minimum:
+        raise ConfigError(f"{source}: field '{dotted}': must be >= {minimum}, got {value}")
+    if maximum is not None and value > maximum:
+        raise ConfigError(f"{source}: field '{dotted}': must be <= {maximum}, got {value}")
+    return value
+
+
+PACKAGE = 'isle_academy_ros'
+
+
+def package_share() -> Path:
+    """The installed share directory of this package (via the ament index)."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+    try:
+        return Path(get_package_share_directory(PACKAGE))
+    except PackageNotFoundError as err:
+        raise ConfigError(f'{PACKAGE} is not in the ament index ({err}); '
+                          'run `make venv` or source a colcon install') from err
+
+
+def share_path(*parts: str) -> Path:
+    """A file under the package's share directory, e.g. ``share_path('urdf', 'psm.urdf')``."""
+    return package_share().joinpath(*parts)

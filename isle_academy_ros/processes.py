@@ -1,0 +1,115 @@
+"""Starting node processes and stopping them the way ``ros2 launch`` does.
+
+Each child gets its own process group and dies with its parent (Linux
+``PR_SET_PDEATHSIG``), so a killed bring-up leaves no orphans. Stopping escalates
+SIGINT, then SIGTERM, then SIGKILL, each with a timeout, to the whole group.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import subprocess
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ['ManagedProcess', 'StopTimeouts', 'start_process', 'wait_until']
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    os.setpgid(0, 0)
+
+
+@dataclass(frozen=True)
+class StopTimeouts:
+    """How long (s) to wait after each signal before escalating."""
+    sigint_s: float = 8.0
+    sigterm_s: float = 3.0
+    sigkill_s: float = 2.0
+
+
+class ManagedProcess:
+    """A child process in its own group, with its output in a log file."""
+
+    def __init__(self, name: str, popen: subprocess.Popen, log_path: Path | None):
+        self.name = name
+        self.popen = popen
+        self.log_path = log_path
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+    def running(self) -> bool:
+        return self.popen.poll() is None
+
+    def returncode(self) -> int | None:
+        return self.popen.poll()
+
+    def _signal_group(self, sig: int) -> None:
+        try:
+            os.killpg(self.popen.pid, sig)
+        except ProcessLookupError:
+            pass
+
+    def send_interrupt(self) -> None:
+        """Ask the whole group to stop (SIGINT) without waiting."""
+        if self.running():
+            self._signal_group(signal.SIGINT)
+
+    def stop(self, timeouts: StopTimeouts = StopTimeouts()) -> tuple[int, str]:
+        """Stop the group, escalating; return (exit code, the signal that ended it)."""
+        steps = [(signal.SIGINT, timeouts.sigint_s, 'SIGINT'),
+                 (signal.SIGTERM, timeouts.sigterm_s, 'SIGTERM'),
+                 (signal.SIGKILL, timeouts.sigkill_s, 'SIGKILL')]
+        for sig, wait_s, label in steps:
+            if not self.running():
+                break
+            self._signal_group(sig)
+            try:
+                self.popen.wait(timeout=wait_s)
+                self._signal_group(signal.SIGKILL)  # leftovers in the group, if any
+                return self.popen.returncode, label
+            except subprocess.TimeoutExpired:
+                continue
+        code = self.popen.wait(timeout=timeouts.sigkill_s)
+        self._signal_group(signal.SIGKILL)
+        return code, 'exited'
+
+    def log_tail(self, lines: int = 40) -> str:
+        if self.log_path is None or not self.log_path.exists():
+            return ''
+        text = self.log_path.read_text(errors='replace').splitlines()
+        return '\n'.join(text[-lines:])
+
+
+def start_process(name: str, argv: Sequence[str], *, env: Mapping[str, str] | None = None,
+                  log_path: Path | None = None, cwd: Path | None = None) -> ManagedProcess:
+    """Start ``argv`` as a managed child; stdout and stderr go to ``log_path`` (or inherit)."""
+    out = open(log_path, 'wb') if log_path is not None else None  # noqa: SIM115
+    try:
+        popen = subprocess.Popen(list(argv), env=dict(env) if env is not None else None,
+                                 cwd=cwd, stdin=subprocess.DEVNULL, stdout=out,
+                                 stderr=subprocess.STDOUT if out else None,
+                                 preexec_fn=_die_with_parent)
+    finally:
+        if out is not None:
+            out.close()
+    return ManagedProcess(name, popen, log_path)
+
+
+def wait_until(predicate, timeout_s: float, interval_s: float = 0.05) -> bool:
+    """Poll ``predicate`` until it is true or ``timeout_s`` passes; return its last value."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        if predicate():
+            return True
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(interval_s)

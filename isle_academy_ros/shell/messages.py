@@ -1,0 +1,74 @@
+"""Conversions between ROS messages and the numpy types of the pure cores."""
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Pose, PoseStamped
+from sensor_msgs.msg import JointState
+
+from isle_academy_ros.geometry import quaternion_to_rotation, rotation_to_quaternion, transform
+
+__all__ = ['pose_to_matrix', 'matrix_to_pose', 'pose_stamped', 'joint_state', 'stamp_to_ns',
+           'ns_to_stamp', 'joint_positions']
+
+
+def pose_to_matrix(pose: Pose) -> np.ndarray:
+    """The 4×4 transform of a Pose; ``ValueError`` for NaN or non-unit orientation."""
+    p = np.array([pose.position.x, pose.position.y, pose.position.z])
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f'position is not finite: {p.tolist()}')
+    o = pose.orientation
+    return transform(quaternion_to_rotation([o.x, o.y, o.z, o.w]), p)
+
+
+def matrix_to_pose(T: np.ndarray) -> Pose:
+    """The Pose of a 4×4 transform."""
+    pose = Pose()
+    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in T[:3, 3])
+    q = rotation_to_quaternion(T[:3, :3])
+    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = (
+        float(v) for v in q)
+    return pose
+
+
+def pose_stamped(T: np.ndarray, frame_id: str, stamp: Time) -> PoseStamped:
+    """A PoseStamped of ``T`` expressed in ``frame_id``."""
+    msg = PoseStamped()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = stamp
+    msg.pose = matrix_to_pose(T)
+    return msg
+
+
+def joint_state(names: Sequence[str], stamp: Time, position: Sequence[float] = (),
+                velocity: Sequence[float] = (), effort: Sequence[float] = ()) -> JointState:
+    """A JointState; CRTK wants each vector full length or empty."""
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.name = list(names)
+    msg.position = [float(v) for v in position]
+    msg.velocity = [float(v) for v in velocity]
+    msg.effort = [float(v) for v in effort]
+    return msg
+
+
+def joint_positions(msg: JointState, expected: int) -> np.ndarray:
+    """The positions of a JointState, checked for length and finiteness (``ValueError``)."""
+    q = np.asarray(msg.position, dtype=float)
+    if q.shape != (expected,):
+        raise ValueError(f'expected {expected} joint positions, got {len(msg.position)}')
+    if not np.all(np.isfinite(q)):
+        raise ValueError(f'joint positions are not finite: {q.tolist()}')
+    return q
+
+
+def stamp_to_ns(stamp: Time) -> int:
+    """A builtin_interfaces/Time as integer nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def ns_to_stamp(ns: int) -> Time:
+    """Integer nanoseconds as a builtin_interfaces/Time."""
+    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))

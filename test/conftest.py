@@ -1,0 +1,40 @@
+"""Fixtures shared by the whole suite (see ros_harness for the pieces)."""
+import pytest
+from ros_harness import DomainLease, NodeLauncher, Observer
+
+
+@pytest.fixture
+def ros_domain():
+    """A ROS_DOMAIN_ID reserved for this test alone."""
+    lease = DomainLease()
+    yield lease.domain_id
+    lease.release()
+
+
+@pytest.fixture
+def launcher(ros_domain, tmp_path, request):
+    """Starts node processes on the test's domain; stops them all (SIGINT first) after."""
+    nodes = NodeLauncher(ros_domain, tmp_path)
+    yield nodes
+    results = nodes.stop_all()
+    failed = request.node.rep_call.failed if hasattr(request.node, 'rep_call') else False
+    if failed:
+        for process in nodes.processes:
+            print(f'----- {process.name} (last lines) -----\n{process.log_tail()}')
+    unclean = [r for r in results if r[2] not in ('SIGINT', 'exited')]
+    assert not unclean, f'processes that ignored SIGINT: {unclean}'
+
+
+@pytest.fixture
+def observer(ros_domain):
+    """An outside rclpy node on the test's domain."""
+    obs = Observer(ros_domain)
+    yield obs
+    obs.close()
+
+
+@pytest.hookimpl(hookwrapper=True, tryfirst=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    report = outcome.get_result()
+    setattr(item, f'rep_{report.when}', report)

@@ -1,0 +1,155 @@
+"""Test harness: isolated DDS domains, node processes, and an outside observer node.
+
+Every test that touches DDS takes a domain id of its own, reserved with a lock file so
+that concurrent test runs on one machine never share one.
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from isle_academy_ros.environment import prepare_ros_environment
+from isle_academy_ros.processes import ManagedProcess, StopTimeouts, start_process, wait_until
+
+REPO = Path(__file__).resolve().parents[1]
+CONFIG = REPO / 'config'
+BIN = Path(sys.prefix) / 'bin'
+LOCK_DIR = Path('/tmp/isle_academy_ros_domains')
+
+__all__ = ['REPO', 'CONFIG', 'DomainLease', 'ros_environment', 'NodeLauncher', 'Observer',
+           'wait_until']
+
+
+class DomainLease:
+    """An exclusive ROS_DOMAIN_ID (1..101) for as long as the lease is held."""
+
+    def __init__(self) -> None:
+        LOCK_DIR.mkdir(parents=True, exist_ok=True)
+        start = (os.getpid() * 7919 + time.monotonic_ns()) % 101
+        for offset in range(101):
+            domain = 1 + (start + offset) % 101
+            handle = open(LOCK_DIR / f'{domain}.lock', 'w')  # noqa: SIM115
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                handle.close()
+                continue
+            self.domain_id = domain
+            self._handle = handle
+            return
+        raise RuntimeError('no free ROS_DOMAIN_ID in 1..101')
+
+    def release(self) -> None:
+        fcntl.flock(self._handle, fcntl.LOCK_UN)
+        self._handle.close()
+
+
+def ros_environment(domain_id: int, **extra: str) -> dict[str, str]:
+    """The environment of a node process on ``domain_id``, discovery on loopback."""
+    env = dict(os.environ)
+    env.pop('ROS_LOCALHOST_ONLY', None)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['PYTHONUNBUFFERED'] = '1'
+    env['RCUTILS_COLORIZED_OUTPUT'] = '0'
+    prepare_ros_environment(env)
+    env.update(extra)
+    return env
+
+
+class NodeLauncher:
+    """Starts executables of the package as separate processes; stops all at teardown."""
+
+    def __init__(self, domain_id: int, log_dir: Path) -> None:
+        self.domain_id = domain_id
+        self.log_dir = log_dir
+        self.processes: list[ManagedProcess] = []
+
+    def start(self, executable: str, *args: str, params: Sequence[str] = (),
+              param_files: Sequence[str | Path] | None = None, env: dict | None = None,
+              name: str | None = None) -> ManagedProcess:
+        """Start ``executable`` with ``config/<executable>.yaml`` (unless ``param_files``
+        is given) plus ``-p`` overrides in ``params``."""
+        files = [CONFIG / f'{executable}.yaml'] if param_files is None else param_files
+        ros_args: list[str] = []
+        for path in files:
+            ros_args += ['--params-file', str(path)]
+        for assignment in params:
+            ros_args += ['-p', assignment]
+        argv = [str(BIN / executable), *args]
+        if ros_args:
+            argv += ['--ros-args', *ros_args]
+        label = name or executable
+        process = start_process(label, argv, env=env or ros_environment(self.domain_id),
+                                log_path=self.log_dir / f'{label}.log', cwd=REPO)
+        self.processes.append(process)
+        return process
+
+    def stop_all(self) -> list[tuple[str, int, str]]:
+        results = []
+        for process in reversed(self.processes):
+            code, how = process.stop(StopTimeouts(sigint_s=8.0, sigterm_s=3.0, sigkill_s=2.0))
+            results.append((process.name, code, how))
+        return results
+
+
+class Observer:
+    """An rclpy node in its own context on the test's domain, spun in a thread: the
+    "external user" of graph tests."""
+
+    def __init__(self, domain_id: int, name: str = 'test_observer') -> None:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        prepare_ros_environment()
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._lock = threading.Lock()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        from rclpy.executors import ExternalShutdownException
+        try:
+            while self.context.ok():
+                self.executor.spin_once(timeout_sec=0.05)
+        except (ExternalShutdownException, Exception):  # context torn down at close
+            pass
+
+    def collect(self, msg_type, topic: str, qos=None, raw: bool = False) -> list:
+        """Subscribe and return the list that received messages are appended to, each as
+        ``(receive_monotonic_ns, message)``."""
+        from isle_academy_ros.shell.qos import STREAM
+        received: list = []
+
+        def on_message(msg):
+            with self._lock:
+                received.append((time.monotonic_ns(), msg))
+        self.node.create_subscription(msg_type, topic, on_message, qos or STREAM, raw=raw)
+        return received
+
+    def publisher(self, msg_type, topic: str, qos=None):
+        from isle_academy_ros.shell.qos import STREAM
+        return self.node.create_publisher(msg_type, topic, qos or STREAM)
+
+    def node_names(self) -> list[str]:
+        return [name for name, _ in self.node.get_node_names_and_namespaces()]
+
+    def wait_for(self, predicate: Callable[[], bool], timeout_s: float) -> bool:
+        return wait_until(predicate, timeout_s)
+
+    def close(self) -> None:
+        import rclpy
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+        self._thread.join(timeout=2.0)
