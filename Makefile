@@ -1,7 +1,8 @@
 # Set-up and entry points. Everything runs inside .venv, created on first use from the
-# pinned requirements.txt; the package is installed in develop mode, and its share/
-# files (config, urdf, launch) are linked into the venv's ament prefix so that
-# ament_index lookups resolve to this checkout.
+# pinned requirements.txt. The package is installed in develop mode with the venv as its
+# ament prefix, laid out as colcon would: executables in .venv/lib/isle_academy_ros/
+# (where `ros2 run` looks; also linked into .venv/bin as console scripts), share/ files
+# (config, urdf, launch) linked from this checkout so edits take effect at once.
 
 SHELL := /bin/bash
 PYTHON ?= python3
@@ -25,6 +26,7 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 	mkdir -p $(VENV)/share/ament_index/resource_index/packages $(SHARE)
 	ln -sfn $(CURDIR)/resource/isle_academy_ros $(VENV)/share/ament_index/resource_index/packages/isle_academy_ros
 	for item in package.xml config urdf launch; do ln -sfn $(CURDIR)/$$item $(SHARE)/$$item; done
+	for exe in $(VENV)/lib/isle_academy_ros/*; do ln -sfn $$exe $(VENV)/bin/$$(basename $$exe); done
 	touch $(STAMP)
 
 demo: venv

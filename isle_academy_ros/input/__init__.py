@@ -1,1 +1,1 @@
-"""input"""
+"""Input devices: the emulated trainee (person and VR devices) and the master input mapping."""

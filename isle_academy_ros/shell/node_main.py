@@ -35,6 +35,11 @@ def run_node(make_node: Callable[[], object], args: Sequence[str] | None = None,
     except ConfigError as err:
         print(f'error: {err}', file=sys.stderr)
         code = 2
+    except Exception:  # noqa: BLE001
+        # A signal that lands inside a message take surfaces as a RuntimeError from the
+        # bindings; once the context is shut down that is an orderly stop, not a fault.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             close = getattr(node, 'close', None)

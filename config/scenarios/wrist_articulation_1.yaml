@@ -1,0 +1,42 @@
+# Wrist Articulation 1 — touch the ball inside a glass cube without touching the glass,
+# once for each cube pose. Frames: `world` has its origin at the centre of the training
+# table's top surface, x forward (away from the trainee), y left, z up; lengths in m,
+# angles in rad, times in s. Prop poses are given in the fixture frame, which
+# `repetitions[k].fixture_pose` places in `world`.
+name: wrist_articulation_1
+title: Wrist Articulation 1
+instrument: PSM1
+time_limit_s: 240.0
+
+props:
+  - {name: glass_bottom, role: glass, shape: box, size: [0.070, 0.070, 0.004], pose: {xyz: [0.0, 0.0, 0.002]}}
+  - {name: glass_front,  role: glass, shape: box, size: [0.004, 0.070, 0.060], pose: {xyz: [0.035, 0.0, 0.030]}}
+  - {name: glass_back,   role: glass, shape: box, size: [0.004, 0.070, 0.060], pose: {xyz: [-0.035, 0.0, 0.030]}}
+  - {name: glass_left,   role: glass, shape: box, size: [0.070, 0.004, 0.060], pose: {xyz: [0.0, 0.035, 0.030]}}
+  - {name: glass_right,  role: glass, shape: box, size: [0.070, 0.004, 0.060], pose: {xyz: [0.0, -0.035, 0.030]}}
+  - {name: ball_stand,   role: environment, shape: cylinder, radius: 0.003, length: 0.020, pose: {xyz: [0.0, 0.0, 0.014]}}
+  - {name: ball,         role: target, shape: sphere, radius: 0.009, pose: {xyz: [0.0, 0.0, 0.030]}}
+
+# The trainee enters through the open top face; each repetition turns and tilts the cube.
+approach: {name: opening, pose: {xyz: [0.0, 0.0, 0.095]}}
+
+repetitions:
+  - fixture_pose: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
+  - fixture_pose: {xyz: [0.01, 0.015, 0.0], rpy: [0.20, 0.0, 0.6]}
+  - fixture_pose: {xyz: [-0.01, -0.01, 0.0], rpy: [0.0, -0.20, -0.5]}
+
+steps:
+  - instruction: Touch the ball inside the glass cube without touching the glass.
+    success: {touch_role: target}
+
+penalties:
+  glass_contact: {contact_role: glass, points: 5.0}
+  environment_collision: {contact_role: environment, points: 2.0}
+
+scoring:
+  time: {start_points: 50.0, threshold_s: 60.0, points_per_s: 0.5}
+  economy_of_motion:
+    start_points: 50.0
+    threshold: 3.0            # summed link motion, m (+ rotation weighted below)
+    points_per_unit: 10.0
+    rotation_weight_m_per_rad: 0.01

@@ -1,0 +1,19 @@
+# trainee: the emulated person. Hand homes in HRSV (m); skill in SI units.
+trainee:
+  ros__parameters:
+    instrument: PSM1
+    rate_hz: 90.0                     # VR device rate
+    right_hand_home_m: [0.35, -0.12, -0.25]
+    left_hand_home_m: [0.35, 0.12, -0.25]
+    layout_file: ""                   # empty: the package's config/pedals.yaml
+    skill:
+      tip_speed_m_s: 0.025
+      approach_gain_per_s: 3.0
+      approach_tolerance_m: 0.003
+      hand_radius_m: 0.10
+      recentre_speed_m_s: 0.3
+      tremor_m: 0.0002
+      perceived_scale: 0.2
+      foot_speed_m_s: 0.6
+      tracker_noise_m: 0.0004
+      seed: 7

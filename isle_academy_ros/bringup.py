@@ -1,0 +1,280 @@
+"""bringup: start the whole graph as separate processes, run one session, shut down.
+
+Works like ``ros2 launch``: every node is its own process with its YAML parameters;
+progress (repetitions, the final score) is printed; on Ctrl-C or when the session has
+ended and been recorded, the nodes are stopped in reverse start order with SIGINT, then
+SIGTERM, then SIGKILL, each after a timeout. Children die with bringup even if it is
+killed, so nothing is left running.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import sys
+import threading
+import time
+from datetime import datetime
+from pathlib import Path
+
+from isle_academy_ros.config import ConfigError, share_path
+from isle_academy_ros.environment import prepare_ros_environment
+from isle_academy_ros.graph import GRAPH, INPUT_NODES, node_names, resolve_executable
+from isle_academy_ros.processes import ManagedProcess, StopTimeouts, start_process
+
+__all__ = ['main', 'parse_args', 'format_breakdown']
+
+DEFAULT_SCENARIO = 'wrist_articulation_1'
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog='bringup', description='Run one training session through the whole node graph.')
+    parser.add_argument('--scenario', default=DEFAULT_SCENARIO,
+                        help=f'scenario name under config/scenarios (default {DEFAULT_SCENARIO})')
+    parser.add_argument('--without', default='', metavar='NODE[,NODE...]',
+                        help='nodes not to start, so external publishers can replace them '
+                             f'(typically {",".join(INPUT_NODES)})')
+    parser.add_argument('--no-record', action='store_true', help='do not start the recorder')
+    parser.add_argument('--domain-id', type=int, default=None, help='ROS_DOMAIN_ID (0-101)')
+    parser.add_argument('--bag-root', default='bags', help='where recordings go (default bags/)')
+    parser.add_argument('--session-name', default='', help='bag folder name (default: dated)')
+    parser.add_argument('--timeout-s', type=float, default=600.0,
+                        help='give up if the session has not ended after this long')
+    parser.add_argument('--log-dir', default='log/bringup', help='node logs (default log/bringup)')
+    parser.add_argument('--linger-s', type=float, default=2.0,
+                        help='keep the graph up this long after the session, so dashboards '
+                             'that join late still get the final breakdown (default 2)')
+    args = parser.parse_args(argv)
+    args.without = [n for n in args.without.split(',') if n]
+    unknown = sorted(set(args.without) - set(node_names()))
+    if unknown:
+        parser.error(f'--without: unknown node(s) {unknown}; known: {node_names()}')
+    if args.domain_id is not None and not 0 <= args.domain_id <= 101:
+        parser.error('--domain-id must be in 0..101')
+    return args
+
+
+def format_breakdown(final: dict) -> str:
+    """The final breakdown as a small text table."""
+    lines = [f"Final score — {final['title']} ({final['state']}, "
+             f"{final['repetitions_completed']}/{final['repetitions']} repetitions)"]
+    for m in final['metrics']:
+        lines.append(f"  {m['name']:<22} {m['value']:>10.3f} {m['unit']:<3} "
+                     f"{m['points']:>7.2f} / {m['max_points']:.0f}")
+    for p in final['penalties']:
+        lines.append(f"  penalty {p['name']:<14} {p['count']:>10d} ×   "
+                     f"{-p['points']:>7.2f}")
+    lines.append(f"  {'efficiency':<22} {'':>14} {final['efficiency_points']:>7.2f}")
+    lines.append(f"  {'penalties':<22} {'':>14} {-final['penalty_points']:>7.2f}")
+    lines.append(f"  {'TOTAL':<22} {'':>14} {final['total']:>7.2f}")
+    return '\n'.join(lines)
+
+
+class SessionMonitor:
+    """The bring-up's own node: watches scenario events, the final score and the
+    recorder, and sends the start command."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from std_msgs.msg import String
+
+        from isle_academy_ros.shell.qos import EVENTS, LATCHED
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+        self.node = rclpy.create_node('bringup', context=self.context)
+        self.final: dict | None = None
+        self.status: dict = {}
+        self.recorder_topics: dict = {}
+        self.printed: list[str] = []
+        self._lock = threading.Lock()
+        self.command_pub = self.node.create_publisher(String, '/scenario/command', EVENTS)
+        self.node.create_subscription(String, '/scenario/events', self._on_event, EVENTS)
+        self.node.create_subscription(String, '/scenario/status', self._on_status, LATCHED)
+        self.node.create_subscription(String, '/score/final', self._on_final, LATCHED)
+        self.node.create_subscription(String, '/recorder/status', self._on_recorder, LATCHED)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        try:
+            while self.context.ok():
+                self.executor.spin_once(timeout_sec=0.1)
+        except Exception:  # noqa: BLE001 — the context is being torn down
+            pass
+
+    def _say(self, text: str) -> None:
+        print(f'[bringup] {text}', flush=True)
+
+    def _on_event(self, msg) -> None:
+        event = json.loads(msg.data)
+        kind = event.get('type')
+        if kind == 'repetition_completed':
+            self._say(f"repetition {event['repetition']}/{event['repetitions']} completed "
+                      f"at {event['elapsed_s']:.1f} s")
+        elif kind in ('started', 'passed', 'failed', 'aborted'):
+            self._say(f"scenario {event['scenario']}: {kind}"
+                      + (f" ({event['reason']})" if event.get('reason') else ''))
+
+    def _on_status(self, msg) -> None:
+        with self._lock:
+            self.status = json.loads(msg.data)
+
+    def _on_final(self, msg) -> None:
+        with self._lock:
+            self.final = json.loads(msg.data)
+
+    def _on_recorder(self, msg) -> None:
+        with self._lock:
+            self.recorder_topics = json.loads(msg.data).get('topics', {})
+
+    def graph_nodes(self) -> set[str]:
+        return {name for name, _ in self.node.get_node_names_and_namespaces()}
+
+    def send_start(self, scenario: str) -> None:
+        from std_msgs.msg import String
+        self.command_pub.publish(String(data=f'start {scenario}'))
+
+    def close(self) -> None:
+        import rclpy
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+        self._thread.join(timeout=2.0)
+
+
+class Bringup:
+    def __init__(self, args: argparse.Namespace) -> None:
+        self.args = args
+        stamp = datetime.now().strftime('%Y%m%d_%H%M%S')
+        self.session = args.session_name or f'session_{stamp}_{args.scenario}'
+        self.log_dir = Path(args.log_dir) / self.session
+        self.processes: list[ManagedProcess] = []
+        self.stopping = threading.Event()
+
+    def say(self, text: str) -> None:
+        print(f'[bringup] {text}', flush=True)
+
+    def node_argv(self, node) -> list[str]:
+        argv = [resolve_executable(node.executable), '--ros-args']
+        for name in node.param_files:
+            path = share_path('config', name)
+            if not path.is_file():
+                raise ConfigError(f'{path}: parameter file of {node.executable} is missing')
+            argv += ['--params-file', str(path)]
+        if node.executable in ('scenario_manager', 'trainee'):
+            argv += ['-p', f'scenario:={self.args.scenario}']
+        if node.executable == 'scenario_manager':
+            argv += ['-p', 'autostart:=false']
+        if node.executable == 'recorder':
+            argv += ['-p', f'bag_root:={self.args.bag_root}', '-p',
+                     f'session_name:={self.session}', '-p',
+                     f'session.scenario:={self.args.scenario}']
+        if node.executable == 'analytics' and not self.args.no_record:
+            summary = Path(self.args.bag_root) / self.session / 'score.json'
+            argv += ['-p', f'summary_path:={summary}']
+        return argv
+
+    def start_all(self, env: dict) -> None:
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        for node in GRAPH:
+            if node.executable in self.args.without or (
+                    node.executable == 'recorder' and self.args.no_record):
+                continue
+            process = start_process(node.executable, self.node_argv(node), env=env,
+                                    log_path=self.log_dir / f'{node.executable}.log')
+            self.processes.append(process)
+            self.say(f'started {node.executable} (pid {process.pid})')
+
+    def dead_processes(self) -> list[ManagedProcess]:
+        return [p for p in self.processes if not p.running()]
+
+    def stop_all(self) -> None:
+        for process in reversed(self.processes):
+            code, how = process.stop(StopTimeouts())
+            self.say(f'stopped {process.name} ({how}, exit {code})')
+
+    def wait(self, predicate, timeout_s: float, what: str) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and not self.stopping.is_set():
+            if predicate():
+                return True
+            dead = self.dead_processes()
+            if dead:
+                for process in dead:
+                    self.say(f'{process.name} exited early (code {process.returncode()}); '
+                             f'last lines of {process.log_path}:\n{process.log_tail()}')
+                return False
+            time.sleep(0.05)
+        if not self.stopping.is_set():
+            self.say(f'timed out after {timeout_s:.0f} s waiting for {what}')
+        return False
+
+    def run(self) -> int:
+        """Run the session; the exit code: 0 when it ended and was recorded, 130 after
+        Ctrl-C or SIGTERM, 2 on a configuration error, 1 otherwise."""
+        code = self._run_session()
+        return 130 if self.stopping.is_set() else code
+
+    def _run_session(self) -> int:
+        env = prepare_ros_environment(dict(os.environ))
+        if self.args.domain_id is not None:
+            env['ROS_DOMAIN_ID'] = str(self.args.domain_id)
+            os.environ['ROS_DOMAIN_ID'] = str(self.args.domain_id)
+        prepare_ros_environment()
+        self.say(f"session {self.session}: scenario {self.args.scenario}, domain "
+                 f"{env.get('ROS_DOMAIN_ID', '0')}, logs in {self.log_dir}")
+        monitor = SessionMonitor()
+        code = 1
+        try:
+            self.start_all(env)
+            wanted = {p.name for p in self.processes}
+            if not self.wait(lambda: wanted <= monitor.graph_nodes(), 60.0, 'all nodes'):
+                return 1
+            self.say('all nodes are up')
+            recording = 'recorder' in wanted
+            if recording and not self.wait(lambda: '/scenario/status' in monitor.recorder_topics,
+                                           30.0, 'the recorder to see the scenario'):
+                return 1
+            if not self.wait(lambda: monitor.command_pub.get_subscription_count() > 0, 30.0,
+                             'the scenario manager'):
+                return 1
+            monitor.send_start(self.args.scenario)
+            self.say(f'sent start {self.args.scenario}')
+            if not self.wait(lambda: monitor.final is not None, self.args.timeout_s,
+                             'the end of the session'):
+                return 1
+            print(format_breakdown(monitor.final), flush=True)
+            if recording:
+                if self.wait(lambda: monitor.recorder_topics.get('/score/final', 0) > 0, 15.0,
+                             'the recorder to store the final score'):
+                    self.say(f'recorded to {Path(self.args.bag_root) / self.session}')
+                else:
+                    return 1
+            if self.args.linger_s > 0:
+                self.say(f'session over; the graph stays up {self.args.linger_s:g} s more')
+                self.stopping.wait(self.args.linger_s)
+            code = 0
+        except ConfigError as err:
+            print(f'error: {err}', file=sys.stderr)
+            code = 2
+        finally:
+            self.stop_all()
+            monitor.close()
+        return code
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    bringup = Bringup(args)
+
+    def on_signal(signum, _frame):
+        bringup.say(f'received {signal.Signals(signum).name}, shutting down')
+        bringup.stopping.set()
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    sys.exit(bringup.run())

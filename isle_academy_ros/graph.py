@@ -1,0 +1,57 @@
+"""The node graph as data: which executables make up a session, in start order, and the
+parameter files each one takes. Used by ``bringup`` and by the launch file."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ['GraphNode', 'GRAPH', 'INPUT_NODES', 'node_names', 'resolve_executable']
+
+
+@dataclass(frozen=True)
+class GraphNode:
+    """``executable`` of the package; ``param_files`` under share/config, in order."""
+    executable: str
+    param_files: tuple[str, ...]
+    role: str
+
+
+#: Start order: the recorder first (it must see every topic appear), the trainee last.
+GRAPH: tuple[GraphNode, ...] = (
+    GraphNode('recorder', ('recorder.yaml',), 'recording'),
+    GraphNode('arm_sim', ('cart.yaml', 'arm_sim.yaml'), 'simulation'),
+    GraphNode('scenario_manager', ('scenario_manager.yaml',), 'scenarios'),
+    GraphNode('analytics', ('analytics.yaml',), 'analytics'),
+    GraphNode('ik_controller', ('cart.yaml', 'ik_controller.yaml'), 'control'),
+    GraphNode('pedal_detector', ('pedal_detector.yaml',), 'pedals'),
+    GraphNode('feet_trackers', ('console.yaml', 'feet_trackers.yaml'), 'pedals'),
+    GraphNode('master_input', ('console.yaml', 'master_input.yaml'), 'input'),
+    GraphNode('trainee', ('console.yaml', 'trainee.yaml'), 'input'),
+)
+
+#: Nodes a real console, VR bridge or other publisher can replace (``--without``).
+INPUT_NODES = ('trainee', 'master_input', 'feet_trackers', 'pedal_detector')
+
+
+def node_names() -> list[str]:
+    return [n.executable for n in GRAPH]
+
+
+def resolve_executable(name: str, package: str = 'isle_academy_ros') -> str:
+    """The path ``ros2 run <package> <name>`` would run: ``<prefix>/lib/<package>/<name>``
+    from the ament index; in a develop-mode venv, the console script beside the
+    interpreter."""
+    import os
+    import sys
+
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+    try:
+        candidate = os.path.join(get_package_prefix(package), 'lib', package, name)
+        if os.access(candidate, os.X_OK):
+            return candidate
+    except PackageNotFoundError:
+        pass
+    candidate = os.path.join(os.path.dirname(sys.executable), name)
+    if os.access(candidate, os.X_OK):
+        return candidate
+    raise FileNotFoundError(f'executable {name!r} of {package} not found in the ament index '
+                            f'or beside {sys.executable}')

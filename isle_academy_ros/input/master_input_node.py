@@ -1,0 +1,73 @@
+"""master_input: VR controller poses and triggers → MTM poses and grippers.
+
+Subscribes ``/vr/<side>_controller/pose`` (PoseStamped, vr_world) and
+``/vr/<side>_controller/joy`` (Joy, ``axes[0]`` = trigger 0..1); publishes
+``/MTMR|MTML/measured_cp`` (PoseStamped, HRSV) and ``/MTMR|MTML/gripper/measured_js``
+(JointState ``gripper``, rad) on every input. Invalid poses are dropped with a warning.
+"""
+import sys
+
+from geometry_msgs.msg import PoseStamped
+from rclpy.node import Node
+from sensor_msgs.msg import JointState, Joy
+from std_msgs.msg import Bool
+
+from isle_academy_ros.geometry.frames import HRSV
+from isle_academy_ros.input.vr_mapping import ViewerPlacement, gripper_from_trigger, \
+    master_from_controller
+from isle_academy_ros.shell.messages import joint_state, pose_stamped, pose_to_matrix
+from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.qos import STREAM
+
+#: Controller side → master arm name (dVRK: MTMR is the right hand).
+MASTERS = {'right': 'MTMR', 'left': 'MTML'}
+
+#: Below this opening (rad) the master gripper counts as closed.
+GRIPPER_CLOSED_RAD = 0.1
+
+
+class MasterInput(Node):
+    def __init__(self):
+        super().__init__('master_input')
+        default = ViewerPlacement()
+        position = self.declare_parameter('viewer_position_m', list(default.position_m)).value
+        yaw = self.declare_parameter('viewer_yaw_rad', default.yaw_rad).value
+        self.gripper_open_rad = self.declare_parameter('gripper_open_rad', 1.0472).value
+        self.viewer = ViewerPlacement(tuple(position), yaw)
+        self.pose_pubs, self.gripper_pubs, self.closed_pubs = {}, {}, {}
+        for side, arm in MASTERS.items():
+            self.pose_pubs[side] = self.create_publisher(PoseStamped, f'/{arm}/measured_cp', STREAM)
+            self.gripper_pubs[side] = self.create_publisher(
+                JointState, f'/{arm}/gripper/measured_js', STREAM)
+            self.closed_pubs[side] = self.create_publisher(Bool, f'/{arm}/gripper/closed', STREAM)
+            self.create_subscription(PoseStamped, f'/vr/{side}_controller/pose',
+                                     lambda msg, s=side: self.on_pose(s, msg), STREAM)
+            self.create_subscription(Joy, f'/vr/{side}_controller/joy',
+                                     lambda msg, s=side: self.on_joy(s, msg), STREAM)
+
+    def on_pose(self, side, msg):
+        try:
+            T = pose_to_matrix(msg.pose)
+        except ValueError as err:
+            self.get_logger().warn(f'{side} controller pose dropped: {err}',
+                                   throttle_duration_sec=1.0)
+            return
+        master = master_from_controller(T, self.viewer)
+        self.pose_pubs[side].publish(pose_stamped(master, HRSV, msg.header.stamp))
+
+    def on_joy(self, side, msg):
+        if not msg.axes:
+            self.get_logger().warn(f'{side} controller joy has no trigger axis',
+                                   throttle_duration_sec=1.0)
+            return
+        try:
+            opening = gripper_from_trigger(msg.axes[0], self.gripper_open_rad)
+        except ValueError as err:
+            self.get_logger().warn(f'{side} trigger dropped: {err}', throttle_duration_sec=1.0)
+            return
+        self.gripper_pubs[side].publish(joint_state(['gripper'], msg.header.stamp, [opening]))
+        self.closed_pubs[side].publish(Bool(data=opening < GRIPPER_CLOSED_RAD))
+
+
+def main(args=None):
+    sys.exit(run_node(MasterInput, args))

@@ -1,0 +1,198 @@
+"""Node ``pedal_detector``: foot sole poses to dVRK-style foot-pedal messages.
+
+Subscribes ``/feet/left/pose`` and ``/feet/right/pose`` (geometry_msgs/PoseStamped, frame
+``console``, STREAM QoS) and ``/diagnostics`` (the ``feet_trackers: <foot> foot`` statuses:
+ERROR or STALE releases that foot's pedal at once and ignores its poses until OK or WARN
+again). A foot without a pose for ``foot_timeout_s`` releases its pedal too, so a tracker
+that goes silent or stuck can never hold a pedal down.
+
+Publishes ``/footpedals/<pedal>`` (sensor_msgs/Joy, ``axes=[]``, ``buttons=[v]``: 0
+released, 1 pressed, 2 quick tap then 0) for every pedal of the layout, on every change
+and every ``1/rate_hz`` s, with EVENTS QoS. Service ``~/calibrate_floor``
+(std_srvs/Trigger) takes both feet's current sole heights as the floor.
+
+Parameters: ``layout_file`` ('' = the package's ``config/pedals.yaml``) and ``rate_hz``
+(read-only); ``pedal_block_offset`` ([x, y, z] m in the console frame), ``debounce_s``,
+``tap_window_s``, ``foot_timeout_s``, ``max_floor_offset_m`` (changeable at run time).
+"""
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import fields
+from functools import partial
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from sensor_msgs.msg import Joy
+from std_srvs.srv import Trigger
+
+from isle_academy_ros.config import ConfigError, number, share_path
+from isle_academy_ros.pedals.detection import (CalibrationError, DetectorConfig, PedalDetector,
+                                               PedalEvent, detector_config)
+from isle_academy_ros.pedals.layout import CONSOLE_FRAME, FOOT_NAMES, load_pedal_layout
+from isle_academy_ros.pedals.trackers import foot_topic, status_name
+from isle_academy_ros.shell.messages import pose_to_matrix
+from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.qos import EVENTS, STREAM
+
+__all__ = ['PedalDetectorNode', 'main', 'pedal_topic', 'parse_block_offset']
+
+#: How often (s) the foot timeouts are checked.
+WATCHDOG_PERIOD_S = 0.02
+
+#: Largest accepted pedal block offset along each axis (m).
+MAX_BLOCK_OFFSET_M = 0.5
+
+#: Parameters that configure the core (the fields of DetectorConfig), run-time settable.
+_CORE_PARAMS = tuple(f.name for f in fields(DetectorConfig))
+_USABLE_LEVELS = (DiagnosticStatus.OK, DiagnosticStatus.WARN)
+
+
+def pedal_topic(name: str) -> str:
+    """The dVRK-style topic of a pedal: ``/footpedals/<name>``."""
+    return f'/footpedals/{name}'
+
+
+def parse_block_offset(value, *, source: str = 'parameters') -> tuple[float, float, float]:
+    """``[x, y, z]`` (m, console frame), each finite and within ±MAX_BLOCK_OFFSET_M."""
+    values = list(value) if isinstance(value, Sequence) and not isinstance(value, str) else []
+    if len(values) != 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                   and math.isfinite(v)
+                                   and abs(v) <= MAX_BLOCK_OFFSET_M for v in values):
+        raise ConfigError(f"{source}: field 'pedal_block_offset': expected [x, y, z], each "
+                          f'finite and within ±{MAX_BLOCK_OFFSET_M} m, got {value!r}')
+    return tuple(float(v) for v in values)
+
+
+class PedalDetectorNode(Node):
+    """Detects pedal presses of the two feet and publishes them like the dVRK console."""
+
+    def __init__(self) -> None:
+        super().__init__('pedal_detector')
+        # Numbers are dynamically typed so that `-p debounce_s:=0` (an int) is accepted;
+        # the validation below checks every value.
+        fixed = ParameterDescriptor(read_only=True, dynamic_typing=True)
+        settable = ParameterDescriptor(dynamic_typing=True)
+        self.declare_parameter('layout_file', '', ParameterDescriptor(read_only=True))
+        self.declare_parameter('rate_hz', 10.0, fixed)
+        self.declare_parameter('pedal_block_offset', [0.0, 0.0, 0.0], settable)
+        for name in _CORE_PARAMS:
+            self.declare_parameter(name, float(getattr(DetectorConfig(), name)), settable)
+        source = f'{self.get_name()} parameters'
+        layout_file = self.get_parameter('layout_file').value
+        layout = load_pedal_layout(layout_file or share_path('config', 'pedals.yaml'))
+        rate_hz = number({'rate_hz': self.get_parameter('rate_hz').value}, 'rate_hz',
+                         source=source, minimum=0.1, maximum=1000.0)
+        self._core = PedalDetector(
+            layout, self._core_config({}, source),
+            parse_block_offset(self.get_parameter('pedal_block_offset').value, source=source))
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._pubs = {name: self.create_publisher(Joy, pedal_topic(name), EVENTS)
+                      for name in layout.names}
+        for foot in FOOT_NAMES:
+            self.create_subscription(PoseStamped, foot_topic(foot),
+                                     partial(self._on_foot, foot), STREAM)
+        self._status_feet = {status_name(foot): foot for foot in FOOT_NAMES}
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, EVENTS)
+        self.create_service(Trigger, '~/calibrate_floor', self._on_calibrate)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.create_timer(1.0 / rate_hz, self._publish_all)
+        self.create_timer(WATCHDOG_PERIOD_S, self._watchdog)
+        self.get_logger().info(f'pedal layout {layout.source}: {", ".join(layout.names)}')
+
+    # ----- inputs -------------------------------------------------------------------
+    def _now_s(self) -> float:
+        return self._steady.now().nanoseconds * 1e-9
+
+    def _on_foot(self, foot: str, msg: PoseStamped) -> None:
+        if msg.header.frame_id != CONSOLE_FRAME:
+            self.get_logger().warn(f'{foot} foot pose ignored: frame {msg.header.frame_id!r} '
+                                   f'is not {CONSOLE_FRAME!r}', throttle_duration_sec=1.0)
+            return
+        try:
+            x, y, z = pose_to_matrix(msg.pose)[:3, 3]
+            events = self._core.update_foot(foot, self._now_s(), x, y, z)
+        except ValueError as err:
+            self.get_logger().warn(f'{foot} foot pose ignored: {err}', throttle_duration_sec=1.0)
+            return
+        self._publish_events(events)
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            foot = self._status_feet.get(status.name)
+            if foot is not None:
+                usable = status.level in _USABLE_LEVELS
+                self._publish_events(
+                    self._core.set_foot_health(foot, self._now_s(), usable, status.message))
+
+    def _watchdog(self) -> None:
+        self._publish_events(self._core.tick(self._now_s()))
+
+    def _on_calibrate(self, request: Trigger.Request, response: Trigger.Response):
+        try:
+            floors = self._core.calibrate_floor(self._now_s())
+        except CalibrationError as err:
+            response.success, response.message = False, str(err)
+            self.get_logger().warn(str(err))
+            return response
+        response.success = True
+        response.message = 'floor at ' + ', '.join(
+            f'{foot} z = {z:.4f} m' for foot, z in floors.items())
+        self.get_logger().info(f'calibrated: {response.message}')
+        return response
+
+    # ----- parameters ---------------------------------------------------------------
+    def _core_config(self, changes: dict, source: str) -> DetectorConfig:
+        params = {name: self.get_parameter(name).value for name in _CORE_PARAMS}
+        params.update({k: v for k, v in changes.items() if k in _CORE_PARAMS})
+        return detector_config(params, source=source)
+
+    def _validate_parameters(self, parameters) -> SetParametersResult:
+        changes = {p.name: p.value for p in parameters}
+        try:
+            if 'pedal_block_offset' in changes:
+                parse_block_offset(changes['pedal_block_offset'])
+            self._core_config(changes, 'parameter update')
+        except ConfigError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters) -> None:
+        names = {p.name for p in parameters}
+        if 'pedal_block_offset' in names:
+            offset = parse_block_offset(self.get_parameter('pedal_block_offset').value)
+            self._core.set_block_offset(*offset)
+            self.get_logger().info(f'pedal block offset now {offset} m')
+        if names & set(_CORE_PARAMS):
+            self._core.configure(self._core_config({}, 'parameters'))
+
+    # ----- outputs ------------------------------------------------------------------
+    def _publish_events(self, events: list[PedalEvent]) -> None:
+        for event in events:
+            self.get_logger().info(f'{event.pedal} = {int(event.value)} '
+                                   f'({event.foot} foot: {event.reason})')
+            self._publish(event.pedal, int(event.value))
+
+    def _publish_all(self) -> None:
+        for name, value in self._core.values().items():
+            self._publish(name, value)
+
+    def _publish(self, name: str, value: int) -> None:
+        msg = Joy()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.buttons = [value]
+        self._pubs[name].publish(msg)
+
+
+def main(args=None):
+    sys.exit(run_node(PedalDetectorNode, args))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,276 @@
+"""A rosbag2 (v9) bag writer on the ``mcap`` library: ``<bag>/<bag>_0.mcap`` + metadata.yaml.
+
+Layout, as ``ros2 bag record -s mcap`` writes it: MCAP profile ``ros2``; one ``ros2msg``
+schema per type; one ``cdr`` channel per topic with metadata ``offered_qos_profiles`` and
+``topic_type_hash``; zstd-compressed chunks; a ``rosbag2`` metadata record (written on
+close) with ``serialized_metadata``. Ours in addition: an ``isle_academy_session``
+metadata record, written first, with the caller's session facts.
+
+Crash safety: a chunk is closed and flushed to the OS when it reaches ``chunk_size_bytes``
+or when ``flush_period_s`` has passed since the last flush (checked on every write and by
+:meth:`BagWriter.flush_if_due`, which a recorder calls from a timer). After a ``kill -9``
+the file is cut after the last flushed chunk. ``metadata.yaml`` is written when the bag is
+opened, rewritten (atomically) on every flush, and finalised on close.
+
+All timestamps are int nanoseconds since the Unix epoch.
+"""
+from __future__ import annotations
+
+import os
+import threading
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+
+from mcap.writer import CompressionType, Writer
+
+from isle_academy_ros import __version__
+from isle_academy_ros.recording.bag_metadata import (
+    METADATA_FILE, FileEntry, TopicEntry, bag_information, dump_metadata, dump_yaml)
+from isle_academy_ros.recording.bag_qos import OfferedQos, dump_qos_profiles
+from isle_academy_ros.recording.definitions import MessageDefinition
+from isle_academy_ros.recording.errors import BagExistsError, BagStateError, BagWriteError
+
+__all__ = ['BagWriter', 'SESSION_RECORD', 'ROSBAG2_RECORD', 'DEFAULT_CHUNK_SIZE_BYTES']
+
+SESSION_RECORD = 'isle_academy_session'
+ROSBAG2_RECORD = 'rosbag2'
+DEFAULT_CHUNK_SIZE_BYTES = 256 * 1024
+_MESSAGE_OVERHEAD_BYTES = 31  # opcode, length, channel id, sequence, two timestamps
+
+
+class BagWriter:
+    """Writes one bag folder ``path`` (created; never overwritten: BagExistsError).
+
+    Use as a context manager, or call :meth:`open` and :meth:`close`. ``session`` is the
+    string→string map of the ``isle_academy_session`` record; ``monotonic`` (s) is the
+    clock of the time-based flush, injectable for tests. OS errors become
+    :class:`BagWriteError` naming the file. Safe to call from several threads.
+    """
+
+    def __init__(self, path: str | Path, *, session: Mapping[str, str] | None = None,
+                 chunk_size_bytes: int = DEFAULT_CHUNK_SIZE_BYTES,
+                 flush_period_s: float = 1.0,
+                 monotonic: Callable[[], float] = time.monotonic) -> None:
+        self.path = Path(path)
+        if not self.path.name:
+            raise ValueError(f'bag path {path!r} has no folder name')
+        self.mcap_path = self.path / f'{self.path.name}_0.mcap'
+        self.session = dict(session or {})
+        for key, value in self.session.items():
+            if not isinstance(key, str) or not isinstance(value, str):
+                raise ValueError(f'session fact {key!r}: keys and values must be str, '
+                                 f'got {type(value).__name__}')
+        if chunk_size_bytes <= 0 or flush_period_s <= 0:
+            raise ValueError('chunk_size_bytes and flush_period_s must be positive')
+        self._chunk_size = int(chunk_size_bytes)
+        self._flush_period_s = float(flush_period_s)
+        self._monotonic = monotonic
+        self._lock = threading.RLock()
+        self._stream = None
+        self._writer: Writer | None = None
+        self._closed = False
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, int] = {}
+        self._topics: dict[str, TopicEntry] = {}
+        self._file = FileEntry(self.mcap_path.name)
+        self._first_ns: int | None = None
+        self._last_ns = 0
+        self._pending_bytes = 0
+        self._flushed_count = 0
+        self._metadata_count = -1
+        self._last_flush_s = 0.0
+
+    # ----------------------------------------------------------------- lifecycle
+    def __enter__(self) -> BagWriter:
+        return self.open()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def open(self) -> BagWriter:
+        """Create the folder and the MCAP file, write the header and the session record."""
+        with self._lock:
+            if self._writer is not None or self._closed:
+                raise BagStateError(f'{self.path}: already opened')
+            try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as err:
+                raise BagWriteError(f'{self.path}: cannot create bag folder: '
+                                    f'{err.strerror or err}') from err
+            try:
+                self.path.mkdir()
+            except FileExistsError as err:
+                raise BagExistsError(f'{self.path}: bag already exists; '
+                                     'bags are never overwritten') from err
+            except OSError as err:
+                raise BagWriteError(f'{self.path}: cannot create bag folder: '
+                                    f'{err.strerror or err}') from err
+            try:
+                self._stream = open(self.mcap_path, 'xb')  # noqa: SIM115
+                self._writer = Writer(self._stream, chunk_size=4 * self._chunk_size,
+                                      compression=CompressionType.ZSTD)
+                self._writer.start(profile='ros2', library=f'isle_academy_ros {__version__}')
+                self._writer.add_metadata(SESSION_RECORD, self.session)
+                self._writer.flush()
+            except OSError as err:
+                raise self._error('cannot create', err) from err
+            self._last_flush_s = self._monotonic()
+            self._write_metadata_yaml()
+        return self
+
+    def close(self) -> None:
+        """Write the rosbag2 record, the summary and the final metadata.yaml. Idempotent."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            if self._writer is None:
+                return
+            try:
+                self._writer.add_metadata(
+                    ROSBAG2_RECORD, {'serialized_metadata': dump_yaml(self.information())})
+                self._writer.finish()
+                self._stream.flush()
+                os.fsync(self._stream.fileno())
+            except OSError as err:
+                raise self._error('cannot finish', err) from err
+            finally:
+                try:
+                    self._stream.close()
+                except OSError:
+                    pass
+            self._flushed_count = self._file.message_count
+            self._write_metadata_yaml()
+
+    # ----------------------------------------------------------------- writing
+    def add_topic(self, name: str, definition: MessageDefinition,
+                  offered_qos_profiles: Sequence[OfferedQos],
+                  serialization_format: str = 'cdr') -> None:
+        """Register topic ``name`` (one channel) of ``definition.type_name``; the schema is
+        shared by all topics of a type. Re-adding a topic with another type is an error."""
+        with self._lock:
+            writer = self._require_open()
+            known = self._topics.get(name)
+            if known is not None:
+                if known.type_name != definition.type_name:
+                    raise BagStateError(f'{self.path}: topic {name} is {known.type_name}, '
+                                        f'not {definition.type_name}')
+                return
+            profiles = list(offered_qos_profiles)
+            try:
+                schema_id = self._schemas.get(definition.type_name)
+                if schema_id is None:
+                    schema_id = writer.register_schema(definition.type_name,
+                                                       definition.encoding,
+                                                       definition.text.encode('utf-8'))
+                    self._schemas[definition.type_name] = schema_id
+                self._channels[name] = writer.register_channel(
+                    name, serialization_format, schema_id,
+                    {'offered_qos_profiles': dump_qos_profiles(profiles),
+                     'topic_type_hash': definition.type_hash})
+            except OSError as err:
+                raise self._error('cannot write', err) from err
+            self._topics[name] = TopicEntry(name, definition.type_name, profiles,
+                                            definition.type_hash, serialization_format)
+
+    def has_topic(self, name: str) -> bool:
+        with self._lock:
+            return name in self._topics
+
+    def write(self, topic: str, data: bytes, log_time_ns: int,
+              publish_time_ns: int | None = None) -> None:
+        """Append one serialised message; ``log_time_ns`` is the receive time,
+        ``publish_time_ns`` the publisher's source time (default: the receive time)."""
+        publish_time_ns = log_time_ns if publish_time_ns is None else publish_time_ns
+        for label, value in (('log_time_ns', log_time_ns), ('publish_time_ns', publish_time_ns)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f'{label} must be a non-negative int, got {value!r}')
+        with self._lock:
+            writer = self._require_open()
+            channel = self._channels.get(topic)
+            if channel is None:
+                raise BagStateError(f'{self.path}: topic {topic} was not added')
+            try:
+                writer.add_message(channel, log_time_ns, bytes(data), publish_time_ns)
+            except OSError as err:
+                raise self._error('cannot write', err) from err
+            self._topics[topic].message_count += 1
+            self._file.message_count += 1
+            self._first_ns = log_time_ns if self._first_ns is None \
+                else min(self._first_ns, log_time_ns)
+            self._last_ns = max(self._last_ns, log_time_ns)
+            self._pending_bytes += len(data) + _MESSAGE_OVERHEAD_BYTES
+            if self._pending_bytes >= self._chunk_size:
+                self.flush()
+            else:
+                self.flush_if_due()
+
+    def flush_if_due(self) -> bool:
+        """Flush if messages are pending and ``flush_period_s`` has passed; True if it did."""
+        with self._lock:
+            if self._writer is None or self._closed or self._pending_bytes == 0:
+                return False
+            if self._monotonic() - self._last_flush_s < self._flush_period_s:
+                return False
+            self.flush()
+            return True
+
+    def flush(self) -> None:
+        """Close the open chunk, hand every byte to the OS, rewrite metadata.yaml."""
+        with self._lock:
+            writer = self._require_open()
+            try:
+                writer.flush()
+            except OSError as err:
+                raise self._error('cannot write', err) from err
+            self._pending_bytes = 0
+            self._flushed_count = self._file.message_count
+            self._last_flush_s = self._monotonic()
+            if self._metadata_count != self._file.message_count:
+                self._write_metadata_yaml()
+
+    # ----------------------------------------------------------------- state
+    @property
+    def message_count(self) -> int:
+        """Messages written so far."""
+        return self._file.message_count
+
+    @property
+    def flushed_count(self) -> int:
+        """Messages handed to the OS (these survive a crash of this process)."""
+        return self._flushed_count
+
+    def topic_counts(self) -> dict[str, int]:
+        """Messages written per topic (registered topics with none included)."""
+        with self._lock:
+            return {name: entry.message_count for name, entry in self._topics.items()}
+
+    def information(self) -> dict:
+        """The ``rosbag2_bagfile_information`` mapping of the bag as written so far."""
+        with self._lock:
+            if self._first_ns is not None:
+                self._file.starting_time_ns = self._first_ns
+                self._file.duration_ns = self._last_ns - self._first_ns
+            return bag_information(list(self._topics.values()), [self._file])
+
+    # ----------------------------------------------------------------- helpers
+    def _require_open(self) -> Writer:
+        if self._closed:
+            raise BagStateError(f'{self.path}: bag is closed')
+        if self._writer is None:
+            raise BagStateError(f'{self.path}: bag is not open')
+        return self._writer
+
+    def _error(self, what: str, err: OSError) -> BagWriteError:
+        return BagWriteError(f'{self.mcap_path}: {what}: {err.strerror or err}')
+
+    def _write_metadata_yaml(self) -> None:
+        target = self.path / METADATA_FILE
+        temporary = target.with_name(METADATA_FILE + '.tmp')
+        try:
+            temporary.write_text(dump_metadata(self.information()), encoding='utf-8')
+            os.replace(temporary, target)
+        except OSError as err:
+            raise BagWriteError(f'{target}: cannot write: {err.strerror or err}') from err
+        self._metadata_count = self._file.message_count

@@ -1,0 +1,205 @@
+"""The ``recorder`` node: records every topic of the graph into a rosbag2 MCAP bag.
+
+Every ``discovery_period_s`` it lists the graph's topics and subscribes (raw CDR bytes)
+to each new one that passes the include/exclude lists and has a publisher, with the QoS
+the publishers offer: reliable if all are, transient_local if all are (so latched
+messages recorded before the recorder started are caught). Receive time → MCAP
+log_time, the publisher's source time → publish_time (int ns, system clock).
+
+Publishes ``~/status`` (``/recorder/status``, std_msgs/String, LATCHED, 2 Hz) with JSON
+``{"bag", "messages", "flushed", "topics": {name: count}}``; its own status topic is never
+recorded. On shutdown ``close()`` finalises the MCAP file and metadata.yaml without ROS.
+"""
+from __future__ import annotations
+
+import functools
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+from rclpy.node import Node
+from std_msgs.msg import String
+
+from isle_academy_ros.config import ConfigError
+from isle_academy_ros.recording.bag_qos import OfferedQos, request_for_offers
+from isle_academy_ros.recording.bag_writer import BagWriter
+from isle_academy_ros.recording.definitions import DefinitionCache, MessageDefinition
+from isle_academy_ros.recording.errors import (BagExistsError, BagWriteError,
+                                               DefinitionNotFoundError, RecordingError)
+from isle_academy_ros.recording.rclpy_bridge import (declare_string_list, message_class,
+                                                     offered_from_rclpy, rclpy_from_offered,
+                                                     string_list)
+from isle_academy_ros.recording.recorder_core import (DEFAULT_EXCLUDE, TopicSelection,
+                                                      default_session_name, session_facts,
+                                                      status_json)
+from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.qos import LATCHED
+
+__all__ = ['RecorderNode', 'main']
+
+STATUS_PERIOD_S = 0.5
+PARAMETERS = ('bag_root', 'session_name', 'include_topics', 'exclude_topics',
+              'session.scenario', 'session.trainee_id', 'discovery_period_s', 'flush_period_s',
+              'chunk_size_kib', 'subscription_depth')
+
+
+class RecorderNode(Node):
+    """Discovers topics, subscribes raw, writes them to one bag (see module docstring)."""
+
+    def __init__(self) -> None:
+        super().__init__('recorder')
+        self.declare_parameter('bag_root', 'bags')
+        self.declare_parameter('session_name', '')
+        declare_string_list(self, 'include_topics', [])
+        declare_string_list(self, 'exclude_topics', list(DEFAULT_EXCLUDE))
+        self.declare_parameter('session.scenario', '')
+        self.declare_parameter('session.trainee_id', '')
+        self.declare_parameter('discovery_period_s', 0.5)
+        self.declare_parameter('flush_period_s', 0.5)
+        self.declare_parameter('chunk_size_kib', 256)
+        self.declare_parameter('subscription_depth', 100)
+
+        discovery_period_s = self._positive('discovery_period_s')
+        flush_period_s = self._positive('flush_period_s')
+        chunk_size_kib = self._positive('chunk_size_kib')
+        self._depth = int(self._positive('subscription_depth'))
+        self._status_pub = self.create_publisher(String, '~/status', LATCHED)
+        try:
+            self._selection = TopicSelection.of(
+                string_list(self, 'include_topics'), string_list(self, 'exclude_topics'),
+                always_exclude=[self._status_pub.topic_name])
+        except ValueError as err:
+            raise ConfigError(f'recorder parameters: {err}') from err
+
+        start_ns = time.time_ns()
+        self._bag = self._open_bag(start_ns, chunk_size_kib, flush_period_s)
+        self._definitions = DefinitionCache()
+        self._recording_subs: dict[str, object] = {}
+        self._skipped: set[str] = set()
+        self._failed = False
+        self.get_logger().info(f'recording into {self._bag.path}')
+        self._discover()
+        self.create_timer(discovery_period_s, self._discover)
+        self.create_timer(STATUS_PERIOD_S, self._on_status_timer)
+
+    def _positive(self, name: str) -> float:
+        value = self.get_parameter(name).value
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            raise ConfigError(f"recorder parameter '{name}': must be a number > 0, "
+                              f'got {value!r}')
+        return float(value)
+
+    def _open_bag(self, start_ns: int, chunk_size_kib: float,
+                  flush_period_s: float) -> BagWriter:
+        root = Path(self.get_parameter('bag_root').value).expanduser()
+        chosen = str(self.get_parameter('session_name').value).strip()
+        name = chosen or default_session_name(datetime.fromtimestamp(start_ns / 1e9))
+        path = root / name
+        if not chosen:  # an automatic name gets a suffix rather than failing
+            suffix = 1
+            while path.exists():
+                suffix += 1
+                path = root / f'{name}_{suffix}'
+        parameters = {name: self.get_parameter(name).value for name in PARAMETERS}
+        facts = session_facts(
+            session_name=path.name, start_time_ns=start_ns,
+            scenario=str(self.get_parameter('session.scenario').value),
+            trainee_id=str(self.get_parameter('session.trainee_id').value),
+            parameters=parameters)
+        writer = BagWriter(path, session=facts, chunk_size_bytes=int(chunk_size_kib * 1024),
+                           flush_period_s=flush_period_s)
+        try:
+            return writer.open()
+        except (BagExistsError, BagWriteError) as err:
+            raise ConfigError(str(err)) from err
+
+    # ------------------------------------------------------------------ discovery
+    def _discover(self) -> None:
+        if self._failed:
+            return
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._recording_subs or topic in self._skipped:
+                continue
+            if not self._selection.accepts(topic):
+                self._skipped.add(topic)
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue  # only subscribers so far: no QoS to match yet
+            if len(types) != 1:
+                self.get_logger().warning(f'{topic} has several types {types}; '
+                                          f'recording it as {types[0]}')
+            self._subscribe(topic, types[0], publishers)
+
+    def _subscribe(self, topic: str, type_name: str, publishers) -> None:
+        offers = [offered_from_rclpy(info.qos_profile) for info in publishers]
+        advertised = str(publishers[0].topic_type_hash)
+        try:
+            msg_type = message_class(type_name)
+        except DefinitionNotFoundError as err:
+            self.get_logger().warning(f'not recording {topic}: {err}')
+            self._skipped.add(topic)
+            return
+        try:
+            definition = self._definitions.definition(type_name, advertised)
+        except DefinitionNotFoundError as err:
+            self.get_logger().warning(f'{topic}: recording without a definition: {err}')
+            definition = MessageDefinition(
+                type_name, '', '', self._definitions.type_hash(type_name, advertised))
+        reliability, durability = request_for_offers(offers)
+        qos = rclpy_from_offered(OfferedQos(history='keep_last', depth=self._depth,
+                                            reliability=reliability, durability=durability))
+        try:
+            self._bag.add_topic(topic, definition, offers)
+        except RecordingError as err:
+            self._fail(err)
+            return
+        self._recording_subs[topic] = self.create_subscription(
+            msg_type, topic, functools.partial(self._on_message, topic), qos, raw=True)
+        self.get_logger().info(f'recording {topic} [{type_name}] '
+                               f'({reliability}, {durability})')
+
+    # ------------------------------------------------------------------ data
+    def _on_message(self, topic: str, data: bytes, info: dict) -> None:
+        if self._failed:
+            return
+        log_ns = int(info.get('received_timestamp') or 0) or time.time_ns()
+        publish_ns = int(info.get('source_timestamp') or 0) or log_ns
+        try:
+            self._bag.write(topic, data, log_ns, publish_ns)
+        except RecordingError as err:
+            self._fail(err)
+
+    def _on_status_timer(self) -> None:
+        if not self._failed:
+            try:
+                self._bag.flush_if_due()
+            except RecordingError as err:
+                self._fail(err)
+        text = status_json(self._bag.path, self._bag.topic_counts(), self._bag.flushed_count)
+        self._status_pub.publish(String(data=text))
+
+    def _fail(self, err: Exception) -> None:
+        """A disk or state error: stop recording (once), keep the node up to report it."""
+        if not self._failed:
+            self._failed = True
+            self.get_logger().error(f'recording stopped: {err}')
+
+    def close(self) -> None:
+        """Finalise the bag (needs no ROS: the context may already be shut down)."""
+        try:
+            self._bag.close()
+        except RecordingError as err:
+            print(f'recorder: cannot finalise {self._bag.path}: {err}', file=sys.stderr)
+            return
+        print(f'recorder: closed {self._bag.path} with {self._bag.message_count} messages',
+              file=sys.stderr)
+
+
+def main(args=None):
+    sys.exit(run_node(RecorderNode, args))
+
+
+if __name__ == '__main__':
+    main()

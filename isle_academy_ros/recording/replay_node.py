@@ -1,0 +1,163 @@
+"""The ``replay`` node: plays a recorded bag back onto the graph.
+
+Republishes the recorded CDR bytes on their topics with the recorded inter-message
+timing divided by ``rate``, scheduled against the monotonic clock. Each publisher offers
+the recorded QoS (transient_local kept, so latched topics stay latched). With
+``publish_clock`` it also publishes the bag time on ``/clock`` (rosgraph_msgs/Clock).
+The process exits (code 0) when the bag is done, unless ``loop`` is set. A truncated bag
+(recorder killed) is played up to where it is readable, with a warning.
+"""
+from __future__ import annotations
+
+import sys
+import threading
+import time
+
+import rclpy
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from isle_academy_ros.config import ConfigError
+from isle_academy_ros.recording.bag_qos import offer_for_replay
+from isle_academy_ros.recording.bag_reader import BagMessage, BagReader
+from isle_academy_ros.recording.errors import BagReadError, DefinitionNotFoundError
+from isle_academy_ros.recording.rclpy_bridge import (declare_string_list, message_class,
+                                                     rclpy_from_offered, string_list)
+from isle_academy_ros.recording.recorder_core import TopicSelection
+from isle_academy_ros.recording.replay_core import run_replay, validate_rate
+from isle_academy_ros.shell.messages import ns_to_stamp
+from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.qos import STREAM
+
+__all__ = ['ReplayNode', 'main']
+
+
+class ReplayNode(Node):
+    """Plays one bag on a worker thread (see module docstring)."""
+
+    def __init__(self) -> None:
+        super().__init__('replay')
+        self.declare_parameter('bag', '')
+        self.declare_parameter('rate', 1.0)
+        self.declare_parameter('start_offset_s', 0.0)
+        self.declare_parameter('loop', False)
+        declare_string_list(self, 'include_topics', [])
+        declare_string_list(self, 'exclude_topics', [])
+        self.declare_parameter('publish_clock', False)
+        self.declare_parameter('clock_rate_hz', 100.0)
+        self.declare_parameter('wait_for_subscribers_s', 0.0)
+        self.declare_parameter('start_delay_s', 0.0)
+
+        bag = str(self.get_parameter('bag').value).strip()
+        if not bag:
+            raise ConfigError("replay parameter 'bag': required (a bag folder or .mcap file)")
+        try:
+            self._rate = validate_rate(self.get_parameter('rate').value)
+            self._offset_ns = self._seconds_ns('start_offset_s')
+            self._wait_subscribers_ns = self._seconds_ns('wait_for_subscribers_s')
+            self._delay_ns = self._seconds_ns('start_delay_s')
+            clock_rate_hz = validate_rate(self.get_parameter('clock_rate_hz').value)
+            selection = TopicSelection.of(string_list(self, 'include_topics'),
+                                          string_list(self, 'exclude_topics'))
+        except (TypeError, ValueError) as err:
+            raise ConfigError(f'replay parameters: {err}') from err
+        self._clock_period_ns = int(1e9 / clock_rate_hz)
+        self._loop = bool(self.get_parameter('loop').value)
+        try:
+            self._reader = BagReader(bag, strict=False)
+        except BagReadError as err:
+            raise ConfigError(str(err)) from err
+        for problem in self._reader.problems:
+            self.get_logger().warning(problem)
+
+        self._topic_pubs = {}
+        for name, info in self._reader.topics.items():
+            if not selection.accepts(name):
+                continue
+            try:
+                msg_type = message_class(info.type_name)
+            except DefinitionNotFoundError as err:
+                self.get_logger().warning(f'not replaying {name}: {err}')
+                continue
+            qos = rclpy_from_offered(offer_for_replay(info.offered_qos_profiles))
+            self._topic_pubs[name] = self.create_publisher(msg_type, name, qos)
+        self._clock_pub = (self.create_publisher(Clock, '/clock', STREAM)
+                           if self.get_parameter('publish_clock').value else None)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name='replay', daemon=True)
+        self.get_logger().info(f'replaying {bag}: {len(self._topic_pubs)} topics '
+                               f'at rate {self._rate}{" (loop)" if self._loop else ""}')
+        self._thread.start()
+
+    def _seconds_ns(self, name: str) -> int:
+        value = self.get_parameter(name).value
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
+            raise ValueError(f"'{name}' must be a number >= 0, got {value!r}")
+        return int(value * 1e9)
+
+    # ------------------------------------------------------------------ worker thread
+    def _run(self) -> None:
+        try:
+            self._wait_for_subscribers()
+            if self._delay_ns and not self._wait_until(time.monotonic_ns() + self._delay_ns):
+                return
+            result = run_replay(
+                lambda: self._reader.messages(self._topic_pubs), self._publish,
+                now_ns=time.monotonic_ns, wait_until=self._wait_until, rate=self._rate,
+                start_offset_ns=self._offset_ns, loop=self._loop,
+                on_clock=self._publish_clock if self._clock_pub else None,
+                clock_period_ns=self._clock_period_ns)
+            for publisher in self._topic_pubs.values():
+                publisher.wait_for_all_acked(Duration(seconds=1.0))
+        except Exception as err:  # noqa: BLE001 - the thread must end the process either way
+            if self._stop.is_set():
+                return
+            self.get_logger().error(f'replay failed: {err}')
+        else:
+            if result.stopped:
+                return
+            for problem in self._reader.problems:
+                self.get_logger().warning(problem)
+            self.get_logger().info(f'replay done: {result.published} messages')
+        rclpy.try_shutdown(context=self.context)  # ends spin; run_node returns 0
+
+    def _wait_for_subscribers(self) -> None:
+        if not self._wait_subscribers_ns:
+            return
+        deadline = time.monotonic_ns() + self._wait_subscribers_ns
+        while any(p.get_subscription_count() == 0 for p in self._topic_pubs.values()):
+            if time.monotonic_ns() >= deadline:
+                missing = sorted(n for n, p in self._topic_pubs.items()
+                                 if p.get_subscription_count() == 0)
+                self.get_logger().warning(f'starting without subscribers on {missing}')
+                return
+            if self._stop.wait(0.02):
+                return
+
+    def _wait_until(self, deadline_ns: int) -> bool:
+        remaining_s = (deadline_ns - time.monotonic_ns()) / 1e9
+        if remaining_s > 0:
+            return not self._stop.wait(remaining_s)
+        return not self._stop.is_set()
+
+    def _publish(self, message: BagMessage) -> None:
+        self._topic_pubs[message.topic].publish(message.data)
+
+    def _publish_clock(self, bag_time_ns: int) -> None:
+        self._clock_pub.publish(Clock(clock=ns_to_stamp(bag_time_ns)))
+
+    def close(self) -> None:
+        """Stop the worker and close the bag (needs no ROS)."""
+        self._stop.set()
+        if self._thread.is_alive() and self._thread is not threading.current_thread():
+            self._thread.join(timeout=5.0)
+        self._reader.close()
+
+
+def main(args=None):
+    sys.exit(run_node(ReplayNode, args))
+
+
+if __name__ == '__main__':
+    main()

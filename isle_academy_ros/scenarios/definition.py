@@ -1,0 +1,256 @@
+"""Scenario files: loading, validation, and the props of each repetition in the world.
+
+A scenario file (``config/scenarios/<name>.yaml``) holds the props in a fixture frame, one
+fixture pose per repetition, the steps with their instruction text and success
+condition, penalties and scoring thresholds. Frames and units: see the file's header.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from isle_academy_ros.config import ConfigError, field, load_yaml, number
+from isle_academy_ros.geometry import rotation_to_quaternion, rpy_to_rotation, transform
+
+__all__ = ['Prop', 'Step', 'Penalty', 'TimeScoring', 'EconomyScoring', 'ScenarioDefinition',
+           'load_scenario', 'scenario_path', 'list_scenarios', 'scene_for_repetition',
+           'definition_to_json', 'definition_from_json', 'SHAPES', 'ROLES']
+
+SHAPES = ('box', 'sphere', 'cylinder')
+ROLES = ('glass', 'target', 'environment', 'movable')
+
+
+@dataclass(frozen=True)
+class Prop:
+    """A body of the scene. ``size_m`` (box), ``radius_m`` (sphere, cylinder) and
+    ``length_m`` (cylinder, along its z axis); ``pose`` is in the fixture frame."""
+    name: str
+    role: str
+    shape: str
+    pose: tuple[tuple[float, ...], tuple[float, ...]]  # (xyz m, rpy rad)
+    size_m: tuple[float, float, float] | None = None
+    radius_m: float | None = None
+    length_m: float | None = None
+    mass_kg: float = 0.0
+
+
+@dataclass(frozen=True)
+class Step:
+    instruction: str
+    touch_role: str
+
+
+@dataclass(frozen=True)
+class Penalty:
+    name: str
+    contact_role: str
+    points: float
+
+
+@dataclass(frozen=True)
+class TimeScoring:
+    start_points: float
+    threshold_s: float
+    points_per_s: float
+
+
+@dataclass(frozen=True)
+class EconomyScoring:
+    start_points: float
+    threshold: float
+    points_per_unit: float
+    rotation_weight_m_per_rad: float
+
+
+@dataclass(frozen=True)
+class ScenarioDefinition:
+    name: str
+    title: str
+    instrument: str
+    time_limit_s: float
+    props: tuple[Prop, ...]
+    approach_xyz: tuple[float, float, float]
+    fixture_poses: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...]
+    steps: tuple[Step, ...]
+    penalties: tuple[Penalty, ...]
+    time_scoring: TimeScoring
+    economy_scoring: EconomyScoring
+
+    @property
+    def repetitions(self) -> int:
+        return len(self.fixture_poses)
+
+
+def _vector(mapping: Any, name: str, length: int, *, source: str, prefix: str,
+            default: Any = ...) -> tuple[float, ...]:
+    value = field(mapping, name, list, source=source, prefix=prefix, default=default)
+    dotted = f'{prefix}.{name}'
+    if len(value) != length or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in value):
+        raise ConfigError(f"{source}: field '{dotted}': expected {length} finite numbers, "
+                          f'got {value!r}')
+    return tuple(float(v) for v in value)
+
+
+def _pose(mapping: Any, *, source: str, prefix: str) -> tuple[tuple[float, ...], ...]:
+    xyz = _vector(mapping, 'xyz', 3, source=source, prefix=prefix)
+    rpy = _vector(mapping, 'rpy', 3, source=source, prefix=prefix, default=[0.0, 0.0, 0.0])
+    return xyz, rpy
+
+
+def _prop(raw: Any, index: int, source: str) -> Prop:
+    prefix = f'props[{index}]'
+    name = field(raw, 'name', str, source=source, prefix=prefix)
+    role = field(raw, 'role', str, source=source, prefix=prefix)
+    shape = field(raw, 'shape', str, source=source, prefix=prefix)
+    if role not in ROLES:
+        raise ConfigError(f"{source}: field '{prefix}.role': must be one of {ROLES}, got {role!r}")
+    if shape not in SHAPES:
+        raise ConfigError(f"{source}: field '{prefix}.shape': must be one of {SHAPES}, "
+                          f'got {shape!r}')
+    pose = _pose(field(raw, 'pose', dict, source=source, prefix=prefix),
+                 source=source, prefix=f'{prefix}.pose')
+    size = radius = length = None
+    if shape == 'box':
+        size = _vector(raw, 'size', 3, source=source, prefix=prefix)
+        if min(size) <= 0:
+            raise ConfigError(f"{source}: field '{prefix}.size': must be positive, got {size}")
+    else:
+        radius = number(raw, 'radius', source=source, prefix=prefix, minimum=1e-4)
+    if shape == 'cylinder':
+        length = number(raw, 'length', source=source, prefix=prefix, minimum=1e-4)
+    mass = number(raw, 'mass', source=source, prefix=prefix, default=0.0, minimum=0.0)
+    return Prop(name, role, shape, pose, size, radius, length, mass)
+
+
+def _parse(raw: Any, source: str) -> ScenarioDefinition:
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{source}: field '<root>': expected a mapping, got "
+                          f'{type(raw).__name__}')
+    props = tuple(_prop(p, i, source)
+                  for i, p in enumerate(field(raw, 'props', list, source=source)))
+    names = [p.name for p in props]
+    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if duplicates:
+        raise ConfigError(f"{source}: field 'props': duplicate prop names {duplicates}")
+    repetitions = field(raw, 'repetitions', list, source=source)
+    if not repetitions:
+        raise ConfigError(f"{source}: field 'repetitions': needs at least one repetition")
+    fixture_poses = tuple(
+        _pose(field(r, 'fixture_pose', dict, source=source, prefix=f'repetitions[{i}]'),
+              source=source, prefix=f'repetitions[{i}].fixture_pose')
+        for i, r in enumerate(repetitions))
+    raw_steps = field(raw, 'steps', list, source=source)
+    if not raw_steps:
+        raise ConfigError(f"{source}: field 'steps': needs at least one step")
+    steps = []
+    for i, s in enumerate(raw_steps):
+        prefix = f'steps[{i}]'
+        success = field(s, 'success', dict, source=source, prefix=prefix)
+        role = field(success, 'touch_role', str, source=source, prefix=f'{prefix}.success')
+        if role not in {p.role for p in props}:
+            raise ConfigError(f"{source}: field '{prefix}.success.touch_role': no prop has "
+                              f'role {role!r}')
+        steps.append(Step(field(s, 'instruction', str, source=source, prefix=prefix), role))
+    penalties = tuple(
+        Penalty(name,
+                field(p, 'contact_role', str, source=source, prefix=f'penalties.{name}'),
+                number(p, 'points', source=source, prefix=f'penalties.{name}', minimum=0.0))
+        for name, p in field(raw, 'penalties', dict, source=source, default={}).items())
+    scoring = field(raw, 'scoring', dict, source=source)
+    t = field(scoring, 'time', dict, source=source, prefix='scoring')
+    e = field(scoring, 'economy_of_motion', dict, source=source, prefix='scoring')
+
+    def pos(m, key, prefix):
+        return number(m, key, source=source, prefix=prefix, minimum=0.0)
+    approach = field(raw, 'approach', dict, source=source)
+    return ScenarioDefinition(
+        name=field(raw, 'name', str, source=source),
+        title=field(raw, 'title', str, source=source),
+        instrument=field(raw, 'instrument', str, source=source),
+        time_limit_s=number(raw, 'time_limit_s', source=source, minimum=1.0),
+        props=props,
+        approach_xyz=_pose(field(approach, 'pose', dict, source=source, prefix='approach'),
+                           source=source, prefix='approach.pose')[0],
+        fixture_poses=fixture_poses,
+        steps=tuple(steps),
+        penalties=penalties,
+        time_scoring=TimeScoring(pos(t, 'start_points', 'scoring.time'),
+                                 pos(t, 'threshold_s', 'scoring.time'),
+                                 pos(t, 'points_per_s', 'scoring.time')),
+        economy_scoring=EconomyScoring(
+            pos(e, 'start_points', 'scoring.economy_of_motion'),
+            pos(e, 'threshold', 'scoring.economy_of_motion'),
+            pos(e, 'points_per_unit', 'scoring.economy_of_motion'),
+            pos(e, 'rotation_weight_m_per_rad', 'scoring.economy_of_motion')),
+    )
+
+
+def load_scenario(path: str | Path) -> ScenarioDefinition:
+    """Load and validate one scenario file; :class:`ConfigError` names file and field."""
+    return _parse(load_yaml(path), str(path))
+
+
+def scenario_path(name: str, directory: str | Path) -> Path:
+    path = Path(directory) / f'{name}.yaml'
+    if not path.is_file():
+        known = ', '.join(list_scenarios(directory)) or 'none'
+        raise ConfigError(f'{path}: no such scenario {name!r} (known: {known})')
+    return path
+
+
+def list_scenarios(directory: str | Path) -> list[str]:
+    return sorted(p.stem for p in Path(directory).glob('*.yaml'))
+
+
+def _pose_matrix(pose) -> np.ndarray:
+    xyz, rpy = pose
+    return transform(rpy_to_rotation(*rpy), xyz)
+
+
+def scene_for_repetition(definition: ScenarioDefinition, repetition: int) -> dict:
+    """The props of repetition ``repetition`` (0-based) placed in ``world``, as a
+    JSON-ready dict: ``{"repetition", "props": [{name, role, shape, size_m, radius_m,
+    length_m, mass_kg, position_m, orientation_xyzw}], "approach_position_m"}``."""
+    fixture = _pose_matrix(definition.fixture_poses[repetition])
+    props = []
+    for prop in definition.props:
+        T = fixture @ _pose_matrix(prop.pose)
+        props.append({
+            'name': prop.name, 'role': prop.role, 'shape': prop.shape,
+            'size_m': list(prop.size_m) if prop.size_m else None,
+            'radius_m': prop.radius_m, 'length_m': prop.length_m, 'mass_kg': prop.mass_kg,
+            'position_m': T[:3, 3].tolist(),
+            'orientation_xyzw': rotation_to_quaternion(T[:3, :3]).tolist(),
+        })
+    approach = fixture @ transform(None, definition.approach_xyz)
+    return {'scenario': definition.name, 'repetition': repetition, 'props': props,
+            'approach_position_m': approach[:3, 3].tolist()}
+
+
+def definition_to_json(definition: ScenarioDefinition) -> dict:
+    """The definition as plain data (published latched, so a bag alone can be re-scored)."""
+    return asdict(definition)
+
+
+def definition_from_json(data: dict) -> ScenarioDefinition:
+    """Inverse of :func:`definition_to_json`."""
+    def pose(p):
+        return tuple(tuple(v) for v in p)
+    return ScenarioDefinition(
+        name=data['name'], title=data['title'], instrument=data['instrument'],
+        time_limit_s=data['time_limit_s'],
+        props=tuple(Prop(**{**p, 'pose': pose(p['pose']),
+                            'size_m': tuple(p['size_m']) if p['size_m'] else None})
+                    for p in data['props']),
+        approach_xyz=tuple(data['approach_xyz']),
+        fixture_poses=tuple(pose(p) for p in data['fixture_poses']),
+        steps=tuple(Step(**s) for s in data['steps']),
+        penalties=tuple(Penalty(**p) for p in data['penalties']),
+        time_scoring=TimeScoring(**data['time_scoring']),
+        economy_scoring=EconomyScoring(**data['economy_scoring']))

@@ -1,0 +1,128 @@
+"""scenario_manager: runs a scenario from its YAML and judges it from simulated contacts.
+
+Publishes (latched unless noted): ``/scenario/list`` (names), ``/scenario/definition``
+(the whole scenario as JSON, so a bag alone can be re-scored), ``/scenario/scene`` (props
+in ``world`` for arm_sim), ``/scenario/status`` (JSON, also at ``status_rate_hz``),
+``/scenario/instruction`` (text), ``/scenario/events`` (JSON, not latched).
+Subscribes ``/scenario/command`` (``start [name]`` | ``abort``), ``/sim/events`` and the
+instrument's tip pose (``/<PSM>/measured_cp`` in ECM_tip with ``/ECM/measured_cp``).
+"""
+import json
+import sys
+
+from geometry_msgs.msg import PoseStamped
+from rclpy.node import Node
+from std_msgs.msg import String
+
+from isle_academy_ros.config import ConfigError, share_path
+from isle_academy_ros.scenarios.definition import definition_to_json, list_scenarios, \
+    load_scenario, scenario_path
+from isle_academy_ros.scenarios.session import TERMINAL_STATES, WAITING, ScenarioSession
+from isle_academy_ros.shell.messages import pose_to_matrix
+from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
+
+
+class ScenarioManager(Node):
+    def __init__(self):
+        super().__init__('scenario_manager')
+        directory = self.declare_parameter('scenario_dir', '').value or str(
+            share_path('config', 'scenarios'))
+        self.directory = directory
+        self.autostart = self.declare_parameter('autostart', True).value
+        rate = self.declare_parameter('status_rate_hz', 2.0).value
+        name = self.declare_parameter('scenario', 'wrist_articulation_1').value
+        self.session = self._load(name)
+        self.pubs = {topic: self.create_publisher(String, f'/scenario/{topic}', LATCHED)
+                     for topic in ('list', 'definition', 'scene', 'status', 'instruction')}
+        self.events_pub = self.create_publisher(String, '/scenario/events', EVENTS)
+        self.create_subscription(String, '/scenario/command', self.on_command, EVENTS)
+        self.create_subscription(String, '/sim/events', self.on_sim_event, EVENTS)
+        self.ecm_tip = None
+        self.create_subscription(PoseStamped, '/ECM/measured_cp', self.on_ecm, STREAM)
+        self.create_subscription(PoseStamped, f'/{self.session.definition.instrument}/measured_cp',
+                                 self.on_tip, STREAM)
+        self.pubs['list'].publish(String(data=json.dumps(list_scenarios(directory))))
+        self.publish_all()
+        self.create_timer(1.0 / rate, self.on_timer)
+        self.started_by_autostart = False
+
+    def _load(self, name):
+        return ScenarioSession(load_scenario(scenario_path(name, self.directory)))
+
+    def now_ns(self):
+        return self.get_clock().now().nanoseconds
+
+    def emit(self, events):
+        for event in events:
+            self.events_pub.publish(String(data=json.dumps(event)))
+            self.get_logger().info(f"{event['type']} (repetition {event['repetition']}/"
+                                   f"{event['repetitions']}, {event['elapsed_s']:.1f} s)")
+        if events:
+            self.publish_all()
+
+    def publish_all(self):
+        definition = definition_to_json(self.session.definition)
+        self.pubs['definition'].publish(String(data=json.dumps(definition)))
+        self.pubs['scene'].publish(String(data=json.dumps(self.session.scene())))
+        self.pubs['instruction'].publish(String(data=self.session.instruction()))
+        self.publish_status()
+
+    def publish_status(self):
+        self.pubs['status'].publish(String(data=json.dumps(self.session.status(self.now_ns()))))
+
+    def on_command(self, msg):
+        words = msg.data.split()
+        if not words:
+            return
+        if words[0] == 'start':
+            if len(words) > 1 and words[1] != self.session.definition.name:
+                if self.session.state not in (WAITING, *TERMINAL_STATES):
+                    self.get_logger().warn('a scenario is running; abort it first')
+                    return
+                try:
+                    self.session = self._load(words[1])
+                except ConfigError as err:
+                    self.get_logger().error(str(err))
+                    return
+            elif self.session.state in TERMINAL_STATES:
+                self.session = self._load(self.session.definition.name)
+            self.emit(self.session.start(self.now_ns()))
+        elif words[0] == 'abort':
+            self.emit(self.session.abort(self.now_ns()))
+        else:
+            self.get_logger().warn(f'unknown scenario command {msg.data!r} (start [name] | abort)')
+
+    def on_sim_event(self, msg):
+        try:
+            event = json.loads(msg.data)
+        except json.JSONDecodeError:
+            self.get_logger().warn('malformed /sim/events message dropped')
+            return
+        self.emit(self.session.on_contact(event, self.now_ns()))
+
+    def on_ecm(self, msg):
+        try:
+            self.ecm_tip = pose_to_matrix(msg.pose)
+        except ValueError:
+            self.ecm_tip = None
+
+    def on_tip(self, msg):
+        if self.ecm_tip is None:
+            return
+        try:
+            tip_world = self.ecm_tip @ pose_to_matrix(msg.pose)
+        except ValueError:
+            return
+        self.emit(self.session.on_tip_position(tip_world[:3, 3], self.now_ns()))
+
+    def on_timer(self):
+        if self.autostart and self.session.state == WAITING and not self.started_by_autostart:
+            self.started_by_autostart = True
+            self.emit(self.session.start(self.now_ns()))
+        self.emit(self.session.tick(self.now_ns()))
+        self.publish_status()
+
+
+def main(args=None):
+    sys.exit(run_node(ScenarioManager, args))

@@ -1,0 +1,99 @@
+"""The replay node as a process: a bag played back onto the graph, byte for byte."""
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import ros_harness
+
+from isle_academy_ros.environment import prepare_ros_environment
+from isle_academy_ros.recording.bag_qos import OfferedQos
+from isle_academy_ros.recording.bag_writer import BagWriter
+from isle_academy_ros.recording.definitions import DefinitionCache
+
+pytestmark = pytest.mark.graph
+
+prepare_ros_environment()
+
+MS = 1_000_000
+
+
+@pytest.fixture(autouse=True)
+def executables_where_setup_cfg_puts_them(monkeypatch):
+    """Use <prefix>/lib/isle_academy_ros when the console scripts are only there."""
+    ament_lib = Path(sys.prefix) / 'lib' / 'isle_academy_ros'
+    if not (ros_harness.BIN / 'replay').exists() and (ament_lib / 'replay').exists():
+        monkeypatch.setattr(ros_harness, 'BIN', ament_lib)
+
+
+def make_bag(path):
+    """A bag of three topics, 4-byte-padded payloads as DDS delivers them; returns
+    {topic: [payload, ...]} and the first and last log times (ns)."""
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+
+    def padded(data):
+        return data + b'\0' * (-len(data) % 4)
+
+    definitions = DefinitionCache()
+    t0 = time.time_ns()
+    recorded = {
+        '/chatter': [padded(serialize_message(String(data=f'tick {i}'))) for i in range(12)],
+        '/PSM1/measured_js': [padded(serialize_message(JointState(
+            name=['outer_yaw'], position=[0.1 * i], velocity=[0.0], effort=[0.0])))
+            for i in range(8)],
+        '/scenario/definition': [padded(serialize_message(String(data='{"name": "peg"}')))],
+    }
+    offered = {'/scenario/definition': [OfferedQos(durability='transient_local')]}
+    types = {'/PSM1/measured_js': 'sensor_msgs/msg/JointState'}
+    with BagWriter(path) as bag:
+        for topic in recorded:
+            bag.add_topic(topic, definitions.definition(types.get(topic, 'std_msgs/msg/String')),
+                          offered.get(topic, [OfferedQos()]))
+        rows = sorted((t0 + 10 * MS * i + k * MS, topic, data)
+                      for k, (topic, payloads) in enumerate(recorded.items())
+                      for i, data in enumerate(payloads))
+        for log_ns, topic, data in rows:
+            bag.write(topic, data, log_ns)
+    return recorded, rows[0][0], rows[-1][0]
+
+
+def test_replay_republishes_the_recorded_bytes_on_the_same_topics_then_exits(
+        launcher, observer, tmp_path):
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+
+    from isle_academy_ros.shell.messages import stamp_to_ns
+    from isle_academy_ros.shell.qos import EVENTS, LATCHED
+    recorded, first_ns, last_ns = make_bag(tmp_path / 'played')
+    received = {
+        '/chatter': observer.collect(String, '/chatter', EVENTS, raw=True),
+        '/PSM1/measured_js': observer.collect(JointState, '/PSM1/measured_js', EVENTS, raw=True),
+        # a transient_local request matches only a transient_local offer: stays latched
+        '/scenario/definition': observer.collect(String, '/scenario/definition', LATCHED,
+                                                 raw=True),
+    }
+    clock = observer.collect(Clock, '/clock', EVENTS)
+
+    replay = launcher.start('replay', params=[f'bag:={tmp_path / "played"}', 'rate:=2.0',
+                                              'wait_for_subscribers_s:=15.0',
+                                              'publish_clock:=true'])
+    assert ros_harness.wait_until(lambda: not replay.running(), 30.0), 'replay did not end'
+    assert replay.returncode() == 0, replay.log_tail()
+    assert observer.wait_for(lambda: all(len(received[t]) == len(p)
+                                         for t, p in recorded.items()), 5.0), \
+        {t: len(r) for t, r in received.items()}
+    for topic, payloads in recorded.items():
+        assert [bytes(data) for _, data in received[topic]] == payloads, topic
+    times = [stamp_to_ns(msg.clock) for _, msg in clock]
+    assert times and times == sorted(times)
+    assert first_ns <= times[0] and times[-1] <= last_ns
+
+
+def test_replay_of_a_missing_bag_ends_with_a_configuration_error(launcher, tmp_path):
+    replay = launcher.start('replay', params=[f'bag:={tmp_path / "nothing"}'])
+    assert ros_harness.wait_until(lambda: not replay.running(), 20.0)
+    assert replay.returncode() == 2
+    assert 'no such bag folder or file' in replay.log_tail()

@@ -1,0 +1,75 @@
+"""scenario_manager + analytics as processes, fed simulated contacts by an outside node:
+a run goes through its repetitions, is scored live, and the final breakdown reaches a
+dashboard that joins late."""
+import json
+
+import pytest
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from isle_academy_ros.geometry import transform
+from isle_academy_ros.shell.messages import joint_state, pose_stamped
+from isle_academy_ros.shell.qos import EVENTS, LATCHED
+
+pytestmark = pytest.mark.graph
+
+
+def latest(messages):
+    return json.loads(messages[-1][1].data) if messages else {}
+
+
+def test_a_run_is_judged_from_contacts_and_scored_for_late_joiners(launcher, observer):
+    launcher.start('scenario_manager', params=['autostart:=false'])
+    launcher.start('analytics')
+    status = observer.collect(String, '/scenario/status', LATCHED)
+    scenario_events = observer.collect(String, '/scenario/events', EVENTS)
+    totals = observer.collect(Vector3Stamped, '/score/total')
+    penalties = observer.collect(String, '/score/penalty_events', EVENTS)
+    command = observer.publisher(String, '/scenario/command', EVENTS)
+    sim_events = observer.publisher(String, '/sim/events', EVENTS)
+    ecm = observer.publisher(PoseStamped, '/ECM/measured_cp')
+    tip = observer.publisher(PoseStamped, '/PSM1/measured_cp')
+    joints = observer.publisher(JointState, '/PSM1/measured_js')
+    assert observer.wait_for(lambda: latest(status).get('state') == 'waiting', 20.0)
+    assert observer.wait_for(lambda: command.get_subscription_count() > 0 and
+                             sim_events.get_subscription_count() >= 2, 20.0)
+    now = observer.node.get_clock().now
+
+    def contact(role, repetition):
+        sim_events.publish(String(data=json.dumps({
+            'type': 'contact_begin', 'instrument': 'PSM1', 'part': 'jaw_1', 'body': role,
+            'role': role, 'repetition': repetition, 'force_n': 0.5,
+            'position_m': [0, 0, 0], 'stamp_ns': now().nanoseconds})))
+
+    command.publish(String(data='start wrist_articulation_1'))
+    assert observer.wait_for(lambda: latest(status).get('state') == 'running', 10.0)
+    assert observer.wait_for(lambda: totals and totals[-1][1].vector.x > 0, 10.0)
+    contact('glass', 0)
+    assert observer.wait_for(lambda: len(penalties) == 1, 10.0)
+    repetitions = latest(status)['repetitions']
+    insertion = 0.10
+    for k in range(repetitions):
+        insertion += 0.01
+        joints.publish(joint_state(['j'] * 6, now().to_msg(), [0, 0, insertion, 0, 0, 0]))
+        contact('target', k)
+        if k + 1 < repetitions:
+            assert observer.wait_for(lambda: latest(status).get('state') == 'resetting', 10.0)
+            ecm.publish(pose_stamped(transform(None, [0, 0, 0]), 'world', now().to_msg()))
+            tip.publish(pose_stamped(transform(None, [0, 0, 0.5]), 'ECM_tip', now().to_msg()))
+            assert observer.wait_for(
+                lambda k=k: latest(status).get('repetition') == k + 2 and
+                latest(status).get('state') == 'running', 10.0)
+    assert observer.wait_for(lambda: latest(status).get('state') == 'passed', 10.0)
+    kinds = [json.loads(m.data)['type'] for _, m in scenario_events]
+    assert kinds.count('repetition_completed') == repetitions and kinds[-1] == 'passed'
+
+    late = observer.collect(String, '/score/final', LATCHED)   # a dashboard joining now
+    assert observer.wait_for(lambda: late, 10.0), 'the final breakdown is not latched'
+    final = latest(late)
+    assert final['state'] == 'passed' and final['repetitions_completed'] == repetitions
+    glass = next(p for p in final['penalties'] if p['name'] == 'glass_contact')
+    assert glass['count'] == 1
+    economy = next(m for m in final['metrics'] if m['name'] == 'economy_of_motion')
+    assert economy['value'] > 0
+    assert final['total'] == pytest.approx(final['efficiency_points'] - final['penalty_points'])
