@@ -197,8 +197,8 @@ class BagReader:
         except BaseException:
             self.close()
             raise
-        self._open_problems = len(self.problems)
         self.topics: dict[str, TopicInfo] = self._topics()
+        self._open_problems = len(self.problems)
         self.session: dict[str, str] = {}
         for file in self._files:
             for record in file.metadata:

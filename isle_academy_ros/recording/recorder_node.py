@@ -92,7 +92,7 @@ class RecorderNode(Node):
 
     def _open_bag(self, start_ns: int, chunk_size_kib: float,
                   flush_period_s: float) -> BagWriter:
-        root = Path(self.get_parameter('bag_root').value).expanduser()
+        root = Path(self.get_parameter('bag_root').value).expanduser().absolute()
         chosen = str(self.get_parameter('session_name').value).strip()
         name = chosen or default_session_name(datetime.fromtimestamp(start_ns / 1e9))
         path = root / name
