@@ -36,7 +36,7 @@ test: venv
 	$(VPY) -m pytest
 
 bench: venv
-	$(VPY) -m isle_academy_ros.benchmarks
+	$(VPY) bench/bench.py
 
 clean:
 	rm -rf $(VENV) build install log .pytest_cache

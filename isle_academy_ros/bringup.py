@@ -18,10 +18,14 @@ import time
 from datetime import datetime
 from pathlib import Path
 
+from std_msgs.msg import String
+
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.environment import prepare_ros_environment
 from isle_academy_ros.graph import GRAPH, INPUT_NODES, node_names, resolve_executable
 from isle_academy_ros.processes import ManagedProcess, StopTimeouts, start_process
+from isle_academy_ros.shell.background import BackgroundNode
+from isle_academy_ros.shell.qos import EVENTS, LATCHED
 
 __all__ = ['main', 'parse_args', 'format_breakdown']
 
@@ -77,35 +81,17 @@ class SessionMonitor:
     recorder, and sends the start command."""
 
     def __init__(self) -> None:
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        from std_msgs.msg import String
-
-        from isle_academy_ros.shell.qos import EVENTS, LATCHED
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, signal_handler_options=rclpy.SignalHandlerOptions.NO)
-        self.node = rclpy.create_node('bringup', context=self.context)
+        self.background = BackgroundNode('bringup')
+        self.node = self.background.node
         self.final: dict | None = None
         self.status: dict = {}
         self.recorder_topics: dict = {}
-        self.printed: list[str] = []
         self._lock = threading.Lock()
         self.command_pub = self.node.create_publisher(String, '/scenario/command', EVENTS)
         self.node.create_subscription(String, '/scenario/events', self._on_event, EVENTS)
         self.node.create_subscription(String, '/scenario/status', self._on_status, LATCHED)
         self.node.create_subscription(String, '/score/final', self._on_final, LATCHED)
         self.node.create_subscription(String, '/recorder/status', self._on_recorder, LATCHED)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        try:
-            while self.context.ok():
-                self.executor.spin_once(timeout_sec=0.1)
-        except Exception:  # noqa: BLE001 — the context is being torn down
-            pass
 
     def _say(self, text: str) -> None:
         print(f'[bringup] {text}', flush=True)
@@ -136,15 +122,10 @@ class SessionMonitor:
         return {name for name, _ in self.node.get_node_names_and_namespaces()}
 
     def send_start(self, scenario: str) -> None:
-        from std_msgs.msg import String
         self.command_pub.publish(String(data=f'start {scenario}'))
 
     def close(self) -> None:
-        import rclpy
-        self.executor.shutdown(timeout_sec=1.0)
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-        self._thread.join(timeout=2.0)
+        self.background.close()
 
 
 class Bringup:

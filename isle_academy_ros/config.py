@@ -8,7 +8,7 @@ from typing import Any
 
 import yaml
 
-__all__ = ['ConfigError', 'load_yaml', 'field', 'number', 'package_share', 'share_path']
+__all__ = ['ConfigError', 'load_yaml', 'field', 'number', 'vector', 'package_share', 'share_path']
 
 
 class ConfigError(ValueError):
@@ -69,6 +69,21 @@ def number(mapping: Any, name: str, *, source: str, prefix: str = '', default: A
     if maximum is not None and value > maximum:
         raise ConfigError(f"{source}: field '{dotted}': must be <= {maximum}, got {value}")
     return value
+
+
+def vector(mapping: Any, name: str, length: int, *, source: str, prefix: str = '',
+           default: Any = ..., positive: bool = False) -> tuple[float, ...]:
+    """A list field of ``length`` finite numbers (all > 0 when ``positive``), as floats."""
+    value = field(mapping, name, (list, tuple), source=source, prefix=prefix, default=default)
+    dotted = f'{prefix}.{name}' if prefix else name
+    if len(value) != length or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in value):
+        raise ConfigError(f"{source}: field '{dotted}': expected {length} finite numbers, "
+                          f'got {list(value)!r}')
+    if positive and min(value) <= 0:
+        raise ConfigError(f"{source}: field '{dotted}': must be positive, got {list(value)!r}")
+    return tuple(float(v) for v in value)
 
 
 PACKAGE = 'isle_academy_ros'

@@ -2,6 +2,10 @@
 import pytest
 from ros_harness import DomainLease, NodeLauncher, Observer
 
+from isle_academy_ros.environment import prepare_ros_environment
+
+prepare_ros_environment()  # the suite runs as the executables do, with or without make
+
 
 @pytest.fixture
 def ros_domain():

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from isle_academy_ros.environment import prepare_ros_environment
 from isle_academy_ros.processes import ManagedProcess, StopTimeouts, start_process, wait_until
+from isle_academy_ros.shell.background import BackgroundNode
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / 'config'
@@ -103,27 +104,9 @@ class Observer:
     "external user" of graph tests."""
 
     def __init__(self, domain_id: int, name: str = 'test_observer') -> None:
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
-        prepare_ros_environment()
-        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node(name, context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
+        self.background = BackgroundNode(name, domain_id)
+        self.node = self.background.node
         self._lock = threading.Lock()
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        from rclpy.executors import ExternalShutdownException
-        try:
-            while self.context.ok():
-                self.executor.spin_once(timeout_sec=0.05)
-        except (ExternalShutdownException, Exception):  # context torn down at close
-            pass
 
     def collect(self, msg_type, topic: str, qos=None, raw: bool = False) -> list:
         """Subscribe and return the list that received messages are appended to, each as
@@ -148,8 +131,4 @@ class Observer:
         return wait_until(predicate, timeout_s)
 
     def close(self) -> None:
-        import rclpy
-        self.executor.shutdown(timeout_sec=1.0)
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-        self._thread.join(timeout=2.0)
+        self.background.close()

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from isle_academy_ros.config import ConfigError, field, load_yaml, number
+from isle_academy_ros.config import ConfigError, field, load_yaml, number, vector
 
 __all__ = ['FOOT_NAMES', 'REQUIRED_PEDALS', 'CONSOLE_FRAME', 'Pedal', 'PedalLayout',
            'load_pedal_layout', 'parse_pedal_layout']
@@ -215,18 +215,7 @@ def parse_pedal_layout(data: Any, *, source: str) -> PedalLayout:
 
 def _pair(mapping: Any, name: str, source: str, prefix: str, *,
           positive: bool = False) -> tuple[float, float]:
-    dotted = f'{prefix}.{name}' if prefix else name
-    value = field(mapping, name, list, source=source, prefix=prefix)
-    if len(value) != 2:
-        raise ConfigError(f"{source}: field '{dotted}': expected [x, y], got {value!r}")
-    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-               for v in value):
-        raise ConfigError(f"{source}: field '{dotted}': expected two finite numbers, "
-                          f'got {value!r}')
-    out = (float(value[0]), float(value[1]))
-    if positive and min(out) <= 0.0:
-        raise ConfigError(f"{source}: field '{dotted}': sizes must be > 0, got {value!r}")
-    return out
+    return vector(mapping, name, 2, source=source, prefix=prefix, positive=positive)
 
 
 def _parse_pedal(name: Any, spec: Any, defaults: dict, source: str) -> Pedal:

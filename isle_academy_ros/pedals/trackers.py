@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from isle_academy_ros.config import ConfigError, field, load_yaml, number
+from isle_academy_ros.config import ConfigError, field, load_yaml, number, vector
 from isle_academy_ros.geometry import (inverse, quaternion_to_rotation, rot_z, rpy_to_rotation,
                                        transform)
 from isle_academy_ros.pedals.layout import FOOT_NAMES
@@ -179,14 +179,7 @@ PARAMETER_DEFAULTS: dict[str, Any] = config_parameters(FeetTrackersConfig())
 
 
 def _vector(params: Mapping, name: str, length: int, source: str) -> tuple[float, ...]:
-    value = field(params, name, (list, tuple), source=source,
-                  default=PARAMETER_DEFAULTS[name])
-    if len(value) != length or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-            for v in value):
-        raise ConfigError(f"{source}: field '{name}': expected {length} finite numbers, "
-                          f'got {list(value)!r}')
-    return tuple(float(v) for v in value)
+    return vector(params, name, length, source=source, default=PARAMETER_DEFAULTS[name])
 
 
 def feet_trackers_config(params: Mapping, *, source: str = 'parameters') -> FeetTrackersConfig:

@@ -6,14 +6,13 @@ condition, penalties and scoring thresholds. Frames and units: see the file's he
 """
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from isle_academy_ros.config import ConfigError, field, load_yaml, number
+from isle_academy_ros.config import ConfigError, field, load_yaml, number, vector
 from isle_academy_ros.geometry import rotation_to_quaternion, rpy_to_rotation, transform
 
 __all__ = ['Prop', 'Step', 'Penalty', 'TimeScoring', 'EconomyScoring', 'ScenarioDefinition',
@@ -85,21 +84,9 @@ class ScenarioDefinition:
         return len(self.fixture_poses)
 
 
-def _vector(mapping: Any, name: str, length: int, *, source: str, prefix: str,
-            default: Any = ...) -> tuple[float, ...]:
-    value = field(mapping, name, list, source=source, prefix=prefix, default=default)
-    dotted = f'{prefix}.{name}'
-    if len(value) != length or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-            for v in value):
-        raise ConfigError(f"{source}: field '{dotted}': expected {length} finite numbers, "
-                          f'got {value!r}')
-    return tuple(float(v) for v in value)
-
-
 def _pose(mapping: Any, *, source: str, prefix: str) -> tuple[tuple[float, ...], ...]:
-    xyz = _vector(mapping, 'xyz', 3, source=source, prefix=prefix)
-    rpy = _vector(mapping, 'rpy', 3, source=source, prefix=prefix, default=[0.0, 0.0, 0.0])
+    xyz = vector(mapping, 'xyz', 3, source=source, prefix=prefix)
+    rpy = vector(mapping, 'rpy', 3, source=source, prefix=prefix, default=[0.0, 0.0, 0.0])
     return xyz, rpy
 
 
@@ -117,9 +104,7 @@ def _prop(raw: Any, index: int, source: str) -> Prop:
                  source=source, prefix=f'{prefix}.pose')
     size = radius = length = None
     if shape == 'box':
-        size = _vector(raw, 'size', 3, source=source, prefix=prefix)
-        if min(size) <= 0:
-            raise ConfigError(f"{source}: field '{prefix}.size': must be positive, got {size}")
+        size = vector(raw, 'size', 3, source=source, prefix=prefix, positive=True)
     else:
         radius = number(raw, 'radius', source=source, prefix=prefix, minimum=1e-4)
     if shape == 'cylinder':

@@ -1,0 +1,37 @@
+"""The environment every executable prepares, and process stop escalation."""
+import sys
+
+from isle_academy_ros.environment import prepare_ros_environment
+from isle_academy_ros.processes import StopTimeouts, start_process, wait_until
+
+
+def test_the_venv_prefix_joins_the_ament_path_once_and_discovery_stays_local():
+    env = prepare_ros_environment({}, prefix=sys.prefix)
+    assert env['AMENT_PREFIX_PATH'].split(':')[0] == sys.prefix
+    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    again = prepare_ros_environment(dict(env), prefix=sys.prefix)
+    assert again['AMENT_PREFIX_PATH'] == env['AMENT_PREFIX_PATH']
+
+
+def test_an_explicit_discovery_range_and_other_prefixes_are_kept(tmp_path):
+    env = prepare_ros_environment({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET',
+                                   'AMENT_PREFIX_PATH': '/opt/ros/jazzy'}, prefix=str(tmp_path))
+    assert env == {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'AMENT_PREFIX_PATH': '/opt/ros/jazzy'}
+
+
+def test_a_process_that_ignores_sigint_and_sigterm_is_killed(tmp_path):
+    stubborn = ('import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN); '
+                'signal.signal(signal.SIGTERM, signal.SIG_IGN); print("ready", flush=True); '
+                'time.sleep(60)')
+    process = start_process('stubborn', [sys.executable, '-c', stubborn],
+                            log_path=tmp_path / 'stubborn.log')
+    assert wait_until(lambda: 'ready' in (tmp_path / 'stubborn.log').read_text(), 20.0)
+    code, how = process.stop(StopTimeouts(sigint_s=0.3, sigterm_s=0.3, sigkill_s=5.0))
+    assert how == 'SIGKILL' and code == -9 and not process.running()
+
+
+def test_a_process_that_exits_on_sigint_stops_at_the_first_step(tmp_path):
+    process = start_process('polite', [sys.executable, '-c', 'import time; time.sleep(60)'],
+                            log_path=tmp_path / 'polite.log')
+    code, how = process.stop(StopTimeouts(sigint_s=10.0))
+    assert how == 'SIGINT' and code != 0

@@ -1,0 +1,46 @@
+"""bringup's command line and how it starts each node."""
+import pytest
+
+from isle_academy_ros.bringup import Bringup, format_breakdown, parse_args
+from isle_academy_ros.graph import GRAPH
+
+
+def test_defaults_run_the_wrist_articulation_scenario_with_every_node():
+    args = parse_args([])
+    assert args.scenario == 'wrist_articulation_1' and args.without == [] and not args.no_record
+
+
+def test_without_takes_a_comma_list_and_rejects_unknown_nodes(capsys):
+    assert parse_args(['--without', 'trainee,master_input']).without == ['trainee', 'master_input']
+    with pytest.raises(SystemExit):
+        parse_args(['--without', 'trainee,no_such_node'])
+    assert "unknown node(s) ['no_such_node']" in capsys.readouterr().err
+
+
+def test_domain_ids_outside_the_safe_range_are_refused(capsys):
+    with pytest.raises(SystemExit):
+        parse_args(['--domain-id', '250'])
+    assert '--domain-id must be in 0..101' in capsys.readouterr().err
+
+
+def test_each_node_gets_its_parameter_files_and_the_session_settings(tmp_path):
+    bringup = Bringup(parse_args(['--scenario', 'wrist_articulation_1', '--session-name', 's1',
+                                  '--bag-root', str(tmp_path)]))
+    by_name = {node.executable: bringup.node_argv(node) for node in GRAPH}
+    for node in GRAPH:
+        argv = by_name[node.executable]
+        files = [argv[i + 1] for i, a in enumerate(argv) if a == '--params-file']
+        assert [f.rsplit('/', 1)[1] for f in files] == list(node.param_files)
+    assert 'autostart:=false' in by_name['scenario_manager']
+    assert 'session_name:=s1' in by_name['recorder']
+    assert f'summary_path:={tmp_path}/s1/score.json' in by_name['analytics']
+
+
+def test_the_final_breakdown_prints_every_metric_and_the_total():
+    final = {'title': 'T', 'state': 'passed', 'repetitions_completed': 3, 'repetitions': 3,
+             'metrics': [{'name': 'time', 'value': 12.5, 'unit': 's', 'points': 50.0,
+                          'max_points': 50.0}],
+             'penalties': [{'name': 'glass_contact', 'count': 2, 'points': 10.0}],
+             'efficiency_points': 50.0, 'penalty_points': 10.0, 'total': 40.0}
+    text = format_breakdown(final)
+    assert 'time' in text and 'glass_contact' in text and '40.00' in text
