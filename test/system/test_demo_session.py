@@ -113,13 +113,16 @@ def test_demo_runs_a_scored_recorded_session_and_leaves_nothing_behind(ros_domai
 
 def test_ctrl_c_mid_session_stops_everything_and_keeps_the_recording(ros_domain, tmp_path,
                                                                      observer):
-    scenario_events = observer.collect(String, '/scenario/events', EVENTS)
+    status = observer.collect(String, '/scenario/status', LATCHED)
+
+    def running_for(seconds):
+        if not status:
+            return False
+        latest = json.loads(status[-1][1].data)
+        return latest['state'] == 'running' and latest['elapsed_s'] >= seconds
     process, out = start_bringup(ros_domain, tmp_path)
     try:
-        assert observer.wait_for(
-            lambda: any(json.loads(m.data)['type'] == 'started' for _, m in scenario_events),
-            120.0), 'the session never started'
-        assert observer.wait_for(lambda: len(scenario_events) >= 3, 60.0)
+        assert observer.wait_for(lambda: running_for(3.0), 120.0), 'the session never ran'
         os.killpg(process.pid, signal.SIGINT)
         assert process.wait(timeout=60) == 130, out.read_text()
     finally:
