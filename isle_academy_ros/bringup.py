@@ -25,7 +25,7 @@ from isle_academy_ros.environment import prepare_ros_environment
 from isle_academy_ros.graph import GRAPH, INPUT_NODES, node_names, resolve_executable
 from isle_academy_ros.processes import ManagedProcess, StopTimeouts, start_process
 from isle_academy_ros.shell.background import BackgroundNode
-from isle_academy_ros.shell.qos import EVENTS, LATCHED
+from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED
 
 __all__ = ['main', 'parse_args', 'format_breakdown']
 
@@ -88,7 +88,7 @@ class SessionMonitor:
         self.recorder_topics: dict = {}
         self._lock = threading.Lock()
         self.command_pub = self.node.create_publisher(String, '/scenario/command', EVENTS)
-        self.node.create_subscription(String, '/scenario/events', self._on_event, EVENTS)
+        self.node.create_subscription(String, '/scenario/events', self._on_event, EVENT_LOG)
         self.node.create_subscription(String, '/scenario/status', self._on_status, LATCHED)
         self.node.create_subscription(String, '/score/final', self._on_final, LATCHED)
         self.node.create_subscription(String, '/recorder/status', self._on_recorder, LATCHED)

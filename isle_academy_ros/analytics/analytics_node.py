@@ -21,7 +21,7 @@ from isle_academy_ros.control.kinematics import PSM_CHAIN, link_frames
 from isle_academy_ros.scenarios.definition import definition_from_json
 from isle_academy_ros.shell.messages import joint_positions, joint_state, stamp_to_ns
 from isle_academy_ros.shell.node_main import run_node
-from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
+from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED, STREAM
 
 INSTRUMENTS = ('PSM1', 'PSM2')
 
@@ -43,7 +43,7 @@ class Analytics(Node):
         self.penalty_pub = self.create_publisher(String, '/score/penalty_events', EVENTS)
         self.final_pub = self.create_publisher(String, '/score/final', LATCHED)
         self.create_subscription(String, '/scenario/definition', self.on_definition, LATCHED)
-        self.create_subscription(String, '/scenario/events', self.on_scenario_event, EVENTS)
+        self.create_subscription(String, '/scenario/events', self.on_scenario_event, EVENT_LOG)
         self.create_subscription(String, '/sim/events', self.on_sim_event, EVENTS)
         for arm in INSTRUMENTS:
             self.create_subscription(JointState, f'/{arm}/measured_js',

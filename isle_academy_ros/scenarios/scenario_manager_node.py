@@ -3,7 +3,8 @@
 Publishes (latched unless noted): ``/scenario/list`` (names), ``/scenario/definition``
 (the whole scenario as JSON, so a bag alone can be re-scored), ``/scenario/scene`` (props
 in ``world`` for arm_sim), ``/scenario/status`` (JSON, also at ``status_rate_hz``),
-``/scenario/instruction`` (text), ``/scenario/events`` (JSON, not latched).
+``/scenario/instruction`` (text), ``/scenario/events`` (JSON, the run's event log: kept
+for late subscribers).
 Subscribes ``/scenario/command`` (``start [name]`` | ``abort``), ``/sim/events`` and the
 instrument's tip pose (``/<PSM>/measured_cp`` in ECM_tip with ``/ECM/measured_cp``).
 """
@@ -20,7 +21,7 @@ from isle_academy_ros.scenarios.definition import definition_to_json, list_scena
 from isle_academy_ros.scenarios.session import TERMINAL_STATES, WAITING, ScenarioSession
 from isle_academy_ros.shell.messages import pose_to_matrix
 from isle_academy_ros.shell.node_main import run_node
-from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
+from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED, STREAM
 
 
 class ScenarioManager(Node):
@@ -35,7 +36,7 @@ class ScenarioManager(Node):
         self.session = self._load(name)
         self.pubs = {topic: self.create_publisher(String, f'/scenario/{topic}', LATCHED)
                      for topic in ('list', 'definition', 'scene', 'status', 'instruction')}
-        self.events_pub = self.create_publisher(String, '/scenario/events', EVENTS)
+        self.events_pub = self.create_publisher(String, '/scenario/events', EVENT_LOG)
         self.create_subscription(String, '/scenario/command', self.on_command, EVENTS)
         self.create_subscription(String, '/sim/events', self.on_sim_event, EVENTS)
         self.ecm_tip = None

@@ -10,7 +10,7 @@ from std_msgs.msg import String
 
 from isle_academy_ros.geometry import transform
 from isle_academy_ros.shell.messages import joint_state, pose_stamped
-from isle_academy_ros.shell.qos import EVENTS, LATCHED
+from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED
 
 pytestmark = pytest.mark.graph
 
@@ -23,7 +23,7 @@ def test_a_run_is_judged_from_contacts_and_scored_for_late_joiners(launcher, obs
     launcher.start('scenario_manager', params=['autostart:=false'])
     launcher.start('analytics')
     status = observer.collect(String, '/scenario/status', LATCHED)
-    scenario_events = observer.collect(String, '/scenario/events', EVENTS)
+    scenario_events = observer.collect(String, '/scenario/events', EVENT_LOG)
     totals = observer.collect(Vector3Stamped, '/score/total')
     penalties = observer.collect(String, '/score/penalty_events', EVENTS)
     command = observer.publisher(String, '/scenario/command', EVENTS)

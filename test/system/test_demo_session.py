@@ -18,7 +18,7 @@ from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from isle_academy_ros.shell.qos import EVENTS, LATCHED
+from isle_academy_ros.shell.qos import EVENT_LOG, LATCHED
 from ros_harness import REPO, ros_environment
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
@@ -69,7 +69,7 @@ def test_demo_runs_a_scored_recorded_session_and_leaves_nothing_behind(ros_domai
     totals = observer.collect(Vector3Stamped, '/score/total')
     breakdowns = observer.collect(JointState, '/score/breakdown')
     early_final = observer.collect(String, '/score/final', LATCHED)
-    scenario_events = observer.collect(String, '/scenario/events', EVENTS)
+    scenario_events = observer.collect(String, '/scenario/events', EVENT_LOG)
     process, out = start_bringup(ros_domain, tmp_path, '--linger-s', '8')
     try:
         assert observer.wait_for(lambda: len(totals) > 20 and breakdowns, 120.0), \
