@@ -147,7 +147,7 @@ class Bringup:
             if not path.is_file():
                 raise ConfigError(f'{path}: parameter file of {node.executable} is missing')
             argv += ['--params-file', str(path)]
-        if node.executable in ('scenario_manager', 'trainee'):
+        if node.executable == 'scenario_manager':
             argv += ['-p', f'scenario:={self.args.scenario}']
         if node.executable == 'scenario_manager':
             argv += ['-p', 'autostart:=false']

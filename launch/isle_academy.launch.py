@@ -23,7 +23,7 @@ def generate_launch_description():
     nodes = []
     for node in GRAPH:
         parameters = [os.path.join(config, name) for name in node.param_files]
-        if node.executable in ('scenario_manager', 'trainee'):
+        if node.executable == 'scenario_manager':
             parameters.append({'scenario': scenario})
         if node.executable == 'recorder':
             parameters.append({'session.scenario': scenario})
