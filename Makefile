@@ -2,7 +2,7 @@
 # pinned requirements.txt. The package is installed in develop mode with the venv as its
 # ament prefix, laid out as colcon would: executables in .venv/lib/isle_academy_ros/
 # (where `ros2 run` looks; also linked into .venv/bin as console scripts), share/ files
-# (config, urdf, launch) linked from this checkout so edits take effect at once.
+# (config, urdf, launch, sounds) linked from this checkout so edits take effect at once.
 
 SHELL := /bin/bash
 PYTHON ?= python3
@@ -25,7 +25,7 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 	$(VPY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	mkdir -p $(VENV)/share/ament_index/resource_index/packages $(SHARE)
 	ln -sfn $(CURDIR)/resource/isle_academy_ros $(VENV)/share/ament_index/resource_index/packages/isle_academy_ros
-	for item in package.xml config urdf launch; do ln -sfn $(CURDIR)/$$item $(SHARE)/$$item; done
+	for item in package.xml config urdf launch sounds; do ln -sfn $(CURDIR)/$$item $(SHARE)/$$item; done
 	for exe in $(VENV)/lib/isle_academy_ros/*; do ln -sfn $$exe $(VENV)/bin/$$(basename $$exe); done
 	touch $(STAMP)
 

@@ -18,6 +18,9 @@ EXECUTABLES = {
     'recorder': 'recording.recorder_node',
     'replay': 'recording.replay_node',
     'bringup': 'bringup',
+    'repair': 'recording.repair',
+    'score': 'analytics.rescore',
+    'report': 'reports.report_cli',
 }
 
 setup(
@@ -31,6 +34,7 @@ setup(
         (f'share/{PACKAGE}/config/scenarios', glob('config/scenarios/*.yaml')),
         (f'share/{PACKAGE}/urdf', glob('urdf/*.urdf')),
         (f'share/{PACKAGE}/launch', glob('launch/*.py')),
+        (f'share/{PACKAGE}/sounds', glob('sounds/*.wav')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

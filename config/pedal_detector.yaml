@@ -4,6 +4,11 @@ pedal_detector:
   ros__parameters:
     layout_file: ''              # '' = the package's config/pedals.yaml
     rate_hz: 10.0                # steady republish of every pedal's value
+    # The mini-map (docs/interfaces.md, "The pedal mini-map"): /footpedals/minimap/image
+    # (rgb8) and /footpedals/minimap/markers (frame console), plus /footpedals/click per press.
+    minimap:
+      rate_hz: 10.0              # image + markers rate; 0 = no mini-map (clicks still sent)
+      pixels_per_m: 300.0        # image scale: the block + 0.10 m margin -> 252 x 144 px
     # Shift of the whole pedal block in the console frame, [x, y, z] (m); run-time settable:
     #   set it with a parameter update, e.g. to fit a trainee's seat position.
     pedal_block_offset: [0.0, 0.0, 0.0]

@@ -12,3 +12,4 @@ recorder:
     flush_period_s: 0.5             # a kill -9 loses at most about this + 0.5 s
     chunk_size_kib: 256             # MCAP chunk size before a forced flush
     subscription_depth: 100         # keep_last depth of each recording subscription
+    metadata_period_s: 5.0          # metadata.yaml rewritten at most this often (repair rebuilds it)

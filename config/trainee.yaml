@@ -17,3 +17,13 @@ trainee:
       foot_speed_m_s: 0.6
       tracker_noise_m: 0.0004
       seed: 7
+    # Feet on demand, both "" (none) by default and deliberately not set here: a value in
+    # this file under `trainee:` would win over a `-p` given together with console.yaml
+    # (rcl ranks node-named entries above the `/**` ones that `-p` creates).
+    # Times in s since the trainee started.
+    #   feet.pedal_script  "<pedal> <start_s> <hold_s>; ..."  press a pedal of config/pedals.yaml
+    #                      with its foot, open loop, e.g. -p 'feet.pedal_script:=clutch 1.0 3.0'
+    #   faults.episodes    "<foot> <kind> <start_s> <duration_s>; ..."  tracker faults, kind:
+    #                      dropout (no messages), frozen (same pose repeated bit-identical),
+    #                      no_position (valid rotation, position 0,0,0), wrong_id (published
+    #                      as <tracker_id>_wrong_id), e.g. -p 'faults.episodes:=left frozen 2 1.5'

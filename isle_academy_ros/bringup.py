@@ -50,6 +50,11 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser.add_argument('--linger-s', type=float, default=2.0,
                         help='keep the graph up this long after the session, so dashboards '
                              'that join late still get the final breakdown (default 2)')
+    parser.add_argument('--sim-time', nargs='?', type=float, const=0.0, default=None,
+                        metavar='FACTOR',
+                        help='run on simulated time: arm_sim publishes /clock, every node '
+                             'uses it; FACTOR paces the physics at FACTOR × wall time '
+                             '(default: as fast as possible)')
     args = parser.parse_args(argv)
     args.without = [n for n in args.without.split(',') if n]
     unknown = sorted(set(args.without) - set(node_names()))
@@ -155,6 +160,11 @@ class Bringup:
             argv += ['-p', f'bag_root:={self.args.bag_root}', '-p',
                      f'session_name:={self.session}', '-p',
                      f'session.scenario:={self.args.scenario}']
+        if self.args.sim_time is not None:
+            argv += ['-p', 'use_sim_time:=true']
+            if node.executable == 'arm_sim':
+                argv += ['-p', 'publish_clock:=true', '-p',
+                         f'real_time_factor:={float(self.args.sim_time)}']
         if node.executable == 'analytics' and not self.args.no_record:
             summary = Path(self.args.bag_root) / self.session / 'score.json'
             argv += ['-p', f'summary_path:={summary}']

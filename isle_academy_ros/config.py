@@ -8,7 +8,8 @@ from typing import Any
 
 import yaml
 
-__all__ = ['ConfigError', 'load_yaml', 'field', 'number', 'vector', 'package_share', 'share_path']
+__all__ = ['ConfigError', 'load_yaml', 'field', 'number', 'vector', 'script_entries',
+           'package_share', 'share_path']
 
 
 class ConfigError(ValueError):
@@ -84,6 +85,19 @@ def vector(mapping: Any, name: str, length: int, *, source: str, prefix: str = '
     if positive and min(value) <= 0:
         raise ConfigError(f"{source}: field '{dotted}': must be positive, got {list(value)!r}")
     return tuple(float(v) for v in value)
+
+
+def script_entries(text: str, fields: tuple[str, ...], *, source: str, name: str):
+    """Split a one-line script parameter (``'a 1 2; b 3 4'``: entries separated by ``;``,
+    words by spaces) into ``(where, words)`` pairs, each entry with ``len(fields)`` words.
+    ``where`` starts a :class:`ConfigError` message for that entry."""
+    for index, item in enumerate(p for p in text.split(';') if p.strip()):
+        words = item.split()
+        where = f"{source}: field '{name}' entry {index} ({item.strip()!r})"
+        if len(words) != len(fields):
+            expected = ' '.join(f'<{f}>' for f in fields)
+            raise ConfigError(f"{where}: expected '{expected}'")
+        yield where, words
 
 
 PACKAGE = 'isle_academy_ros'

@@ -9,7 +9,9 @@ __all__ = ['GraphNode', 'GRAPH', 'INPUT_NODES', 'node_names', 'resolve_executabl
 
 @dataclass(frozen=True)
 class GraphNode:
-    """``executable`` of the package; ``param_files`` under share/config, in order."""
+    """``executable`` of the package; ``param_files`` under share/config, in order: the
+    node's own file first, shared ``/**`` files after it — in the other order rcl lets the
+    node's own file win over ``-p`` overrides."""
     executable: str
     param_files: tuple[str, ...]
     role: str
@@ -18,14 +20,14 @@ class GraphNode:
 #: Start order: the recorder first (it must see every topic appear), the trainee last.
 GRAPH: tuple[GraphNode, ...] = (
     GraphNode('recorder', ('recorder.yaml',), 'recording'),
-    GraphNode('arm_sim', ('cart.yaml', 'arm_sim.yaml'), 'simulation'),
+    GraphNode('arm_sim', ('arm_sim.yaml', 'cart.yaml'), 'simulation'),
     GraphNode('scenario_manager', ('scenario_manager.yaml',), 'scenarios'),
     GraphNode('analytics', ('analytics.yaml',), 'analytics'),
-    GraphNode('ik_controller', ('cart.yaml', 'ik_controller.yaml'), 'control'),
+    GraphNode('ik_controller', ('ik_controller.yaml', 'cart.yaml'), 'control'),
     GraphNode('pedal_detector', ('pedal_detector.yaml',), 'pedals'),
-    GraphNode('feet_trackers', ('console.yaml', 'feet_trackers.yaml'), 'pedals'),
-    GraphNode('master_input', ('console.yaml', 'master_input.yaml'), 'input'),
-    GraphNode('trainee', ('console.yaml', 'trainee.yaml'), 'input'),
+    GraphNode('feet_trackers', ('feet_trackers.yaml', 'console.yaml'), 'pedals'),
+    GraphNode('master_input', ('master_input.yaml', 'console.yaml'), 'input'),
+    GraphNode('trainee', ('trainee.yaml', 'console.yaml'), 'input'),
 )
 
 #: Nodes a real console, VR bridge or other publisher can replace (``--without``).

@@ -8,14 +8,16 @@ title: Wrist Articulation 1
 instrument: PSM1
 time_limit_s: 240.0
 
+# Glass panes give a little (contact stiffness, N/m) and break when pushed harder than
+# break_force_n (N); pressing on the ball harder than excessive_force_n is reported.
 props:
-  - {name: glass_bottom, role: glass, shape: box, size: [0.070, 0.070, 0.004], pose: {xyz: [0.0, 0.0, 0.002]}}
-  - {name: glass_front,  role: glass, shape: box, size: [0.004, 0.070, 0.060], pose: {xyz: [0.035, 0.0, 0.030]}}
-  - {name: glass_back,   role: glass, shape: box, size: [0.004, 0.070, 0.060], pose: {xyz: [-0.035, 0.0, 0.030]}}
-  - {name: glass_left,   role: glass, shape: box, size: [0.070, 0.004, 0.060], pose: {xyz: [0.0, 0.035, 0.030]}}
-  - {name: glass_right,  role: glass, shape: box, size: [0.070, 0.004, 0.060], pose: {xyz: [0.0, -0.035, 0.030]}}
+  - {name: glass_bottom, role: glass, shape: box, size: [0.070, 0.070, 0.004], pose: {xyz: [0.0, 0.0, 0.002]}, contact_stiffness_n_m: 5000.0, break_force_n: 10.0}
+  - {name: glass_front,  role: glass, shape: box, size: [0.004, 0.070, 0.060], pose: {xyz: [0.035, 0.0, 0.030]}, contact_stiffness_n_m: 5000.0, break_force_n: 10.0}
+  - {name: glass_back,   role: glass, shape: box, size: [0.004, 0.070, 0.060], pose: {xyz: [-0.035, 0.0, 0.030]}, contact_stiffness_n_m: 5000.0, break_force_n: 10.0}
+  - {name: glass_left,   role: glass, shape: box, size: [0.070, 0.004, 0.060], pose: {xyz: [0.0, 0.035, 0.030]}, contact_stiffness_n_m: 5000.0, break_force_n: 10.0}
+  - {name: glass_right,  role: glass, shape: box, size: [0.070, 0.004, 0.060], pose: {xyz: [0.0, -0.035, 0.030]}, contact_stiffness_n_m: 5000.0, break_force_n: 10.0}
   - {name: ball_stand,   role: environment, shape: cylinder, radius: 0.003, length: 0.020, pose: {xyz: [0.0, 0.0, 0.014]}}
-  - {name: ball,         role: target, shape: sphere, radius: 0.009, pose: {xyz: [0.0, 0.0, 0.030]}}
+  - {name: ball,         role: target, shape: sphere, radius: 0.009, pose: {xyz: [0.0, 0.0, 0.030]}, contact_stiffness_n_m: 500.0, excessive_force_n: 3.0}
 
 # The trainee enters through the open top face; each repetition turns and tilts the cube.
 approach: {name: opening, pose: {xyz: [0.0, 0.0, 0.095]}}

@@ -1,11 +1,13 @@
 """analytics: scores the session live from the graph's topics.
 
-Publishes ``/score/total`` (Vector3Stamped: x = total, y = Σ efficiency points,
-z = Σ penalty points; plots in any tool without plugins) at ``live_rate_hz``,
-``/score/breakdown`` (JointState: one name per metric or penalty, position = points,
-velocity = the measured value in the metric's SI unit) at ``breakdown_rate_hz``,
-``/score/penalty_events`` (String, JSON per penalty) and, once the run ends,
-``/score/final`` (String, JSON breakdown, transient-local) and a JSON summary file.
+The rules live in :class:`~isle_academy_ros.analytics.score_keeper.ScoreKeeper` (shared
+with offline re-scoring). Publishes ``/score/total`` (Vector3Stamped: x = total,
+y = Σ efficiency points, z = Σ penalty points; plots in any tool without plugins) at
+``live_rate_hz``, ``/score/breakdown`` (JointState: one name per metric or penalty,
+position = points, velocity = the measured value in the metric's SI unit) at
+``breakdown_rate_hz``, ``/score/penalty_events`` (String, JSON per penalty) and, once the
+run ends, ``/score/final`` (String, JSON breakdown, transient-local) and a JSON summary
+file. A run's end waits for the samples stamped before it (at most ``final_grace_s``).
 """
 import json
 import sys
@@ -16,18 +18,10 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from isle_academy_ros.analytics.scoring import SessionScorer
-from isle_academy_ros.control.kinematics import PSM_CHAIN, link_frames
-from isle_academy_ros.scenarios.definition import definition_from_json
-from isle_academy_ros.shell.messages import joint_positions, joint_state, stamp_to_ns
+from isle_academy_ros.analytics.score_keeper import INSTRUMENTS, ScoreKeeper
+from isle_academy_ros.shell.messages import joint_state, stamp_to_ns
 from isle_academy_ros.shell.node_main import run_node
-from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED, STREAM
-
-INSTRUMENTS = ('PSM1', 'PSM2')
-
-
-def psm_frames(q):
-    return link_frames(PSM_CHAIN, q)
+from isle_academy_ros.shell.qos import EVENT_LOG, EVENTS, LATCHED, STREAM
 
 
 class Analytics(Node):
@@ -36,42 +30,53 @@ class Analytics(Node):
         self.summary_path = self.declare_parameter('summary_path', '').value
         live_hz = self.declare_parameter('live_rate_hz', 10.0).value
         breakdown_hz = self.declare_parameter('breakdown_rate_hz', 2.0).value
-        self.scorer = None
-        self.pending_events = []
+        self.grace_ns = int(self.declare_parameter('final_grace_s', 0.5).value * 1e9)
+        self.keeper = ScoreKeeper(live_tally=True)
+        self.ending_since_ns = None
         self.total_pub = self.create_publisher(Vector3Stamped, '/score/total', STREAM)
         self.breakdown_pub = self.create_publisher(JointState, '/score/breakdown', STREAM)
         self.penalty_pub = self.create_publisher(String, '/score/penalty_events', EVENTS)
         self.final_pub = self.create_publisher(String, '/score/final', LATCHED)
-        self.create_subscription(String, '/scenario/definition', self.on_definition, LATCHED)
-        self.create_subscription(String, '/scenario/events', self.on_scenario_event, EVENT_LOG)
+        self.create_subscription(String, '/scenario/definition',
+                                 lambda m: self.fed(self.keeper.on_definition, m.data), LATCHED)
+        self.create_subscription(String, '/scenario/events',
+                                 lambda m: self.fed(self.keeper.on_scenario_event, m.data),
+                                 EVENT_LOG)
         self.create_subscription(String, '/sim/events', self.on_sim_event, EVENTS)
         for arm in INSTRUMENTS:
-            self.create_subscription(JointState, f'/{arm}/measured_js',
-                                     lambda m, a=arm: self.on_joints(a, m), STREAM)
+            self.create_subscription(
+                JointState, f'/{arm}/measured_js',
+                lambda m, a=arm: self.fed(self.keeper.on_joints, a, m.position,
+                                          stamp_to_ns(m.header.stamp)), STREAM)
         self.create_timer(1.0 / live_hz, self.publish_total)
         self.create_timer(1.0 / breakdown_hz, self.publish_breakdown)
 
-    def on_definition(self, msg):
-        definition = definition_from_json(json.loads(msg.data))
-        if self.scorer is None or self.scorer.outcome is not None or \
-                self.scorer.definition.name != definition.name:
-            self.scorer = SessionScorer(definition, psm_frames)
-            pending, self.pending_events = self.pending_events, []
-            for event in pending:
-                self.apply_scenario_event(event)
+    def now_ns(self):
+        return self.get_clock().now().nanoseconds
 
-    def on_scenario_event(self, msg):
-        event = json.loads(msg.data)
-        if self.scorer is None or (self.scorer.outcome is not None and
-                                   event.get('type') == 'started'):
-            self.pending_events.append(event)  # the (new) definition is still on its way
+    def fed(self, handler, *args):
+        """Hand one input to the keeper, then publish a final breakdown it produced."""
+        finals = len(self.keeper.finals)
+        try:
+            handler(*args)
+        except (ValueError, KeyError, TypeError) as err:  # malformed JSON or fields
+            self.get_logger().warn(f'score input ignored: {err}', throttle_duration_sec=1.0)
             return
-        self.apply_scenario_event(event)
+        if self.keeper.ending and self.ending_since_ns is None:
+            self.ending_since_ns = self.now_ns()
+        if len(self.keeper.finals) > finals:
+            self.publish_final(self.keeper.finals[-1])
 
-    def apply_scenario_event(self, event):
-        final = self.scorer.on_scenario_event(event)
-        if final is None:
-            return
+    def on_sim_event(self, msg):
+        before = len(self.keeper.scorer.penalty_events) if self.keeper.scorer else 0
+        self.fed(self.keeper.on_sim_event, msg.data)
+        scorer = self.keeper.scorer
+        if scorer is not None and scorer.running:
+            for penalty in scorer.penalty_events[before:]:
+                self.penalty_pub.publish(String(data=json.dumps(penalty)))
+
+    def publish_final(self, final):
+        self.ending_since_ns = None
         self.final_pub.publish(String(data=json.dumps(final)))
         self.get_logger().info(f"final score {final['total']:.2f} ({final['state']})")
         if self.summary_path:
@@ -82,27 +87,14 @@ class Analytics(Node):
             except OSError as err:
                 self.get_logger().error(f'cannot write the summary {path}: {err}')
 
-    def on_sim_event(self, msg):
-        if self.scorer is None:
-            return
-        penalty = self.scorer.on_sim_event(json.loads(msg.data))
-        if penalty is not None:
-            self.penalty_pub.publish(String(data=json.dumps(penalty)))
-
-    def on_joints(self, arm, msg):
-        if self.scorer is None:
-            return
-        try:
-            q = joint_positions(msg, PSM_CHAIN.dof)
-        except ValueError as err:
-            self.get_logger().warn(f'/{arm}/measured_js ignored: {err}', throttle_duration_sec=1.0)
-            return
-        self.scorer.on_joint_positions(arm, q, stamp_to_ns(msg.header.stamp))
-
     def current(self):
-        if self.scorer is None:
-            return None
-        return self.scorer.breakdown(self.get_clock().now().nanoseconds)
+        if self.ending_since_ns is not None and self.now_ns() - self.ending_since_ns > \
+                self.grace_ns:
+            final = self.keeper.finish()  # late samples never came (an arm went silent)
+            if final is not None:
+                self.publish_final(final)
+        scorer = self.keeper.scorer
+        return None if scorer is None else scorer.breakdown(self.now_ns())
 
     def publish_total(self):
         breakdown = self.current()

@@ -101,9 +101,19 @@ class SessionScorer:
 
     def on_joint_positions(self, arm: str, q: np.ndarray, stamp_ns: int) -> None:
         """Feed measured joint positions of ``arm`` (``PSM1``...) taken at ``stamp_ns``."""
-        self._samples.setdefault(arm, []).append((int(stamp_ns), np.array(q, dtype=float)))
+        self.keep_joint_positions(arm, q, stamp_ns)
         if self.running and self._inside(stamp_ns):
             self.motion.setdefault(arm, MotionTally()).add(self._frames_of(q))
+
+    def latest_sample_ns(self) -> dict[str, int]:
+        """The newest joint-sample stamp (ns) of every arm that has reported."""
+        return {arm: max(stamp for stamp, _ in samples)
+                for arm, samples in self._samples.items() if samples}
+
+    def keep_joint_positions(self, arm: str, q: np.ndarray, stamp_ns: int) -> None:
+        """Keep a sample for the final recompute only, without the live tally (offline
+        scoring, where only the final breakdown is wanted, uses this)."""
+        self._samples.setdefault(arm, []).append((int(stamp_ns), np.array(q, dtype=float)))
 
     def _penalty_for(self, event: dict) -> dict | None:
         rule = self._roles.get(event.get('role'))

@@ -47,6 +47,7 @@ from isle_academy_ros.control.kinematics import (
     Chain, check_joint_vector, forward_kinematics, forward_kinematics_and_body_jacobian,
     insertion_for_depth, insertion_index,
 )
+from isle_academy_ros.control.rcm_guess import closed_form_candidates, supports_closed_form
 from isle_academy_ros.geometry.se3 import se3_log
 
 __all__ = [
@@ -131,7 +132,9 @@ class IKSolver:
     RCM, None for only the joint limit); ``iteration_step_limit`` (per-joint max step of one
     iteration, rad or m; default 0.3 rad / 0.03 m); ``max_error_step`` (weighted error
     norm aimed at in one iteration: 3 = 3 cm or 3 rad); ``max_backtracks`` (step halvings
-    tried before the iteration is declared stalled).
+    tried before the iteration is declared stalled); ``warm_start_error`` (weighted
+    error below which the start is refined directly, before any closed-form seed);
+    ``max_restarts`` (closed-form seeds tried, nearest first).
 
     Attributes ``lower`` / ``upper`` are the limits the solver keeps (the chain's, with
     the insertion lower bound raised for the minimum depth).
@@ -143,7 +146,8 @@ class IKSolver:
                  singular_value_threshold: float = 0.05, max_damping: float = 0.05,
                  min_insertion_depth_m: float | None = DEFAULT_MIN_INSERTION_DEPTH_M,
                  iteration_step_limit=None, max_error_step: float = 3.0,
-                 max_backtracks: int = 6):
+                 max_backtracks: int = 6, warm_start_error: float = 0.5,
+                 max_restarts: int = 6):
         if int(max_iterations) < 1:
             raise ValueError(f'max_iterations must be at least 1, got {max_iterations}')
         for name, value in (('position_tolerance_m', position_tolerance_m),
@@ -184,6 +188,11 @@ class IKSolver:
         self._iteration_step = _positive_per_joint(iteration_step_limit, n,
                                                    'iteration_step_limit')
         self._n = n
+        self.warm_start_error = float(warm_start_error)
+        self.max_restarts = int(max_restarts)
+        self._closed_form = supports_closed_form(chain)
+        #: joint distances are compared with 1 rad ~ 0.1 m
+        self._distance_scale = np.where(chain.prismatic_mask, 0.1, 1.0)
         self._last_step_arg, self._last_step_bound = None, None
 
     # -- one Newton step ---------------------------------------------------------------
@@ -253,26 +262,15 @@ class IKSolver:
         return bound
 
     # -- the solve ---------------------------------------------------------------------
-    def solve(self, target, q_start, *, max_joint_step=None) -> IKResult:
-        """Joints that put the tool tip {t} at ``target`` (4×4 pose T_b_t in the base {b}).
-
-        ``q_start`` (n-vector, rad / m) is the warm start, normally the previous solution
-        or the measured joints. ``max_joint_step`` (None, or per joint rad / m, a scalar
-        for all) bounds ``|q − q_start|``. Raises ``ValueError`` for a non-finite or
-        non-rigid target or a bad ``q_start``.
-        """
-        T_d = check_target(target)
-        q_start = check_joint_vector(self.chain, q_start)
-        step_bound = self._step_bound(max_joint_step)
+    def _newton(self, q, T_d, budget):
+        """Damped Newton from ``q`` for at most ``budget`` iterations: the best iterate as
+        ``(q, cost, position, orientation, converged, iterations)``."""
         chain = self.chain
-
-        q = np.clip(q_start, self.lower, self.upper)
-        start_outside = not np.array_equal(q, q_start)
         T, J_b = forward_kinematics_and_body_jacobian(chain, q)
         e, cost, position, orientation = self._error(T, T_d)
         converged = self._converged(position, orientation)
         iterations = 0
-        while not converged and iterations < self.max_iterations:
+        while not converged and iterations < budget:
             iterations += 1
             dq = self._step(q, J_b, e)
             accepted = False
@@ -288,11 +286,70 @@ class IKSolver:
                 dq = dq * 0.5
             if not accepted:
                 break   # stalled: a local minimum of the weighted error within the limits
-            q, T, J_b, e, cost, position, orientation = (
-                q_new, T_new, J_new, e_new, cost_new, pos_new, ori_new)
+            q, J_b, e, cost, position, orientation = (
+                q_new, J_new, e_new, cost_new, pos_new, ori_new)
             converged = self._converged(position, orientation)
+        return q, cost, position, orientation, converged, iterations
 
-        # Every accepted step lowered the weighted error, so q is the best iterate.
+    def _seeds(self, T_d, q_start):
+        """Closed-form solutions within the limits, nearest to ``q_start`` first."""
+        if not self._closed_form:
+            return []
+        seeds = closed_form_candidates(self.chain, T_d, self.lower, self.upper)
+        seeds.sort(key=lambda c: float(np.max(np.abs(c - q_start) / self._distance_scale)))
+        return seeds[:self.max_restarts]
+
+    def solve(self, target, q_start, *, max_joint_step=None) -> IKResult:
+        """Joints that put the tool tip {t} at ``target`` (4×4 pose T_b_t in the base {b}).
+
+        ``q_start`` (n-vector, rad / m) is the warm start, normally the previous solution
+        or the measured joints. ``max_joint_step`` (None, or per joint rad / m, a scalar
+        for all) bounds ``|q − q_start|``. Raises ``ValueError`` for a non-finite or
+        non-rigid target or a bad ``q_start``.
+
+        Strategy: a start whose weighted error is below ``warm_start_error`` (the
+        streaming case) is refined by Newton directly; otherwise, or when that does not
+        converge, Newton is restarted from the closed-form solutions of the RCM geometry
+        (:mod:`~isle_academy_ros.control.rcm_guess`), nearest branch first, and finally
+        from ``q_start``. The best iterate over all runs is kept.
+        """
+        T_d = check_target(target)
+        q_start = check_joint_vector(self.chain, q_start)
+        step_bound = self._step_bound(max_joint_step)
+        chain = self.chain
+
+        q0 = np.clip(q_start, self.lower, self.upper)
+        start_outside = not np.array_equal(q0, q_start)
+        T0 = forward_kinematics(chain, q0)
+        _, cost0, position0, orientation0 = self._error(T0, T_d)
+        best = (q0, cost0, position0, orientation0, self._converged(position0, orientation0))
+        iterations = 0
+        tried_start = False
+        if not best[4] and cost0 <= self.warm_start_error ** 2:
+            run = self._newton(q0, T_d, self.max_iterations)
+            iterations += run[5]
+            tried_start = True
+            if run[1] < best[1]:
+                best = run[:5]
+        if not best[4]:
+            for seed in self._seeds(T_d, q_start):
+                _, cost, position, orientation = self._error(forward_kinematics(chain, seed), T_d)
+                run = (seed, cost, position, orientation, self._converged(position, orientation))
+                if not run[4]:
+                    run = self._newton(seed, T_d, self.max_iterations)
+                    iterations += run[5]
+                if run[1] < best[1] or (run[4] and not best[4]):
+                    best = run[:5]
+                if best[4]:
+                    break
+        if not best[4] and not tried_start:
+            run = self._newton(q0, T_d, self.max_iterations)
+            iterations += run[5]
+            if run[1] < best[1]:
+                best = run[:5]
+        q, _, position, orientation, converged = best
+
+        # q is the best iterate of all runs (every accepted Newton step lowered the error).
         q_solution, reachable = q, converged
         q_out = q_solution
         if step_bound is not None:

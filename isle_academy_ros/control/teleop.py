@@ -17,10 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from isle_academy_ros.control.kinematics import forward_kinematics
+from isle_academy_ros.control.rcm_guess import yaw_pitch_insertion
 from isle_academy_ros.geometry import transform
 
 __all__ = ['TeleopConfig', 'TeleopPair', 'DISABLED', 'FOLLOWING', 'CLUTCHED', 'gripper_to_jaw',
-           'SCALE_PRESETS']
+           'SCALE_PRESETS', 'resolve_scale', 'WorkspaceLimits', 'CameraControl']
 
 DISABLED, FOLLOWING, CLUTCHED = 'DISABLED', 'ENABLED', 'CLUTCHED'
 
@@ -112,3 +114,98 @@ class TeleopPair:
     def _anchor(self, master: np.ndarray) -> None:
         self._master0 = master.copy()
         self._instrument0 = self._desired.copy()
+
+
+def resolve_scale(value) -> float:
+    """α from a preset name (``fine``, ``normal``, ``quick``) or a number in (0, 1];
+    ``ValueError`` naming the presets otherwise."""
+    if isinstance(value, str):
+        if value not in SCALE_PRESETS:
+            raise ValueError(f'unknown scale preset {value!r}; known: {sorted(SCALE_PRESETS)}')
+        return SCALE_PRESETS[value]
+    scale = float(value)
+    if not (math.isfinite(scale) and 0.0 < scale <= 1.0):
+        raise ValueError(f'teleop scale must be in (0, 1], got {value!r}')
+    return scale
+
+
+@dataclass(frozen=True)
+class WorkspaceLimits:
+    """The master workspace of the console (its "hand restrictions"): an axis-aligned box
+    in ``HRSV`` (m). A master outside it is clamped to its surface before the mapping,
+    so the instrument stops at the edge and follows again, without a jump, as soon as
+    the hand comes back."""
+    lower_m: tuple[float, float, float] = (0.15, -0.35, -0.45)
+    upper_m: tuple[float, float, float] = (0.60, 0.35, 0.10)
+
+    def __post_init__(self) -> None:
+        lo, hi = np.asarray(self.lower_m, float), np.asarray(self.upper_m, float)
+        if lo.shape != (3,) or hi.shape != (3,) or not np.all(lo < hi):
+            raise ValueError(f'workspace limits need 3 lower values below 3 upper values, '
+                             f'got {self.lower_m} and {self.upper_m}')
+
+    def clamp(self, master: np.ndarray) -> tuple[np.ndarray, bool]:
+        """The master pose (4×4, HRSV) with its position clamped into the box, and whether
+        it was outside."""
+        p = master[:3, 3]
+        clamped = np.clip(p, self.lower_m, self.upper_m)
+        if np.array_equal(clamped, p):
+            return master, False
+        out = master.copy()
+        out[:3, 3] = clamped
+        return out, True
+
+
+class CameraControl:
+    """The camera pedal, dVRK style: the midpoint of the two masters moves the endoscope
+    about its RCM and the line between them rolls it, "grabbing the world": the image
+    follows the hands (the camera moves the opposite way).
+
+    All in the ECM base frame {b} (its RCM), metres / radians. ``engage`` takes the
+    master midpoint and the left→right master vector (HRSV = ``camera_view`` axes), the
+    ECM joints and ``R_b_view``, the camera_view orientation in {b}, at the moment the
+    pedal is pressed; ``update`` returns ECM joint targets (yaw, pitch, insertion, roll)
+    within ``lower``/``upper``. ``gain``: camera tip motion per unit of hand motion.
+    """
+
+    def __init__(self, chain, lower, upper, gain: float = 0.5) -> None:
+        if not (math.isfinite(gain) and gain > 0.0):
+            raise ValueError(f'camera gain must be positive, got {gain}')
+        self.chain, self.gain = chain, float(gain)
+        self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
+        self._anchor = None
+
+    @property
+    def engaged(self) -> bool:
+        return self._anchor is not None
+
+    def engage(self, midpoint, across, q_ecm, R_b_view) -> None:
+        q0 = np.asarray(q_ecm, float)
+        tip0 = forward_kinematics(self.chain, q0)[:3, 3]
+        self._anchor = (np.asarray(midpoint, float), _roll_angle(across), q0, tip0,
+                        np.asarray(R_b_view, float))
+
+    def release(self) -> None:
+        self._anchor = None
+
+    def update(self, midpoint, across) -> np.ndarray:
+        mid0, angle0, q0, tip0, R = self._anchor
+        point = tip0 - self.gain * (R @ (np.asarray(midpoint, float) - mid0))
+        q = q0.copy()
+        options = [np.array(c) for c in yaw_pitch_insertion(self.chain, point)]
+        if options:
+            q[:3] = min(options, key=lambda c: float(np.max(np.abs(c - q0[:3]))))
+        # The scene turns with the hands: the camera turns the other way about its view.
+        turn = _wrap(_roll_angle(across) - angle0)
+        q[3] = q0[3] - turn
+        return np.clip(q, self.lower, self.upper)
+
+
+def _roll_angle(across) -> float:
+    """Angle (rad) about the view axis x of a vector's projection on the y-z plane."""
+    v = np.asarray(across, float)
+    return math.atan2(v[2], v[1])
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi

@@ -6,6 +6,13 @@ pedal mini-map ``/footpedals/clutch``) and publishes what their devices report, 
 ``rate_hz``: ``/vr/<side>_controller/pose`` (PoseStamped, vr_world),
 ``/vr/<side>_controller/joy`` (Joy, ``axes[0]`` trigger) and
 ``/vr/trackers/<id>/pose`` (PoseStamped, vr_world) for both feet.
+
+Feet on demand (strings, empty = none): ``feet.pedal_script`` makes the trainee press
+pedals at given times (``'<pedal> <start_s> <hold_s>; ...'``, see
+:func:`~isle_academy_ros.input.trainee.parse_pedal_script`) and ``faults.episodes``
+replays tracker faults (``'<foot> dropout|frozen|no_position|wrong_id <start_s>
+<duration_s>; ...'``, see :mod:`isle_academy_ros.input.tracker_faults`); times are
+seconds since the trainee started.
 """
 import json
 import sys
@@ -19,7 +26,8 @@ from std_msgs.msg import String
 from isle_academy_ros.config import share_path
 from isle_academy_ros.geometry import inverse, transform
 from isle_academy_ros.geometry.frames import T_TIP_VIEW, VR_WORLD
-from isle_academy_ros.input.trainee import Observation, Skill, Trainee
+from isle_academy_ros.input.tracker_faults import FaultyTracker, parse_fault_episodes
+from isle_academy_ros.input.trainee import Observation, Skill, Trainee, parse_pedal_script
 from isle_academy_ros.input.vr_mapping import ViewerPlacement, controller_from_master
 from isle_academy_ros.pedals.layout import load_pedal_layout
 from isle_academy_ros.pedals.trackers import PARAMETER_DEFAULTS, feet_trackers_config
@@ -59,8 +67,13 @@ class TraineeNode(Node):
         homes = {side: transform(None, p(f'{side}_hand_home_m', default).value)
                  for side, default in (('right', [0.35, -0.12, -0.25]),
                                        ('left', [0.35, 0.12, -0.25]))}
-        self.person = Trainee(skill, load_pedal_layout(layout_file), homes['right'],
-                              homes['left'])
+        layout = load_pedal_layout(layout_file)
+        script = parse_pedal_script(p('feet.pedal_script', '').value, layout)
+        episodes = parse_fault_episodes(p('faults.episodes', '').value)
+        self.trackers = {side: FaultyTracker(side, self.tracker_ids[side], episodes)
+                         for side in ('left', 'right')}
+        self.active_faults = {side: None for side in ('left', 'right')}
+        self.person = Trainee(skill, layout, homes['right'], homes['left'], script)
         self.status, self.scene, self.ecm_tip, self.tip = {}, {}, None, None
         self.last_approach_world = None
         self.clutch_pressed = False
@@ -77,11 +90,29 @@ class TraineeNode(Node):
             'left_joy': self.create_publisher(Joy, '/vr/left_controller/joy', STREAM),
             'phase': self.create_publisher(String, '/trainee/phase', EVENTS),
         }
-        for side, tracker in self.tracker_ids.items():
-            self.pubs[f'{side}_foot'] = self.create_publisher(
-                PoseStamped, f'/vr/trackers/{tracker}/pose', STREAM)
+        self.tracker_pubs = {}
+        for tracker in self.tracker_ids.values():
+            self.tracker_publisher(tracker)
         self.last_phase = None
         self.create_timer(self.dt, self.on_tick)
+
+    def tracker_publisher(self, tracker_id):
+        if tracker_id not in self.tracker_pubs:
+            self.tracker_pubs[tracker_id] = self.create_publisher(
+                PoseStamped, f'/vr/trackers/{tracker_id}/pose', STREAM)
+        return self.tracker_pubs[tracker_id]
+
+    def publish_foot(self, side, sole, stamp):
+        tracker = self.trackers[side]
+        episode = tracker.active(self.person.t_s)
+        if episode != self.active_faults[side]:
+            self.active_faults[side] = episode
+            self.get_logger().info(f'{side} foot tracker fault: {episode}' if episode else
+                                   f'{side} foot tracker fault over')
+        report = tracker.report(self.person.t_s, self.feet[side].tracker_in_vr(sole))
+        if report is not None:
+            tracker_id, T = report
+            self.tracker_publisher(tracker_id).publish(pose_stamped(T, VR_WORLD, stamp))
 
     def on_status(self, msg):
         self.status = json.loads(msg.data)
@@ -129,8 +160,7 @@ class TraineeNode(Node):
             joy.header.stamp = stamp
             self.pubs[f'{side}_joy'].publish(joy)
         for side, sole in (('left', devices.left_sole), ('right', devices.right_sole)):
-            tracker = self.feet[side].tracker_in_vr(sole)
-            self.pubs[f'{side}_foot'].publish(pose_stamped(tracker, VR_WORLD, stamp))
+            self.publish_foot(side, sole, stamp)
         if devices.phase != self.last_phase:
             self.last_phase = devices.phase
             self.pubs['phase'].publish(String(data=devices.phase))

@@ -1,8 +1,9 @@
 """Foot trackers and pedal detection.
 
 Pure cores (no rclpy): :mod:`.layout` (the pedal block as data, ``config/pedals.yaml``),
-:mod:`.trackers` (tracker health, vr_world → console sole poses) and :mod:`.detection`
-(press / release / quick tap with hysteresis and debounce). The nodes
+:mod:`.trackers` (tracker health, vr_world → console sole poses), :mod:`.detection`
+(press / release / quick tap with hysteresis and debounce), :mod:`.minimap` (the top-view
+picture of the block and the feet, numpy only) and :mod:`.click_sound`. The nodes
 ``feet_trackers_node`` and ``pedal_detector_node`` wire them to topics.
 """
 from isle_academy_ros.pedals.detection import (CalibrationError, DetectorConfig, PedalDetector,

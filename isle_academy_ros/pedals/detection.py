@@ -34,6 +34,7 @@ from typing import Any
 
 from isle_academy_ros.config import ConfigError, number
 from isle_academy_ros.pedals.layout import FOOT_NAMES, PedalLayout
+from isle_academy_ros.pedals.minimap import FootView
 
 __all__ = ['PedalValue', 'PedalEvent', 'DetectorConfig', 'detector_config',
            'CalibrationError', 'PedalDetector']
@@ -101,6 +102,7 @@ class _Foot:
     floor_z_m: float = 0.0
     last_sample_s: float | None = None
     last_z_m: float | None = None
+    last_xy_m: tuple[float, float] | None = None
     fresh: bool = False              # a sample came within foot_timeout_s
     blocked_reason: str | None = None  # the tracker was reported unusable
     held: str | None = None
@@ -135,7 +137,7 @@ class PedalDetector:
                              f'one ({f.last_sample_s} s)')
         if f.blocked_reason is not None:
             return []
-        f.last_sample_s, f.last_z_m, f.fresh = t_s, z, True
+        f.last_sample_s, f.last_z_m, f.last_xy_m, f.fresh = t_s, z, (x, y), True
         ox, oy, oz = self.block_offset_m
         bx, by, height = x - ox, y - oy, z - f.floor_z_m - oz
         if f.held is not None:
@@ -218,6 +220,20 @@ class PedalDetector:
     def held_by(self, foot: str) -> str | None:
         """The pedal ``foot`` holds down, if any."""
         return self._foot(foot).held
+
+    def foot_view(self, foot: str) -> FootView | None:
+        """Where ``foot`` is for the mini-map: its last sole point in block coordinates
+        and its height above its floor; ``None`` while it has no current sample (timed out,
+        tracker unusable, never seen)."""
+        f = self._foot(foot)
+        if not f.fresh or f.blocked_reason is not None or f.last_xy_m is None:
+            return None
+        ox, oy, _ = self.block_offset_m
+        return FootView(f.last_xy_m[0] - ox, f.last_xy_m[1] - oy, f.last_z_m - f.floor_z_m)
+
+    def floors(self) -> dict[str, float]:
+        """The calibrated floor height (console z, m) of every foot."""
+        return {foot: f.floor_z_m for foot, f in self._feet.items()}
 
     def floor(self, foot: str) -> float:
         """The calibrated floor height (console z, m) of ``foot``."""

@@ -41,6 +41,9 @@ REQUIRED_PEDALS = ('clutch', 'camera', 'cam_minus', 'cam_plus', 'arm_switch',
 #: The frame the layout (and the feet poses the detector reads) are expressed in.
 CONSOLE_FRAME = 'console'
 
+#: Names under /footpedals/ that are not pedals (the mini-map topics).
+RESERVED_NAMES = ('click', 'minimap')
+
 _NAME = re.compile(r'[a-z][a-z0-9_]*\Z')
 
 
@@ -222,6 +225,9 @@ def _parse_pedal(name: Any, spec: Any, defaults: dict, source: str) -> Pedal:
     prefix = f'pedals.{name}'
     if not isinstance(name, str) or not _NAME.match(name):
         raise ConfigError(f"{source}: field '{prefix}': pedal names are lower_snake_case")
+    if name in RESERVED_NAMES:
+        raise ConfigError(f"{source}: field '{prefix}': {name!r} is reserved "
+                          f"(/footpedals/{name} is not a pedal topic)")
     foot = field(spec, 'foot', str, source=source, prefix=prefix)
     if foot not in FOOT_NAMES:
         raise ConfigError(f"{source}: field '{prefix}.foot': must be one of "

@@ -11,7 +11,15 @@ released, 1 pressed, 2 quick tap then 0) for every pedal of the layout, on every
 and every ``1/rate_hz`` s, with EVENTS QoS. Service ``~/calibrate_floor``
 (std_srvs/Trigger) takes both feet's current sole heights as the floor.
 
+The pedal mini-map (:mod:`isle_academy_ros.pedals.minimap`), drawn from the detector's own
+state so it shows exactly what it decides: ``/footpedals/minimap/image`` (sensor_msgs/Image
+``rgb8``) and ``/footpedals/minimap/markers`` (visualization_msgs/MarkerArray, frame
+``console``) every ``1/minimap.rate_hz`` s (STREAM QoS), and ``/footpedals/click``
+(std_msgs/String, the pedal name) on each press (EVENTS QoS), for a front end to play
+``share/isle_academy_ros/sounds/click.wav``.
+
 Parameters: ``layout_file`` ('' = the package's ``config/pedals.yaml``) and ``rate_hz``
+(read-only), ``minimap.rate_hz`` (0 = no mini-map) and ``minimap.pixels_per_m``
 (read-only); ``pedal_block_offset`` ([x, y, z] m in the console frame), ``debounce_s``,
 ``tap_window_s``, ``foot_timeout_s``, ``max_floor_offset_m`` (changeable at run time).
 """
@@ -28,19 +36,28 @@ from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from sensor_msgs.msg import Joy
+from sensor_msgs.msg import Image, Joy
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
 
 from isle_academy_ros.config import ConfigError, number, share_path
 from isle_academy_ros.pedals.detection import (CalibrationError, DetectorConfig, PedalDetector,
-                                               PedalEvent, detector_config)
+                                               PedalEvent, PedalValue, detector_config)
 from isle_academy_ros.pedals.layout import CONSOLE_FRAME, FOOT_NAMES, load_pedal_layout
+from isle_academy_ros.pedals.minimap import Minimap, minimap_style
+from isle_academy_ros.pedals.minimap_messages import image_message, marker_array
 from isle_academy_ros.pedals.trackers import foot_topic, status_name
 from isle_academy_ros.shell.messages import pose_to_matrix
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import EVENTS, STREAM
 
-__all__ = ['PedalDetectorNode', 'main', 'pedal_topic', 'parse_block_offset']
+__all__ = ['PedalDetectorNode', 'main', 'pedal_topic', 'parse_block_offset', 'CLICK_TOPIC',
+           'MINIMAP_IMAGE_TOPIC', 'MINIMAP_MARKERS_TOPIC']
+
+CLICK_TOPIC = '/footpedals/click'
+MINIMAP_IMAGE_TOPIC = '/footpedals/minimap/image'
+MINIMAP_MARKERS_TOPIC = '/footpedals/minimap/markers'
 
 #: How often (s) the foot timeouts are checked.
 WATCHDOG_PERIOD_S = 0.02
@@ -80,6 +97,8 @@ class PedalDetectorNode(Node):
         settable = ParameterDescriptor(dynamic_typing=True)
         self.declare_parameter('layout_file', '', ParameterDescriptor(read_only=True))
         self.declare_parameter('rate_hz', 10.0, fixed)
+        self.declare_parameter('minimap.rate_hz', 10.0, fixed)
+        self.declare_parameter('minimap.pixels_per_m', 300.0, fixed)
         self.declare_parameter('pedal_block_offset', [0.0, 0.0, 0.0], settable)
         for name in _CORE_PARAMS:
             self.declare_parameter(name, float(getattr(DetectorConfig(), name)), settable)
@@ -91,6 +110,11 @@ class PedalDetectorNode(Node):
         self._core = PedalDetector(
             layout, self._core_config({}, source),
             parse_block_offset(self.get_parameter('pedal_block_offset').value, source=source))
+        minimap_hz = number({'minimap.rate_hz': self.get_parameter('minimap.rate_hz').value},
+                            'minimap.rate_hz', source=source, minimum=0.0, maximum=60.0)
+        self._minimap = Minimap(layout, minimap_style(
+            {'pixels_per_m': self.get_parameter('minimap.pixels_per_m').value},
+            source=f'{source} minimap'))
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._pubs = {name: self.create_publisher(Joy, pedal_topic(name), EVENTS)
                       for name in layout.names}
@@ -98,12 +122,17 @@ class PedalDetectorNode(Node):
             self.create_subscription(PoseStamped, foot_topic(foot),
                                      partial(self._on_foot, foot), STREAM)
         self._status_feet = {status_name(foot): foot for foot in FOOT_NAMES}
+        self._click = self.create_publisher(String, CLICK_TOPIC, EVENTS)
+        self._image = self.create_publisher(Image, MINIMAP_IMAGE_TOPIC, STREAM)
+        self._markers = self.create_publisher(MarkerArray, MINIMAP_MARKERS_TOPIC, STREAM)
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, EVENTS)
         self.create_service(Trigger, '~/calibrate_floor', self._on_calibrate)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.create_timer(1.0 / rate_hz, self._publish_all)
         self.create_timer(WATCHDOG_PERIOD_S, self._watchdog)
+        if minimap_hz > 0.0:
+            self.create_timer(1.0 / minimap_hz, self._publish_minimap)
         self.get_logger().info(f'pedal layout {layout.source}: {", ".join(layout.names)}')
 
     # ----- inputs -------------------------------------------------------------------
@@ -178,10 +207,21 @@ class PedalDetectorNode(Node):
             self.get_logger().info(f'{event.pedal} = {int(event.value)} '
                                    f'({event.foot} foot: {event.reason})')
             self._publish(event.pedal, int(event.value))
+            if event.value is PedalValue.PRESSED:
+                self._click.publish(String(data=event.pedal))
 
     def _publish_all(self) -> None:
         for name, value in self._core.values().items():
             self._publish(name, value)
+
+    def _publish_minimap(self) -> None:
+        pressed = self._core.values()
+        feet = {foot: self._core.foot_view(foot) for foot in FOOT_NAMES}
+        stamp = self.get_clock().now().to_msg()
+        self._image.publish(image_message(self._minimap.render(pressed, feet), stamp))
+        scene = self._minimap.scene(pressed, feet, self._core.block_offset_m,
+                                    self._core.floors())
+        self._markers.publish(marker_array(scene, stamp))
 
     def _publish(self, name: str, value: int) -> None:
         msg = Joy()

@@ -15,13 +15,16 @@ import yaml
 from isle_academy_ros.recording.bag_qos import OfferedQos
 from isle_academy_ros.recording.errors import BagReadError
 
-__all__ = ['METADATA_VERSION', 'METADATA_FILE', 'ROOT_KEY', 'TopicEntry', 'FileEntry',
+__all__ = ['SAFE_LOADER', 'METADATA_VERSION', 'METADATA_FILE', 'ROOT_KEY', 'TopicEntry',
+           'FileEntry', 'recorded_span_ns',
            'bag_information', 'dump_metadata', 'dump_yaml', 'read_metadata']
 
 METADATA_VERSION = 9
 METADATA_FILE = 'metadata.yaml'
 ROOT_KEY = 'rosbag2_bagfile_information'
 ROS_DISTRO = 'jazzy'
+#: libyaml's safe loader when PyYAML has it (10x faster on large metadata), else PyYAML's.
+SAFE_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
 
 
 @dataclass
@@ -110,7 +113,7 @@ def read_metadata(path: str | Path) -> dict:
     naming the file if it is unreadable or not rosbag2 metadata."""
     path = Path(path)
     try:
-        document = yaml.safe_load(path.read_text(encoding='utf-8'))
+        document = yaml.load(path.read_text(encoding='utf-8'), Loader=SAFE_LOADER)
     except OSError as err:
         raise BagReadError(f'{path}: cannot read: {err.strerror or err}') from err
     except yaml.YAMLError as err:
@@ -118,3 +121,12 @@ def read_metadata(path: str | Path) -> dict:
     if not isinstance(document, dict) or not isinstance(document.get(ROOT_KEY), dict):
         raise BagReadError(f"{path}: no '{ROOT_KEY}' mapping")
     return document[ROOT_KEY]
+
+
+def recorded_span_ns(bag: str | Path) -> int:
+    """The duration (ns) metadata.yaml of bag folder ``bag`` states, 0 if there is none
+    (a bare file, no or unreadable metadata): for progress displays."""
+    try:
+        return int(read_metadata(Path(bag) / METADATA_FILE)['duration']['nanoseconds'])
+    except (BagReadError, KeyError, TypeError, ValueError):
+        return 0

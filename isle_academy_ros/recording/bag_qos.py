@@ -133,7 +133,7 @@ def load_qos_profiles(profiles: str | Sequence | None) -> list[OfferedQos]:
         return []
     if isinstance(profiles, str):
         try:
-            profiles = yaml.safe_load(profiles)
+            profiles = yaml.load(profiles, Loader=getattr(yaml, 'CSafeLoader', yaml.SafeLoader))
         except yaml.YAMLError as err:
             raise QosFormatError(f'offered_qos_profiles is not YAML: {err}') from err
         if not profiles:

@@ -22,7 +22,9 @@ import zstandard
 from mcap.exceptions import EndOfFile, McapError
 from mcap.reader import SeekingReader
 from mcap.records import Channel, Chunk, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.data_stream import ReadDataStream
+from mcap.opcode import Opcode
+from mcap.stream_reader import StreamReader, breakup_chunk, get_chunk_data_stream
 
 from isle_academy_ros.recording.bag_metadata import METADATA_FILE, read_metadata
 from isle_academy_ros.recording.bag_qos import OfferedQos, load_qos_profiles
@@ -162,13 +164,8 @@ class _File:
 
     def messages(self, channel_ids: Collection[int]) -> Iterator[tuple[int, int, Message]]:
         if self.indexed:
-            self.stream.seek(0)
-            reader = SeekingReader(self.stream)
-            order = itertools.count()
             try:
-                for _, channel, message in reader.iter_messages(log_time_order=True):
-                    if channel.id in channel_ids:
-                        yield message.log_time, next(order), message
+                yield from self._indexed_messages(set(channel_ids))
             except _DAMAGE as err:
                 self.problems.append(f'{self.path}: corrupt chunk ({type(err).__name__}: '
                                      f'{err}); the messages after it are not read')
@@ -177,8 +174,56 @@ class _File:
                 if item[2].channel_id in channel_ids:
                     yield item
 
+    def _indexed_messages(self, wanted: set[int]) -> Iterator[tuple[int, int, Message]]:
+        """Through the chunk index: only chunks holding a wanted channel are read and
+        only wanted messages are built; heap-merged into log-time order."""
+        self.stream.seek(0)
+        summary = SeekingReader(self.stream).get_summary()
+        chunks = sorted((c for c in summary.chunk_indexes
+                         if wanted.intersection(c.message_index_offsets)),
+                        key=lambda c: (c.message_start_time, c.chunk_start_offset))
+        heap: list[tuple[int, int, Message]] = []
+        order = itertools.count()
+        for index in chunks:
+            while heap and heap[0][0] <= index.message_start_time:
+                yield heapq.heappop(heap)
+            self.stream.seek(index.chunk_start_offset + 1 + 8)
+            for message in _chunk_messages(Chunk.read(ReadDataStream(self.stream)), wanted):
+                heapq.heappush(heap, (message.log_time, next(order), message))
+        while heap:
+            yield heapq.heappop(heap)
+
     def close(self) -> None:
         self.stream.close()
+
+
+_MESSAGE_HEADER = struct.Struct('<HIQQ')  # channel id, sequence, log time, publish time
+_RECORD_HEADER = struct.Struct('<BQ')     # opcode, length
+
+
+def _chunk_messages(chunk: Chunk, wanted: set[int]) -> Iterator[Message]:
+    """The messages of ``chunk`` on ``wanted`` channels, in file order."""
+    if chunk.compression == 'zstd':
+        records = zstandard.ZstdDecompressor().decompress(
+            chunk.data, max_output_size=chunk.uncompressed_size)
+    elif chunk.compression == '':
+        records = chunk.data
+    else:  # lz4: let the mcap library pick its codec
+        stream, length = get_chunk_data_stream(chunk)
+        records = stream.read(length)
+    position, end = 0, len(records)
+    while position < end:
+        opcode, length = _RECORD_HEADER.unpack_from(records, position)
+        body = position + _RECORD_HEADER.size
+        position = body + length
+        if position > end:
+            raise EOFError('chunk ends inside a record')
+        if opcode == Opcode.MESSAGE:
+            channel, sequence, log_time, publish_time = _MESSAGE_HEADER.unpack_from(records, body)
+            if channel in wanted:
+                yield Message(channel_id=channel, log_time=log_time,
+                              data=records[body + _MESSAGE_HEADER.size:position],
+                              publish_time=publish_time, sequence=sequence)
 
 
 class BagReader:

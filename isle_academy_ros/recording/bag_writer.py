@@ -10,7 +10,8 @@ Crash safety: a chunk is closed and flushed to the OS when it reaches ``chunk_si
 or when ``flush_period_s`` has passed since the last flush (checked on every write and by
 :meth:`BagWriter.flush_if_due`, which a recorder calls from a timer). After a ``kill -9``
 the file is cut after the last flushed chunk. ``metadata.yaml`` is written when the bag is
-opened, rewritten (atomically) on every flush, and finalised on close.
+opened, rewritten (atomically) on a flush at most every ``metadata_period_s`` (0: every
+flush), and finalised on close; ``repair`` rebuilds it after a crash.
 
 All timestamps are int nanoseconds since the Unix epoch.
 """
@@ -50,7 +51,7 @@ class BagWriter:
 
     def __init__(self, path: str | Path, *, session: Mapping[str, str] | None = None,
                  chunk_size_bytes: int = DEFAULT_CHUNK_SIZE_BYTES,
-                 flush_period_s: float = 1.0,
+                 flush_period_s: float = 1.0, metadata_period_s: float = 0.0,
                  monotonic: Callable[[], float] = time.monotonic) -> None:
         self.path = Path(path)
         if not self.path.name:
@@ -65,6 +66,8 @@ class BagWriter:
             raise ValueError('chunk_size_bytes and flush_period_s must be positive')
         self._chunk_size = int(chunk_size_bytes)
         self._flush_period_s = float(flush_period_s)
+        self._metadata_period_s = max(0.0, float(metadata_period_s))
+        self._last_metadata_s = -float('inf')
         self._monotonic = monotonic
         self._lock = threading.RLock()
         self._stream = None
@@ -227,7 +230,8 @@ class BagWriter:
             self._pending_bytes = 0
             self._flushed_count = self._file.message_count
             self._last_flush_s = self._monotonic()
-            if self._metadata_count != self._file.message_count:
+            if self._metadata_count != self._file.message_count and \
+                    self._last_flush_s - self._last_metadata_s >= self._metadata_period_s:
                 self._write_metadata_yaml()
 
     # ----------------------------------------------------------------- state
@@ -274,3 +278,4 @@ class BagWriter:
         except OSError as err:
             raise BagWriteError(f'{target}: cannot write: {err.strerror or err}') from err
         self._metadata_count = self._file.message_count
+        self._last_metadata_s = self._monotonic()

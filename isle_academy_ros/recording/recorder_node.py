@@ -41,7 +41,9 @@ __all__ = ['RecorderNode', 'main']
 STATUS_PERIOD_S = 0.5
 PARAMETERS = ('bag_root', 'session_name', 'include_topics', 'exclude_topics',
               'session.scenario', 'session.trainee_id', 'discovery_period_s', 'flush_period_s',
-              'chunk_size_kib', 'subscription_depth')
+              'chunk_size_kib', 'subscription_depth', 'metadata_period_s')
+#: Most messages taken from one subscription per callback (see ``_on_message``).
+DRAIN_LIMIT = 1000
 
 
 class RecorderNode(Node):
@@ -59,10 +61,12 @@ class RecorderNode(Node):
         self.declare_parameter('flush_period_s', 0.5)
         self.declare_parameter('chunk_size_kib', 256)
         self.declare_parameter('subscription_depth', 100)
+        self.declare_parameter('metadata_period_s', 5.0)
 
         discovery_period_s = self._positive('discovery_period_s')
         flush_period_s = self._positive('flush_period_s')
         chunk_size_kib = self._positive('chunk_size_kib')
+        self._metadata_period_s = self._positive('metadata_period_s')
         self._depth = int(self._positive('subscription_depth'))
         self._status_pub = self.create_publisher(String, '~/status', LATCHED)
         try:
@@ -108,7 +112,8 @@ class RecorderNode(Node):
             trainee_id=str(self.get_parameter('session.trainee_id').value),
             parameters=parameters)
         writer = BagWriter(path, session=facts, chunk_size_bytes=int(chunk_size_kib * 1024),
-                           flush_period_s=flush_period_s)
+                           flush_period_s=flush_period_s,
+                           metadata_period_s=self._metadata_period_s)
         try:
             return writer.open()
         except (BagExistsError, BagWriteError) as err:
@@ -162,6 +167,24 @@ class RecorderNode(Node):
 
     # ------------------------------------------------------------------ data
     def _on_message(self, topic: str, data: bytes, info: dict) -> None:
+        """Write the message, then every further one already waiting on this topic: the
+        executor hands over one message per subscription per wake-up, which on a loaded
+        machine with ~60 topics is too slow and lets the keep-last queues overflow."""
+        self._write(topic, data, info)
+        subscription = self._recording_subs.get(topic)
+        for _ in range(DRAIN_LIMIT):
+            if self._failed or subscription is None:
+                return
+            try:
+                with subscription.handle:
+                    taken = subscription.handle.take_message(subscription.msg_type, True)
+            except Exception:  # noqa: BLE001 - destroyed at shutdown, or another rclpy
+                return
+            if taken is None:
+                return
+            self._write(topic, *taken)
+
+    def _write(self, topic: str, data: bytes, info: dict) -> None:
         if self._failed:
             return
         log_ns = int(info.get('received_timestamp') or 0) or time.time_ns()

@@ -6,6 +6,11 @@ the recorded QoS (transient_local kept, so latched topics stay latched). With
 ``publish_clock`` it also publishes the bag time on ``/clock`` (rosgraph_msgs/Clock).
 The process exits (code 0) when the bag is done, unless ``loop`` is set. A truncated bag
 (recorder killed) is played up to where it is readable, with a warning.
+
+Topics are published under their recorded names unless ``remap`` (``["/old:=/new"]``)
+says otherwise; include/exclude lists name recorded topics. Services (std_srvs/Trigger):
+``~/pause``, ``~/resume``, ``~/step`` (while paused: publish the next message);
+``start_paused`` starts paused. The clock of the replay stands still while paused.
 """
 from __future__ import annotations
 
@@ -17,6 +22,7 @@ import rclpy
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
 
 from isle_academy_ros.config import ConfigError
 from isle_academy_ros.recording.bag_qos import offer_for_replay
@@ -25,7 +31,8 @@ from isle_academy_ros.recording.errors import BagReadError, DefinitionNotFoundEr
 from isle_academy_ros.recording.rclpy_bridge import (declare_string_list, message_class,
                                                      rclpy_from_offered, string_list)
 from isle_academy_ros.recording.recorder_core import TopicSelection
-from isle_academy_ros.recording.replay_core import run_replay, validate_rate
+from isle_academy_ros.recording.replay_core import (PlaybackClock, parse_remaps, remapped,
+                                                    run_replay, validate_rate)
 from isle_academy_ros.shell.messages import ns_to_stamp
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import STREAM
@@ -41,9 +48,12 @@ class ReplayNode(Node):
         self.declare_parameter('bag', '')
         self.declare_parameter('rate', 1.0)
         self.declare_parameter('start_offset_s', 0.0)
+        self.declare_parameter('duration_s', 0.0)
         self.declare_parameter('loop', False)
         declare_string_list(self, 'include_topics', [])
         declare_string_list(self, 'exclude_topics', [])
+        declare_string_list(self, 'remap', [])
+        self.declare_parameter('start_paused', False)
         self.declare_parameter('publish_clock', False)
         self.declare_parameter('clock_rate_hz', 100.0)
         self.declare_parameter('wait_for_subscribers_s', 0.0)
@@ -55,6 +65,8 @@ class ReplayNode(Node):
         try:
             self._rate = validate_rate(self.get_parameter('rate').value)
             self._offset_ns = self._seconds_ns('start_offset_s')
+            self._duration_ns = self._seconds_ns('duration_s')
+            remaps = parse_remaps(string_list(self, 'remap'))
             self._wait_subscribers_ns = self._seconds_ns('wait_for_subscribers_s')
             self._delay_ns = self._seconds_ns('start_delay_s')
             clock_rate_hz = validate_rate(self.get_parameter('clock_rate_hz').value)
@@ -71,20 +83,28 @@ class ReplayNode(Node):
         for problem in self._reader.problems:
             self.get_logger().warning(problem)
 
+        selected = [name for name in self._reader.topics if selection.accepts(name)]
+        try:
+            targets = remapped(selected, remaps)
+        except ValueError as err:
+            raise ConfigError(f'replay parameters: {err}') from err
         self._topic_pubs = {}
-        for name, info in self._reader.topics.items():
-            if not selection.accepts(name):
-                continue
+        for name in selected:
+            info = self._reader.topics[name]
             try:
                 msg_type = message_class(info.type_name)
             except DefinitionNotFoundError as err:
                 self.get_logger().warning(f'not replaying {name}: {err}')
                 continue
             qos = rclpy_from_offered(offer_for_replay(info.offered_qos_profiles))
-            self._topic_pubs[name] = self.create_publisher(msg_type, name, qos)
+            self._topic_pubs[name] = self.create_publisher(msg_type, targets[name], qos)
         self._clock_pub = (self.create_publisher(Clock, '/clock', STREAM)
                            if self.get_parameter('publish_clock').value else None)
         self._stop = threading.Event()
+        self._clock = PlaybackClock(paused=bool(self.get_parameter('start_paused').value))
+        self.create_service(Trigger, '~/pause', self._on_pause)
+        self.create_service(Trigger, '~/resume', self._on_resume)
+        self.create_service(Trigger, '~/step', self._on_step)
         self._thread = threading.Thread(target=self._run, name='replay', daemon=True)
         self.get_logger().info(f'replaying {bag}: {len(self._topic_pubs)} topics '
                                f'at rate {self._rate}{" (loop)" if self._loop else ""}')
@@ -104,8 +124,9 @@ class ReplayNode(Node):
                 return
             result = run_replay(
                 lambda: self._reader.messages(self._topic_pubs), self._publish,
-                now_ns=time.monotonic_ns, wait_until=self._wait_until, rate=self._rate,
-                start_offset_ns=self._offset_ns, loop=self._loop,
+                now_ns=self._clock.now_ns, wait_until=self._clock.wait_until,
+                rate=self._rate, start_offset_ns=self._offset_ns,
+                duration_ns=self._duration_ns, loop=self._loop,
                 on_clock=self._publish_clock if self._clock_pub else None,
                 clock_period_ns=self._clock_period_ns)
             for publisher in self._topic_pubs.values():
@@ -143,6 +164,23 @@ class ReplayNode(Node):
 
     def _publish(self, message: BagMessage) -> None:
         self._topic_pubs[message.topic].publish(message.data)
+        self._clock.published()
+
+    def _on_pause(self, _request, response):
+        response.success = self._clock.pause()
+        response.message = 'paused' if response.success else 'already paused'
+        return response
+
+    def _on_resume(self, _request, response):
+        response.success = self._clock.resume()
+        response.message = 'resumed' if response.success else 'not paused'
+        return response
+
+    def _on_step(self, _request, response):
+        response.success = self._clock.step()
+        response.message = 'stepping one message' if response.success else \
+            'not paused: pause first'
+        return response
 
     def _publish_clock(self, bag_time_ns: int) -> None:
         self._clock_pub.publish(Clock(clock=ns_to_stamp(bag_time_ns)))
@@ -150,6 +188,7 @@ class ReplayNode(Node):
     def close(self) -> None:
         """Stop the worker and close the bag (needs no ROS)."""
         self._stop.set()
+        self._clock.stop()
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join(timeout=5.0)
         self._reader.close()

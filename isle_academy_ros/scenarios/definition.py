@@ -19,14 +19,23 @@ __all__ = ['Prop', 'Step', 'Penalty', 'TimeScoring', 'EconomyScoring', 'Scenario
            'load_scenario', 'scenario_path', 'list_scenarios', 'scene_for_repetition',
            'definition_to_json', 'definition_from_json', 'SHAPES', 'ROLES']
 
-SHAPES = ('box', 'sphere', 'cylinder')
-ROLES = ('glass', 'target', 'environment', 'movable')
+SHAPES = ('box', 'sphere', 'cylinder', 'ring')
+ROLES = ('glass', 'target', 'environment', 'movable', 'ring', 'tower')
 
 
 @dataclass(frozen=True)
 class Prop:
-    """A body of the scene. ``size_m`` (box), ``radius_m`` (sphere, cylinder) and
-    ``length_m`` (cylinder, along its z axis); ``pose`` is in the fixture frame."""
+    """A body of the scene. ``size_m`` (box), ``radius_m`` (sphere, cylinder; a ring's
+    centre-line radius), ``length_m`` (cylinder, along its z axis) and ``thickness_m``
+    (a ring's tube, the ring lies in its x-y plane); ``pose`` is in the fixture frame.
+
+    Physics (all optional): ``mass_kg`` > 0 makes the body movable (dynamic);
+    ``break_force_n``: it breaks (and disappears) when an instrument pushes on it harder
+    (glass); ``excessive_force_n``: an instrument contact above this normal force is an
+    ``excessive_force`` event; ``attach_force_n``: the body is held where it was placed by
+    a fixed constraint (to the world, or to the prop ``attach_to``) that breaks above
+    this force (a tower); ``contact_stiffness_n_m``: a compliant contact (N/m, with
+    critical-ish damping) instead of a rigid one; ``rgba``: its colour."""
     name: str
     role: str
     shape: str
@@ -35,6 +44,13 @@ class Prop:
     radius_m: float | None = None
     length_m: float | None = None
     mass_kg: float = 0.0
+    thickness_m: float | None = None
+    break_force_n: float | None = None
+    excessive_force_n: float | None = None
+    attach_force_n: float | None = None
+    attach_to: str | None = None
+    contact_stiffness_n_m: float | None = None
+    rgba: tuple[float, float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -109,8 +125,28 @@ def _prop(raw: Any, index: int, source: str) -> Prop:
         radius = number(raw, 'radius', source=source, prefix=prefix, minimum=1e-4)
     if shape == 'cylinder':
         length = number(raw, 'length', source=source, prefix=prefix, minimum=1e-4)
+    thickness = None
+    if shape == 'ring':
+        thickness = number(raw, 'thickness', source=source, prefix=prefix, minimum=1e-4)
+        if thickness >= radius:
+            raise ConfigError(f"{source}: field '{prefix}.thickness': must be less than the "
+                              f'radius {radius}, got {thickness}')
     mass = number(raw, 'mass', source=source, prefix=prefix, default=0.0, minimum=0.0)
-    return Prop(name, role, shape, pose, size, radius, length, mass)
+
+    def optional(key):
+        return number(raw, key, source=source, prefix=prefix, default=None, minimum=1e-9) \
+            if raw.get(key) is not None else None
+    attach_to = field(raw, 'attach_to', str, source=source, prefix=prefix, default=None) \
+        if raw.get('attach_to') is not None else None
+    rgba = vector(raw, 'rgba', 4, source=source, prefix=prefix) \
+        if raw.get('rgba') is not None else None
+    if (optional('attach_force_n') is not None or attach_to) and mass <= 0.0:
+        raise ConfigError(f"{source}: field '{prefix}.mass': an attached prop must be "
+                          f'movable (mass > 0), got {mass}')
+    return Prop(name, role, shape, pose, size, radius, length, mass, thickness,
+                optional('break_force_n'), optional('excessive_force_n'),
+                optional('attach_force_n'), attach_to, optional('contact_stiffness_n_m'),
+                rgba)
 
 
 def _parse(raw: Any, source: str) -> ScenarioDefinition:
@@ -123,6 +159,10 @@ def _parse(raw: Any, source: str) -> ScenarioDefinition:
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise ConfigError(f"{source}: field 'props': duplicate prop names {duplicates}")
+    for i, p in enumerate(props):
+        if p.attach_to is not None and (p.attach_to not in names or p.attach_to == p.name):
+            raise ConfigError(f"{source}: field 'props[{i}].attach_to': no other prop named "
+                              f'{p.attach_to!r}')
     repetitions = field(raw, 'repetitions', list, source=source)
     if not repetitions:
         raise ConfigError(f"{source}: field 'repetitions': needs at least one repetition")
@@ -201,7 +241,9 @@ def _pose_matrix(pose) -> np.ndarray:
 def scene_for_repetition(definition: ScenarioDefinition, repetition: int) -> dict:
     """The props of repetition ``repetition`` (0-based) placed in ``world``, as a
     JSON-ready dict: ``{"repetition", "props": [{name, role, shape, size_m, radius_m,
-    length_m, mass_kg, position_m, orientation_xyzw}], "approach_position_m"}``."""
+    length_m, mass_kg, position_m, orientation_xyzw, thickness_m, break_force_n,
+    excessive_force_n, attach_force_n, attach_to, contact_stiffness_n_m, rgba}],
+    "approach_position_m"}`` (the physics fields null when not set)."""
     fixture = _pose_matrix(definition.fixture_poses[repetition])
     props = []
     for prop in definition.props:
@@ -212,6 +254,10 @@ def scene_for_repetition(definition: ScenarioDefinition, repetition: int) -> dic
             'radius_m': prop.radius_m, 'length_m': prop.length_m, 'mass_kg': prop.mass_kg,
             'position_m': T[:3, 3].tolist(),
             'orientation_xyzw': rotation_to_quaternion(T[:3, :3]).tolist(),
+            'thickness_m': prop.thickness_m, 'break_force_n': prop.break_force_n,
+            'excessive_force_n': prop.excessive_force_n, 'attach_force_n': prop.attach_force_n,
+            'attach_to': prop.attach_to, 'contact_stiffness_n_m': prop.contact_stiffness_n_m,
+            'rgba': list(prop.rgba) if prop.rgba else None,
         })
     approach = fixture @ transform(None, definition.approach_xyz)
     return {'scenario': definition.name, 'repetition': repetition, 'props': props,
@@ -231,7 +277,8 @@ def definition_from_json(data: dict) -> ScenarioDefinition:
         name=data['name'], title=data['title'], instrument=data['instrument'],
         time_limit_s=data['time_limit_s'],
         props=tuple(Prop(**{**p, 'pose': pose(p['pose']),
-                            'size_m': tuple(p['size_m']) if p['size_m'] else None})
+                            'size_m': tuple(p['size_m']) if p['size_m'] else None,
+                            'rgba': tuple(p['rgba']) if p.get('rgba') else None})
                     for p in data['props']),
         approach_xyz=tuple(data['approach_xyz']),
         fixture_poses=tuple(pose(p) for p in data['fixture_poses']),

@@ -1,10 +1,18 @@
 """arm_sim: the PyBullet patient side as a node.
 
-One thread owns the PyBullet world and steps it at ``physics_rate_hz``, paced to wall
-time; ROS callbacks only validate commands and leave them in latest-wins slots, and a
-timer publishes the last state snapshot at ``publish_rate_hz`` in CRTK form.
+One thread owns the PyBullet world and steps it at ``physics_rate_hz``: paced to wall
+time × ``real_time_factor`` (0: as fast as possible), publishing ``/clock`` from the
+simulation when ``publish_clock`` (then every stamp is simulation time). ROS callbacks
+only validate commands and leave them in latest-wins slots; the physics thread publishes
+CRTK state every ``1/publish_rate_hz`` of simulated time, events as they happen, the
+scene (markers, instruments in view) at ``scene_rate_hz`` and the endoscope image at
+``endoscope.rate_hz``.
+
+On simulated time the physics can outrun the rest of the graph on a small machine; with
+``publish_clock`` the loop therefore holds while the newest stamp on any of
+``pace_topics`` (heard within the last 0.5 s of wall time) lags the simulation by more
+than ``pace_max_lead_s``, so every node keeps up and a session plays out as on wall time.
 """
-import collections
 import json
 import sys
 import threading
@@ -12,32 +20,38 @@ import time
 
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
-from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import Bool, String
+from visualization_msgs.msg import MarkerArray
 
 from isle_academy_ros.config import share_path
 from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
 from isle_academy_ros.geometry import inverse
 from isle_academy_ros.geometry.frames import ECM_TIP, WORLD, base_frame
 from isle_academy_ros.shell.messages import joint_positions, joint_state, ns_to_stamp, \
-    pose_stamped
+    pose_stamped, stamp_to_ns
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
+from isle_academy_ros.simulation.camera import CameraModel
+from isle_academy_ros.simulation.markers import camera_info, image_message, marker_array
 from isle_academy_ros.simulation.world import PSM_ARMS, World, WorldConfig
 
 
 class SimLoop(threading.Thread):
-    """Steps the world in real time; the only thread that touches PyBullet."""
+    """Steps the world; the only thread that touches PyBullet. ``every``: steps between
+    state, scene and image outputs (0: never); ``sink``: the node's publishing side."""
 
-    def __init__(self, world: World, clock_ns, snapshot_every: int):
+    def __init__(self, world: World, sink, every: dict, real_time_factor: float,
+                 may_advance=None):
         super().__init__(name='pybullet', daemon=True)
+        self.may_advance = may_advance
         self.world = world
-        self.clock_ns = clock_ns
-        self.snapshot_every = max(1, snapshot_every)
+        self.sink = sink
+        self.every = every
+        self.real_time_factor = real_time_factor
         self.commands = {}
         self.lock = threading.Lock()
-        self.events = collections.deque(maxlen=10000)
-        self.snapshot = None
         self.stop_requested = threading.Event()
         self.error = None
 
@@ -51,35 +65,49 @@ class SimLoop(threading.Thread):
         except Exception as err:  # noqa: BLE001 — reported by the node, which then exits
             self.error = err
 
+    def _due(self, what, steps):
+        return self.every[what] and steps % self.every[what] == 0
+
     def _loop(self):
-        period_s = self.world.step_ns / 1e9
+        world, sink = self.world, self.sink
+        period_s = world.step_ns / 1e9 / self.real_time_factor if self.real_time_factor else 0.0
         next_step = time.monotonic()
         steps = 0
         while not self.stop_requested.is_set():
+            if self.may_advance is not None and not self.may_advance(world.time_ns):
+                time.sleep(0.001)
+                continue
             with self.lock:
                 commands, self.commands = self.commands, {}
             for (kind, arm), value in commands.items():
                 if kind == 'joints':
-                    self.world.set_joint_setpoint(arm, value)
+                    world.set_joint_setpoint(arm, value)
                 elif kind == 'jaw':
-                    self.world.set_jaw_setpoint(arm, value)
+                    world.set_jaw_setpoint(arm, value)
                 elif kind == 'scene':
-                    self.world.set_scene(value)
-            for event in self.world.step():
-                event['sim_time_ns'] = event['stamp_ns']
-                event['stamp_ns'] = self.clock_ns()
-                self.events.append(event)
+                    world.set_scene(value)
+            events = world.step()
             steps += 1
-            if steps % self.snapshot_every == 0:
-                states = {arm: self.world.arm_state(arm) for arm in self.world.arms}
-                with self.lock:
-                    self.snapshot = (self.clock_ns(), states)
-            next_step += period_s
-            delay = next_step - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-            elif delay < -0.1:  # far behind (machine busy): drop the debt, do not sprint
-                next_step = time.monotonic()
+            if self._due('clock', steps):
+                sink.publish_clock(world.time_ns)
+            if self._due('state', steps):
+                sink.publish_state(world.time_ns, {a: world.arm_state(a) for a in world.arms},
+                                   world.prop_poses())
+            if events:
+                sink.publish_events(world.time_ns, events)
+            if self._due('scene', steps):
+                sink.publish_scene(world.time_ns, world.scene_markers(), dict(world.counters))
+            if self._due('image', steps):
+                sink.publish_image(world.time_ns, world.render(sink.camera))
+            if period_s:
+                next_step += period_s
+                delay = next_step - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+                elif delay < -0.1:  # far behind (machine busy): drop the debt, do not sprint
+                    next_step = time.monotonic()
+            elif steps % 50 == 0:
+                time.sleep(0)  # let the executor thread take the commands
 
 
 class ArmSim(Node):
@@ -87,20 +115,45 @@ class ArmSim(Node):
         super().__init__('arm_sim')
         for name, default in CART_PARAMETER_DEFAULTS.items():
             self.declare_parameter(name, default)
-        physics_hz = self.declare_parameter('physics_rate_hz', 1000.0).value
-        publish_hz = self.declare_parameter('publish_rate_hz', 100.0).value
-        gui = self.declare_parameter('gui', False).value
-        home = self.declare_parameter('psm_home_joint_positions',
-                                      [0.0, 0.0, 0.12, 0.0, 0.0, 0.0]).value
+        p = {name: self.declare_parameter(name, default).value for name, default in (
+            ('physics_rate_hz', 1000.0), ('publish_rate_hz', 250.0), ('scene_rate_hz', 10.0),
+            ('real_time_factor', 1.0), ('publish_clock', False), ('clock_rate_hz', 250.0),
+            ('gui', False),
+            ('psm_home_joint_positions', [0.0, 0.0, 0.12, 0.0, 0.0, 0.0]),
+            ('grasp_release_force_n', 8.0), ('endoscope.enabled', True),
+            ('endoscope.width', 320), ('endoscope.height', 240), ('endoscope.rate_hz', 15.0),
+            ('endoscope.fov_y_deg', 60.0), ('endoscope.near_m', 0.002),
+            ('endoscope.far_m', 1.0),
+            ('pace_topics', ['/PSM1/servo_jp', '/MTMR/measured_cp', '/feet/left/pose']),
+            ('pace_max_lead_s', 0.05))}
         cart = cart_from_parameters(lambda n: self.get_parameter(n).value)
         self.bases = cart.bases
+        self.camera = CameraModel(p['endoscope.width'], p['endoscope.height'],
+                                  p['endoscope.fov_y_deg'], p['endoscope.near_m'],
+                                  p['endoscope.far_m'])
+        self.sim_clock = p['publish_clock']
         config = WorldConfig(psm_urdf=share_path('urdf', 'psm.urdf'),
                              ecm_urdf=share_path('urdf', 'ecm.urdf'), bases=cart.bases,
-                             psm_home=tuple(home), ecm_joint_positions=cart.ecm_joint_positions,
-                             physics_rate_hz=physics_hz)
-        self.world = World(config, gui=gui)
-        self.loop = SimLoop(self.world, lambda: self.get_clock().now().nanoseconds,
-                            int(physics_hz / publish_hz))
+                             psm_home=tuple(p['psm_home_joint_positions']),
+                             ecm_joint_positions=cart.ecm_joint_positions,
+                             physics_rate_hz=p['physics_rate_hz'],
+                             grasp_release_force_n=p['grasp_release_force_n'])
+        self.world = World(config, gui=p['gui'])
+
+        def steps(rate_hz):
+            return max(1, int(round(p['physics_rate_hz'] / rate_hz))) if rate_hz > 0 else 0
+        every = {'state': steps(p['publish_rate_hz']), 'scene': steps(p['scene_rate_hz']),
+                 'clock': steps(p['clock_rate_hz']) if p['publish_clock'] else 0,
+                 'image': steps(p['endoscope.rate_hz']) if p['endoscope.enabled'] else 0}
+        self.pace = {}
+        self.max_lead_ns = int(p['pace_max_lead_s'] * 1e9)
+        if self.sim_clock:
+            for topic in p['pace_topics']:
+                kind = JointState if topic.endswith(('servo_jp', '_js')) else PoseStamped
+                self.create_subscription(kind, topic,
+                                         lambda m, t=topic: self.on_pace(t, m), STREAM)
+        self.loop = SimLoop(self.world, self, every, max(0.0, p['real_time_factor']),
+                            self.may_advance if self.sim_clock else None)
         self.pubs = {}
         for arm in self.world.arms:
             for topic, kind in (('measured_js', JointState), ('setpoint_js', JointState),
@@ -111,13 +164,25 @@ class ArmSim(Node):
         for arm in PSM_ARMS:
             self.pubs[arm, 'jaw'] = self.create_publisher(JointState, f'/{arm}/jaw/measured_js',
                                                           STREAM)
+            self.pubs[arm, 'in_view'] = self.create_publisher(Bool, f'/{arm}/in_view', EVENTS)
             self.create_subscription(JointState, f'/{arm}/jaw/servo_jp',
                                      lambda msg, a=arm: self.on_jaw(a, msg), STREAM)
         self.events_pub = self.create_publisher(String, '/sim/events', EVENTS)
+        self.counters_pub = self.create_publisher(String, '/sim/counters', LATCHED)
+        self.markers_pub = self.create_publisher(MarkerArray, '/sim/scene_markers', STREAM)
+        self.prop_pubs = {}
+        if every['image']:
+            self.image_pub = self.create_publisher(Image, '/endoscope/image_raw', STREAM)
+            self.info_pub = self.create_publisher(CameraInfo, '/endoscope/camera_info', STREAM)
+        if self.sim_clock:
+            self.clock_pub = self.create_publisher(Clock, '/clock', STREAM)
+        self.in_view = {}
+        self.last_tips = None
         self.create_subscription(String, '/scenario/scene', self.on_scene, LATCHED)
-        self.create_timer(1.0 / publish_hz, self.publish_state)
+        self.create_timer(0.5, self.check_loop)
         self.loop.start()
 
+    # -- commands (executor thread) ---------------------------------------------------
     def on_servo_jp(self, arm, msg):
         try:
             q = joint_positions(msg, len(self.world.arms[arm].joints))
@@ -138,27 +203,40 @@ class ArmSim(Node):
         try:
             scene = json.loads(msg.data)
             props = scene['props']
-            if not isinstance(props, list):
-                raise ValueError('props is not a list')
-        except (ValueError, KeyError, TypeError) as err:
+            if not isinstance(props, list) or not all(isinstance(x, dict) for x in props):
+                raise ValueError('props is not a list of objects')
+            for prop in props:
+                if (prop.get('mass_kg') or 0) > 0 and prop['name'] not in self.prop_pubs:
+                    self.prop_pubs[prop['name']] = self.create_publisher(
+                        PoseStamped, f"/sim/props/{prop['name']}/pose", STREAM)
+        except (ValueError, KeyError, TypeError, AttributeError) as err:
             self.get_logger().warn(f'/scenario/scene ignored: {err}')
             return
         self.loop.command(('scene', None), scene)
 
-    def publish_state(self):
+    def on_pace(self, topic, msg):
+        stamp = stamp_to_ns(msg.header.stamp)
+        if stamp > 0:
+            self.pace[topic] = (stamp, time.monotonic())
+
+    def may_advance(self, sim_ns):
+        """Whether the physics may step on: no live pace topic lags too far behind."""
+        fresh_after = time.monotonic() - 0.5
+        return all(sim_ns - stamp <= self.max_lead_ns
+                   for stamp, heard in list(self.pace.values()) if heard > fresh_after)
+
+    def check_loop(self):
         if self.loop.error is not None:
             self.get_logger().fatal(f'physics thread failed: {self.loop.error!r}')
             raise SystemExit(1)
-        while self.loop.events:
-            self.events_pub.publish(String(data=json.dumps(self.loop.events.popleft())))
-        with self.loop.lock:
-            snapshot = self.loop.snapshot
-        if snapshot is None:
-            return
-        now_ns, states = snapshot
-        stamp = ns_to_stamp(now_ns)
-        ecm_tip_world = states['ECM'].tip_world
-        world_to_camera = inverse(ecm_tip_world)
+
+    # -- outputs (physics thread) -------------------------------------------------------
+    def stamp_ns(self, sim_ns):
+        return sim_ns if self.sim_clock else self.get_clock().now().nanoseconds
+
+    def publish_state(self, sim_ns, states, props):
+        stamp = ns_to_stamp(self.stamp_ns(sim_ns))
+        world_to_camera = inverse(states['ECM'].tip_world)
         for arm, state in states.items():
             self.pubs[arm, 'measured_js'].publish(joint_state(
                 state.names, stamp, state.position, state.velocity, state.effort))
@@ -171,6 +249,36 @@ class ArmSim(Node):
                 self.pubs[arm, 'measured_cp'].publish(
                     pose_stamped(world_to_camera @ state.tip_world, ECM_TIP, stamp))
                 self.pubs[arm, 'jaw'].publish(joint_state(['jaw'], stamp, [state.jaw_position]))
+        for name, T in props.items():
+            if name in self.prop_pubs:
+                self.prop_pubs[name].publish(pose_stamped(T, WORLD, stamp))
+        self.last_tips = (states['ECM'].tip_world, {a: states[a].tip_world for a in PSM_ARMS})
+
+    def publish_clock(self, sim_ns):
+        self.clock_pub.publish(Clock(clock=ns_to_stamp(sim_ns)))
+
+    def publish_events(self, sim_ns, events):
+        now_ns = self.stamp_ns(sim_ns)
+        for event in events:
+            event['sim_time_ns'] = event['stamp_ns']
+            event['stamp_ns'] = now_ns
+            self.events_pub.publish(String(data=json.dumps(event)))
+
+    def publish_scene(self, sim_ns, markers, counters):
+        stamp = ns_to_stamp(self.stamp_ns(sim_ns))
+        self.markers_pub.publish(marker_array(markers, stamp, WORLD, self.last_tips))
+        self.counters_pub.publish(String(data=json.dumps(counters, sort_keys=True)))
+        if self.last_tips is None:
+            return
+        ecm, tips = self.last_tips
+        for arm, tip in tips.items():
+            seen = self.camera.in_view(ecm, tip[:3, 3])
+            self.pubs[arm, 'in_view'].publish(Bool(data=seen))
+
+    def publish_image(self, sim_ns, rgb):
+        stamp = ns_to_stamp(self.stamp_ns(sim_ns))
+        self.image_pub.publish(image_message(rgb, stamp, ECM_TIP))
+        self.info_pub.publish(camera_info(self.camera, stamp, ECM_TIP))
 
     def close(self):
         self.loop.stop_requested.set()

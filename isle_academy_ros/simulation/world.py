@@ -1,11 +1,20 @@
 """The PyBullet world: the arms of ``urdf/`` on their cart mounts, the table, scenario
-props, position drives, and contact events.
+props, position drives, contact monitoring, grasping, breakable and detachable props,
+and the endoscope image.
 
 Everything here runs on one thread (the owner of the PyBullet client). Frames: ``world``
 (see :mod:`isle_academy_ros.geometry.frames`); SI units; time stamps int ns of sim time.
+
+Events (dicts, see docs/interfaces.md ``/sim/events``) come out of :meth:`World.step`:
+``contact_begin`` / ``contact_end`` for every instrument contact, and besides them
+``instrument_collision``, ``environment_collision``, ``excessive_force``,
+``glass_broken``, ``tower_detached``, ``grasp``, ``release``, ``drop``, ``placed`` and
+``object_fell``. :attr:`World.counters` counts each type.
 """
 from __future__ import annotations
 
+import collections
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -13,10 +22,11 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
-from isle_academy_ros.geometry import quaternion_to_rotation, transform
+from isle_academy_ros.geometry import inverse, quaternion_to_rotation, transform
 from isle_academy_ros.geometry import rotation_to_quaternion
+from isle_academy_ros.simulation.camera import CameraModel
 
-__all__ = ['WorldConfig', 'World', 'ArmState', 'TABLE_NAME', 'PSM_ARMS']
+__all__ = ['WorldConfig', 'World', 'ArmState', 'TABLE_NAME', 'PSM_ARMS', 'ring_segments']
 
 TABLE_NAME = 'table'
 PSM_ARMS = ('PSM1', 'PSM2')
@@ -24,13 +34,23 @@ PSM_JOINTS = ('outer_yaw', 'outer_pitch', 'outer_insertion', 'outer_roll',
               'outer_wrist_pitch', 'outer_wrist_yaw')
 ECM_JOINTS = ('outer_yaw', 'outer_pitch', 'insertion', 'outer_roll')
 JAW_JOINTS = ('jaw_1_joint', 'jaw_2_joint')
+ROLE_COLOURS = {'glass': (0.6, 0.8, 1.0, 0.35), 'target': (0.9, 0.2, 0.2, 1.0),
+                'environment': (0.5, 0.5, 0.5, 1.0), 'movable': (0.2, 0.7, 0.3, 1.0),
+                'ring': (0.95, 0.75, 0.1, 1.0), 'tower': (0.3, 0.4, 0.8, 1.0)}
+TOUCHED_COLOUR = (0.1, 0.95, 0.2, 1.0)
+RING_SEGMENTS = 12
 
 
 @dataclass(frozen=True)
 class WorldConfig:
     """``bases``: T_world_base per arm (4×4); ``physics_rate_hz``: fixed step rate;
     ``contact_release_s``: a contact ends only after being absent this long, so a touch
-    that flickers between solver steps counts once."""
+    that flickers between solver steps counts once. Grasping: a grasp holds while the
+    pull on it stays under ``grasp_release_force_n`` and the jaw setpoint stays within
+    ``jaw_open_margin_rad`` of the angle it closed at; a release counts as ``placed``
+    when the object is within ``place_tolerance_m`` of a target or tower, else ``drop``.
+    A movable prop whose centre goes below ``fell_below_z_m`` (world z) fell off the
+    table."""
     psm_urdf: Path
     ecm_urdf: Path
     bases: dict
@@ -42,6 +62,12 @@ class WorldConfig:
     contact_release_s: float = 0.15
     position_gain: float = 0.3
     velocity_gain: float = 1.0
+    grasp_release_force_n: float = 8.0
+    jaw_open_margin_rad: float = 0.05
+    jaw_closing_margin_rad: float = 0.01
+    place_tolerance_m: float = 0.01
+    fell_below_z_m: float = -0.01
+    solver_iterations: int = 50
 
 
 @dataclass
@@ -55,6 +81,7 @@ class ArmState:
     setpoint: np.ndarray
     jaw_position: float = 0.0
     jaw_setpoint: float = 0.0
+    grasping: str | None = None
 
 
 @dataclass
@@ -71,6 +98,22 @@ class _Body:
     name: str
     role: str
     repetition: int | None = None
+    prop: dict | None = None
+    attach_cid: int | None = None
+    fell: bool = False
+    touched: bool = False
+
+    @property
+    def movable(self) -> bool:
+        return bool(self.prop and (self.prop.get('mass_kg') or 0.0) > 0.0)
+
+
+@dataclass
+class _Grasp:
+    uid: int
+    cid: int
+    jaw_rad: float
+    last_touch_ns: int
 
 
 @dataclass
@@ -86,6 +129,22 @@ class _Arm:
     max_velocity: np.ndarray = field(default=None)
     setpoint: np.ndarray = field(default=None)
     jaw_setpoint: float = 0.0
+    jaw_limits: tuple[float, float] = (-math.inf, math.inf)
+    wrist_link: int = -1
+    grasp: _Grasp | None = None
+
+
+def ring_segments(radius_m: float, thickness_m: float, count: int = RING_SEGMENTS):
+    """A ring in its x-y plane as ``count`` boxes: [(half_extents, position, quaternion)]."""
+    chord = 2.0 * radius_m * math.sin(math.pi / count) + thickness_m
+    out = []
+    for k in range(count):
+        angle = 2.0 * math.pi * k / count
+        position = [radius_m * math.cos(angle), radius_m * math.sin(angle), 0.0]
+        yaw = angle + math.pi / 2.0
+        out.append(([chord / 2.0, thickness_m / 2.0, thickness_m / 2.0], position,
+                     [0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)]))
+    return out
 
 
 class World:
@@ -96,14 +155,18 @@ class World:
         self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
         c = self.client
         c.setPhysicsEngineParameter(fixedTimeStep=1.0 / config.physics_rate_hz,
-                                    numSolverIterations=50)
+                                    numSolverIterations=config.solver_iterations)
         c.setGravity(0.0, 0.0, -config.gravity_m_s2)
         self.step_ns = int(round(1e9 / config.physics_rate_hz))
         self.time_ns = 0
         self.bodies: dict[int, _Body] = {}
         self.props: dict[str, int] = {}
         self.scene_repetition: int | None = None
+        self.counters: collections.Counter = collections.Counter()
         self._contacts: dict[tuple, _Contact] = {}
+        self._seen: dict[tuple, tuple] = {}
+        self._excessive: set[tuple] = set()  # (arm, uid) pairs already reported
+        self._removed: dict[int, _Body] = {}  # broken props, for their last events
         self._add_table()
         self.arms: dict[str, _Arm] = {}
         for arm in PSM_ARMS:
@@ -120,7 +183,9 @@ class World:
         visual = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half,
                                      rgbaColor=[0.55, 0.45, 0.35, 1.0])
         uid = c.createMultiBody(0.0, shape, visual, basePosition=[0.0, 0.0, -half[2]])
-        self.bodies[uid] = _Body(uid, TABLE_NAME, 'environment')
+        self.bodies[uid] = _Body(uid, TABLE_NAME, 'environment',
+                                 prop={'name': TABLE_NAME, 'shape': 'box', 'size_m': list(
+                                     self.config.table_size_m), 'mass_kg': 0.0})
 
     def _load_arm(self, arm, urdf, joint_names, jaw_names, tip_name, home) -> _Arm:
         c = self.client
@@ -144,6 +209,10 @@ class World:
         state.max_force = np.array([by_name[n][1][10] for n in joint_names])
         state.max_velocity = np.array([by_name[n][1][11] for n in joint_names])
         state.setpoint = np.clip(np.asarray(home, dtype=float), state.lower, state.upper)
+        if jaw_names:
+            info = by_name[jaw_names[0]][1]
+            state.jaw_limits = (2.0 * info[8], 2.0 * info[9])  # each jaw opens by half
+            state.wrist_link = info[16]
         for j, q in zip(joints, state.setpoint):
             c.resetJointState(uid, j, float(q))
         for j in range(c.getNumJoints(uid)):  # no default velocity motors fighting ours
@@ -160,10 +229,13 @@ class World:
                                     force=float(force), maxVelocity=float(velocity),
                                     positionGain=self.config.position_gain,
                                     velocityGain=self.config.velocity_gain)
+        jaw = arm.jaw_setpoint
+        if arm.grasp is not None:  # a held object stops the jaws where they closed on it
+            jaw = max(jaw, arm.grasp.jaw_rad - self.config.jaw_closing_margin_rad)
         for j in arm.jaw_joints:  # the URDF mirrors jaw_2's axis: each opens by half
             info = c.getJointInfo(arm.uid, j)
             c.setJointMotorControl2(arm.uid, j, pybullet.POSITION_CONTROL,
-                                    targetPosition=arm.jaw_setpoint / 2.0,
+                                    targetPosition=jaw / 2.0,
                                     force=float(info[10]), maxVelocity=float(info[11]),
                                     positionGain=self.config.position_gain,
                                     velocityGain=self.config.velocity_gain)
@@ -171,38 +243,96 @@ class World:
     def set_scene(self, scene: dict) -> None:
         """Replace all props by those of ``scene`` (see scenarios.definition)."""
         c = self.client
+        for arm in self.arms.values():
+            if arm.grasp is not None:
+                c.removeConstraint(arm.grasp.cid)
+                arm.grasp = None
         for uid in self.props.values():
+            body = self.bodies.pop(uid, None)
+            if body is not None and body.attach_cid is not None:
+                c.removeConstraint(body.attach_cid)
             c.removeBody(uid)
-            self.bodies.pop(uid, None)
         self.props.clear()
         self._contacts = {k: v for k, v in self._contacts.items() if k[2] in self.bodies}
         self.scene_repetition = scene.get('repetition')
         for prop in scene.get('props', []):
             uid = self._create_prop(prop)
             self.props[prop['name']] = uid
-            self.bodies[uid] = _Body(uid, prop['name'], prop['role'], self.scene_repetition)
+            self.bodies[uid] = _Body(uid, prop['name'], prop['role'], self.scene_repetition,
+                                     prop=dict(prop))
+        for prop in scene.get('props', []):
+            if prop.get('attach_force_n') or prop.get('attach_to'):
+                self._attach(self.bodies[self.props[prop['name']]])
 
     def _create_prop(self, prop: dict) -> int:
         c = self.client
-        colours = {'glass': [0.6, 0.8, 1.0, 0.35], 'target': [0.9, 0.2, 0.2, 1.0],
-                   'environment': [0.5, 0.5, 0.5, 1.0], 'movable': [0.2, 0.7, 0.3, 1.0]}
-        rgba = colours.get(prop['role'], [0.8, 0.8, 0.8, 1.0])
-        if prop['shape'] == 'box':
-            half = [s / 2 for s in prop['size_m']]
-            shape = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
-            visual = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=rgba)
-        elif prop['shape'] == 'sphere':
-            shape = c.createCollisionShape(pybullet.GEOM_SPHERE, radius=prop['radius_m'])
-            visual = c.createVisualShape(pybullet.GEOM_SPHERE, radius=prop['radius_m'],
-                                         rgbaColor=rgba)
+        rgba = list(prop.get('rgba') or ROLE_COLOURS.get(prop['role'], (0.8, 0.8, 0.8, 1.0)))
+        mass = float(prop.get('mass_kg') or 0.0)
+        pose = dict(basePosition=prop['position_m'], baseOrientation=prop['orientation_xyzw'])
+        if prop['shape'] == 'ring':
+            parts = ring_segments(prop['radius_m'], prop['thickness_m'])
+            halves, positions, quats = ([list(part[i]) for part in parts] for i in range(3))
+            n = len(parts)  # (PyBullet needs lists here: tuples crash it)
+            shape = c.createCollisionShapeArray([pybullet.GEOM_BOX] * n, halfExtents=halves,
+                                                collisionFramePositions=positions,
+                                                collisionFrameOrientations=quats)
+            visual = c.createVisualShapeArray([pybullet.GEOM_BOX] * n, halfExtents=halves,
+                                              visualFramePositions=positions,
+                                              visualFrameOrientations=quats,
+                                              rgbaColors=[rgba] * n)
+            r = prop['radius_m']
+            uid = c.createMultiBody(mass, shape, visual, baseInertialFramePosition=[0, 0, 0],
+                                    **pose)
+            if mass > 0:  # a thin hoop: I = m r² about its axis, m r²/2 across
+                c.changeDynamics(uid, -1, localInertiaDiagonal=[mass * r * r / 2,
+                                                                mass * r * r / 2, mass * r * r])
         else:
-            shape = c.createCollisionShape(pybullet.GEOM_CYLINDER, radius=prop['radius_m'],
-                                           height=prop['length_m'])
-            visual = c.createVisualShape(pybullet.GEOM_CYLINDER, radius=prop['radius_m'],
-                                         length=prop['length_m'], rgbaColor=rgba)
-        return c.createMultiBody(prop.get('mass_kg') or 0.0, shape, visual,
-                                 basePosition=prop['position_m'],
-                                 baseOrientation=prop['orientation_xyzw'])
+            if prop['shape'] == 'box':
+                half = [s / 2 for s in prop['size_m']]
+                shape = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
+                visual = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=rgba)
+            elif prop['shape'] == 'sphere':
+                shape = c.createCollisionShape(pybullet.GEOM_SPHERE, radius=prop['radius_m'])
+                visual = c.createVisualShape(pybullet.GEOM_SPHERE, radius=prop['radius_m'],
+                                             rgbaColor=rgba)
+            else:
+                shape = c.createCollisionShape(pybullet.GEOM_CYLINDER, radius=prop['radius_m'],
+                                               height=prop['length_m'])
+                visual = c.createVisualShape(pybullet.GEOM_CYLINDER, radius=prop['radius_m'],
+                                             length=prop['length_m'], rgbaColor=rgba)
+            uid = c.createMultiBody(mass, shape, visual, **pose)
+        stiffness = prop.get('contact_stiffness_n_m')
+        if stiffness:
+            c.changeDynamics(uid, -1, contactStiffness=float(stiffness),
+                             contactDamping=2.0 * math.sqrt(float(stiffness) * 0.05))
+        if mass > 0:
+            c.changeDynamics(uid, -1, lateralFriction=1.0, rollingFriction=1e-4,
+                             spinningFriction=1e-4)
+        return uid
+
+    def _attach(self, body: _Body) -> None:
+        """Weld ``body`` where it is, to the world or to its ``attach_to`` prop."""
+        c = self.client
+        position, orientation = c.getBasePositionAndOrientation(body.uid)
+        parent = body.prop.get('attach_to')
+        if parent and parent in self.props:
+            parent_uid = self.props[parent]
+            T_parent = self._base_pose(parent_uid)
+            T_rel = inverse(T_parent) @ self._base_pose(body.uid)
+            body.attach_cid = c.createConstraint(
+                parent_uid, -1, body.uid, -1, pybullet.JOINT_FIXED, [0, 0, 0],
+                parentFramePosition=T_rel[:3, 3].tolist(),
+                childFramePosition=[0, 0, 0],
+                parentFrameOrientation=rotation_to_quaternion(T_rel[:3, :3]).tolist())
+        else:
+            body.attach_cid = c.createConstraint(
+                body.uid, -1, -1, -1, pybullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
+                childFramePosition=list(position), childFrameOrientation=list(orientation))
+        c.changeConstraint(body.attach_cid, maxForce=1e4)
+
+    def _base_pose(self, uid: int) -> np.ndarray:
+        position, orientation = self.client.getBasePositionAndOrientation(uid)
+        return transform(quaternion_to_rotation(orientation), position)
 
     # -- commands -----------------------------------------------------------------------
     def set_joint_setpoint(self, arm: str, q: np.ndarray) -> None:
@@ -212,16 +342,24 @@ class World:
         self._apply_drives(state)
 
     def set_jaw_setpoint(self, arm: str, jaw_rad: float) -> None:
+        """The jaw opening (rad, both jaws together), clipped to its limits."""
         state = self.arms[arm]
-        state.jaw_setpoint = float(jaw_rad)
+        state.jaw_setpoint = float(np.clip(jaw_rad, *state.jaw_limits))
         self._apply_drives(state)
 
     # -- stepping -----------------------------------------------------------------------
     def step(self) -> list[dict]:
-        """Advance one fixed step; return the contact events it produced."""
+        """Advance one fixed step; return the events it produced."""
         self.client.stepSimulation()
         self.time_ns += self.step_ns
-        return self._update_contacts()
+        events = self._update_contacts()
+        events += self._update_attachments()
+        events += self._update_grasps()
+        if (self.time_ns // self.step_ns) % 10 == 0:
+            events += self._update_falls()
+        for event in events:
+            self.counters[event['type']] += 1
+        return events
 
     def _update_contacts(self) -> list[dict]:
         c = self.client
@@ -236,30 +374,191 @@ class World:
                 force = float(point[9])
                 if key not in seen or force > seen[key][0]:
                     seen[key] = (force, tuple(round(v, 5) for v in point[5]))
+        self._seen = seen
         events = []
+        broken = []
         for key, (force, position) in seen.items():
             contact = self._contacts.get(key)
+            body = self.bodies[key[2]]
             if contact is None:
-                self._contacts[key] = _Contact(self.time_ns, self.time_ns, force, position)
+                contact = self._contacts[key] = _Contact(self.time_ns, self.time_ns, force,
+                                                         position)
                 events.append(self._contact_event('contact_begin', key, force, position))
+                category = self._category(body)
+                if category in ('instrument', 'environment'):
+                    events.append(self._contact_event(f'{category}_collision', key, force,
+                                                      position))
+                if body.role == 'target' and not body.touched:
+                    body.touched = True
+                    c.changeVisualShape(body.uid, -1, rgbaColor=list(TOUCHED_COLOUR))
             else:
                 contact.last_ns = self.time_ns
                 contact.max_force_n = max(contact.max_force_n, force)
+            prop = body.prop or {}
+            limit = prop.get('excessive_force_n')
+            if limit and force > limit and (key[0], key[2]) not in self._excessive:
+                self._excessive.add((key[0], key[2]))  # once per instrument and body
+                events.append(self._contact_event('excessive_force', key, force, position))
+            if prop.get('break_force_n') and force > prop['break_force_n'] and \
+                    key[2] not in broken:
+                broken.append(key[2])
+                events.append(self._contact_event('glass_broken', key, force, position))
         release_ns = int(self.config.contact_release_s * 1e9)
         for key in [k for k, v in self._contacts.items()
-                    if k not in seen and self.time_ns - v.last_ns > release_ns]:
+                    if (k not in seen and self.time_ns - v.last_ns > release_ns)
+                    or k[2] in broken]:
             contact = self._contacts.pop(key)
             events.append(self._contact_event('contact_end', key, contact.max_force_n,
                                               contact.position))
+        for uid in broken:
+            self._remove_prop(uid)
+        if broken:
+            self._seen = {k: v for k, v in seen.items() if k[2] in self.bodies}
+        touching = {(k[0], k[2]) for k in self._contacts}
+        self._excessive &= touching
+        return events
+
+    def _category(self, body: _Body) -> str:
+        if body.role in ('instrument', 'camera'):
+            return 'instrument'
+        if body.role == 'environment':
+            return 'environment'
+        return 'object'
+
+    def _remove_prop(self, uid: int) -> None:
+        c = self.client
+        for arm in self.arms.values():
+            if arm.grasp is not None and arm.grasp.uid == uid:
+                c.removeConstraint(arm.grasp.cid)
+                arm.grasp = None
+        body = self.bodies[uid]
+        if body.attach_cid is not None:
+            c.removeConstraint(body.attach_cid)
+        for other in self.bodies.values():  # props welded to this one come loose
+            if other.prop and other.prop.get('attach_to') == body.name and \
+                    other.attach_cid is not None:
+                c.removeConstraint(other.attach_cid)
+                other.attach_cid = None
+        c.removeBody(uid)
+        self.props.pop(body.name, None)
+        self._removed[uid] = self.bodies.pop(uid)
+
+    def _update_attachments(self) -> list[dict]:
+        c = self.client
+        events = []
+        for body in list(self.bodies.values()):
+            limit = body.prop.get('attach_force_n') if body.prop else None
+            if body.attach_cid is None or not limit:
+                continue
+            force = float(np.linalg.norm(c.getConstraintState(body.attach_cid)[:3]))
+            if force > limit:
+                c.removeConstraint(body.attach_cid)
+                body.attach_cid = None
+                events.append(self._body_event('tower_detached', body, force))
+        return events
+
+    def _update_grasps(self) -> list[dict]:
+        events = []
+        for name in PSM_ARMS:
+            arm = self.arms[name]
+            if len(arm.jaw_joints) != 2:
+                continue
+            jaw_links = [arm.link_names[j] for j in arm.jaw_joints]
+            touching = [{k[2] for k in self._seen if k[0] == name and k[1] == link}
+                        for link in jaw_links]
+            both = touching[0] & touching[1]
+            jaw = self._jaw_position(arm)
+            if arm.grasp is None:
+                closing = arm.jaw_setpoint < jaw - self.config.jaw_closing_margin_rad
+                candidates = [uid for uid in both if self.bodies[uid].movable]
+                if closing and candidates:
+                    events.append(self._grasp(name, arm, candidates[0], jaw))
+                continue
+            grasp = arm.grasp
+            if grasp.uid in touching[0] | touching[1]:
+                grasp.last_touch_ns = self.time_ns
+            pull = float(np.linalg.norm(self.client.getConstraintState(grasp.cid)[:3]))
+            reason = None
+            if arm.jaw_setpoint > grasp.jaw_rad + self.config.jaw_open_margin_rad:
+                reason = 'jaw_opened'
+            elif self.time_ns - grasp.last_touch_ns > self.config.contact_release_s * 1e9:
+                reason = 'contact_lost'
+            elif pull > self.config.grasp_release_force_n:
+                reason = 'pulled_out'
+            if reason:
+                events += self._release(name, arm, reason, pull)
+        return events
+
+    def _jaw_position(self, arm: _Arm) -> float:
+        a, b = self.client.getJointStates(arm.uid, arm.jaw_joints)
+        return a[0] + b[0]
+
+    def _grasp(self, name: str, arm: _Arm, uid: int, jaw: float) -> dict:
+        c = self.client
+        link = c.getLinkState(arm.uid, arm.wrist_link, computeForwardKinematics=True)
+        T_link = transform(quaternion_to_rotation(link[1]), link[0])  # its inertial frame
+        T_rel = inverse(T_link) @ self._base_pose(uid)
+        cid = c.createConstraint(arm.uid, arm.wrist_link, uid, -1, pybullet.JOINT_FIXED,
+                                 [0, 0, 0], parentFramePosition=T_rel[:3, 3].tolist(),
+                                 childFramePosition=[0, 0, 0],
+                                 parentFrameOrientation=rotation_to_quaternion(
+                                     T_rel[:3, :3]).tolist())
+        c.changeConstraint(cid, maxForce=4.0 * self.config.grasp_release_force_n)
+        arm.grasp = _Grasp(uid, cid, jaw, self.time_ns)
+        self._apply_drives(arm)
+        return self._body_event('grasp', self.bodies[uid], 0.0, instrument=name)
+
+    def _release(self, name: str, arm: _Arm, reason: str, pull: float) -> list[dict]:
+        c = self.client
+        grasp, arm.grasp = arm.grasp, None
+        c.removeConstraint(grasp.cid)
+        self._apply_drives(arm)
+        body = self.bodies.get(grasp.uid)
+        if body is None:
+            return []
+        events = [self._body_event('release', body, pull, instrument=name, reason=reason)]
+        kind = 'placed' if self._near_goal(body) else 'drop'
+        events.append(self._body_event(kind, body, pull, instrument=name, reason=reason))
+        return events
+
+    def _near_goal(self, body: _Body) -> bool:
+        c = self.client
+        tol = self.config.place_tolerance_m
+        lo, hi = (np.array(v) for v in c.getAABB(body.uid))
+        for other in self.bodies.values():
+            if other.uid == body.uid or other.role not in ('target', 'tower'):
+                continue
+            olo, ohi = (np.array(v) for v in c.getAABB(other.uid))
+            if np.all(lo <= ohi + tol) and np.all(olo <= hi + tol):
+                return True
+        return False
+
+    def _update_falls(self) -> list[dict]:
+        events = []
+        for body in self.bodies.values():
+            if not body.movable or body.fell:
+                continue
+            position, _ = self.client.getBasePositionAndOrientation(body.uid)
+            if position[2] < self.config.fell_below_z_m:
+                body.fell = True
+                events.append(self._body_event('object_fell', body, 0.0))
         return events
 
     def _contact_event(self, kind: str, key: tuple, force: float, position: tuple) -> dict:
         arm, part, other = key
-        body = self.bodies.get(other) or _Body(other, f'body_{other}', 'unknown')
-        role = body.role if body.role != 'instrument' else 'instrument'
+        body = self.bodies.get(other) or self._removed.get(other) or \
+            _Body(other, f'body_{other}', 'unknown')
         return {'type': kind, 'instrument': arm, 'part': part, 'body': body.name,
-                'role': role, 'repetition': body.repetition, 'force_n': round(force, 4),
+                'role': body.role, 'repetition': body.repetition, 'force_n': round(force, 4),
                 'position_m': list(position), 'stamp_ns': self.time_ns}
+
+    def _body_event(self, kind: str, body: _Body, force: float, instrument: str | None = None,
+                    **extra) -> dict:
+        position, _ = self.client.getBasePositionAndOrientation(body.uid)
+        return {'type': kind, 'instrument': instrument, 'part': None, 'body': body.name,
+                'role': body.role, 'repetition': body.repetition, 'force_n': round(force, 4),
+                'position_m': [round(v, 5) for v in position], 'stamp_ns': self.time_ns,
+                **extra}
 
     # -- state --------------------------------------------------------------------------
     def arm_state(self, arm: str) -> ArmState:
@@ -269,13 +568,49 @@ class World:
         tip = c.getLinkState(state.uid, state.tip_link, computeForwardKinematics=True)
         tip_world = transform(quaternion_to_rotation(tip[5]), tip[4])
         names = PSM_JOINTS if arm in PSM_ARMS else ECM_JOINTS
-        jaw = 0.0
-        if state.jaw_joints:
-            a, b = c.getJointStates(state.uid, state.jaw_joints)
-            jaw = a[0] + b[0]
+        jaw = self._jaw_position(state) if state.jaw_joints else 0.0
+        grasping = self.bodies[state.grasp.uid].name if state.grasp else None
         return ArmState(names, np.array([j[0] for j in joints]), np.array([j[1] for j in joints]),
                         np.array([j[3] for j in joints]), tip_world, state.setpoint.copy(),
-                        jaw, state.jaw_setpoint)
+                        jaw, state.jaw_setpoint, grasping)
+
+    def prop_poses(self, movable_only: bool = True) -> dict[str, np.ndarray]:
+        """T_world_prop of each (movable) prop still in the world."""
+        return {name: self._base_pose(uid) for name, uid in self.props.items()
+                if not movable_only or self.bodies[uid].movable}
+
+    def scene_markers(self) -> list[dict]:
+        """Every prop and the table as plain shapes: ``name``, ``role``, ``shape``,
+        ``size_m`` / ``radius_m`` / ``length_m`` / ``thickness_m``, ``pose`` (4×4 in
+        world), ``rgba``."""
+        out = []
+        for body in self.bodies.values():
+            if body.prop is None:
+                continue
+            prop = body.prop
+            rgba = TOUCHED_COLOUR if body.touched else tuple(
+                prop.get('rgba') or ROLE_COLOURS.get(body.role, (0.55, 0.45, 0.35, 1.0)))
+            out.append({'name': body.name, 'role': body.role, 'shape': prop['shape'],
+                        'size_m': prop.get('size_m'), 'radius_m': prop.get('radius_m'),
+                        'length_m': prop.get('length_m'), 'thickness_m': prop.get('thickness_m'),
+                        'pose': self._base_pose(body.uid), 'rgba': rgba})
+        return out
+
+    def render(self, camera: CameraModel) -> np.ndarray:
+        """The endoscope image (height × width × 3, uint8 RGB) seen from the ECM tip in
+        the optical convention (z along the view, x image-right, y image-down), with
+        PyBullet's CPU renderer."""
+        c = self.client
+        T = self.arm_state('ECM').tip_world
+        eye = T[:3, 3]
+        view = c.computeViewMatrix(eye.tolist(), (eye + T[:3, 2]).tolist(), (-T[:3, 1]).tolist())
+        projection = c.computeProjectionMatrixFOV(camera.fov_y_deg, camera.width / camera.height,
+                                                  camera.near_m, camera.far_m)
+        _, _, rgba, _, _ = c.getCameraImage(camera.width, camera.height, view, projection,
+                                            renderer=pybullet.ER_TINY_RENDERER,
+                                            flags=pybullet.ER_NO_SEGMENTATION_MASK)
+        image = np.asarray(rgba, dtype=np.uint8).reshape(camera.height, camera.width, 4)
+        return np.ascontiguousarray(image[:, :, :3])
 
     def close(self) -> None:
         try:

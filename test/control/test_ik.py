@@ -216,3 +216,48 @@ def test_the_module_examples_run():
     from isle_academy_ros.control import ik
     outcome = doctest.testmod(ik)
     assert outcome.attempted > 0 and outcome.failed == 0
+
+
+@pytest.mark.parametrize('chain', CHAINS, ids=IDS)
+def test_ik_converges_on_every_reachable_target_from_far_random_starts(chain):
+    solver = IKSolver(chain)
+    rng = np.random.default_rng(2024)
+    failures = []
+    for k in range(1500):
+        q_true = solvable_configuration(chain, solver, rng)
+        q_start = rng.uniform(solver.lower, solver.upper)        # anywhere in the workspace
+        target = forward_kinematics(chain, q_true)
+        result = solver.solve(target, q_start)
+        reached = forward_kinematics(chain, result.q)
+        if not (result.success and np.linalg.norm(reached[:3, 3] - target[:3, 3]) <= 1e-6
+                and rotation_angle(reached[:3, :3].T @ target[:3, :3]) <= 1e-5):
+            failures.append(k)
+    assert failures == []
+
+
+def test_closed_form_candidates_include_the_configuration_that_made_the_target():
+    from isle_academy_ros.control.rcm_guess import closed_form_candidates
+    solver = IKSolver(PSM_CHAIN)
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        q_true = solvable_configuration(PSM_CHAIN, solver, rng)
+        candidates = closed_form_candidates(PSM_CHAIN, forward_kinematics(PSM_CHAIN, q_true),
+                                            solver.lower, solver.upper)
+        assert min(np.max(np.abs(c - q_true)) for c in candidates) < 1e-9
+
+
+def test_a_far_start_picks_the_roll_branch_nearest_to_it():
+    q_true = np.array([0.2, 0.1, 0.15, -2.5, 0.3, 0.2])      # roll -2.5 or -2.5 + 2π
+    target = forward_kinematics(PSM_CHAIN, q_true)
+    result = solve_ik(PSM_CHAIN, target, np.array([-1.0, 0.5, 0.2, 3.5, -1.0, 1.0]))
+    assert result.success
+    assert result.q[3] == pytest.approx(-2.5 + 2 * math.pi, abs=1e-6)
+
+
+def test_closed_form_seeding_is_skipped_for_a_chain_of_another_shape():
+    from isle_academy_ros.control.kinematics import Chain, Joint
+    from isle_academy_ros.control.rcm_guess import supports_closed_form
+    planar = Chain('planar', tuple(Joint(f'j{i}', 'revolute', 0.0, 0.1, 0.0, 0.0, -3.0, 3.0,
+                                         1.0, 1.0) for i in range(3)), np.eye(4))
+    assert not supports_closed_form(planar)
+    assert supports_closed_form(PSM_CHAIN) and supports_closed_form(ECM_CHAIN)

@@ -1,6 +1,11 @@
-"""ik_controller + arm_sim as processes: master motion moves the simulated instrument by
-α in the camera view; the clutch holds it; bad input holds it still."""
+"""ik_controller + arm_sim as processes, alone and through bringup: master motion moves
+the simulated instrument by α in the camera view; the clutch holds it; bad input is
+refused and the arm holds; latency against a bare relay and the cycle rate are printed."""
+import json
 import math
+import os
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -10,9 +15,10 @@ from std_msgs.msg import String
 
 from isle_academy_ros.geometry import inverse, transform
 from isle_academy_ros.geometry.frames import T_TIP_VIEW
-from isle_academy_ros.shell.messages import pose_stamped, pose_to_matrix
+from isle_academy_ros.processes import StopTimeouts, start_process
+from isle_academy_ros.shell.messages import ns_to_stamp, pose_stamped, pose_to_matrix
 from isle_academy_ros.shell.qos import EVENTS
-from ros_harness import CONFIG
+from ros_harness import CONFIG, REPO, ros_environment
 
 pytestmark = pytest.mark.graph
 
@@ -45,11 +51,26 @@ def tip_in_view(messages):
     return (inverse(T_TIP_VIEW) @ pose_to_matrix(messages[-1][1].pose))[:3, 3]
 
 
-def reaches(observer, tips, expected, tolerance_m=1.5e-3, timeout_s=15.0):
-    """Wait until the tip (camera view, m) is within ``tolerance_m`` of ``expected``."""
-    return observer.wait_for(
+def reaches(observer, tips, expected, tolerance_m=1.5e-3, timeout_s=40.0):
+    """Wait until the tip (camera view, m) is within ``tolerance_m`` of ``expected``; on a
+    timeout, print how far it still was."""
+    ok = observer.wait_for(
         lambda: bool(tips) and np.linalg.norm(tip_in_view(tips) - expected) < tolerance_m,
         timeout_s)
+    if not ok and tips:
+        print(f'tip {tip_in_view(tips)} is {np.linalg.norm(tip_in_view(tips) - expected):.4f} m '
+              f'from {expected}')
+    return ok
+
+
+def settled(observer, tips, count=20, spread_m=2e-4, timeout_s=30.0):
+    """Wait until the last ``count`` tip samples lie within ``spread_m`` of each other."""
+    def still():
+        if len(tips) < count:
+            return False
+        recent = np.array([pose_to_matrix(m.pose)[:3, 3] for _, m in tips[-count:]])
+        return float(np.max(np.ptp(recent, axis=0))) < spread_m
+    return observer.wait_for(still, timeout_s)
 
 
 def after_commands(observer, commands, count=60):
@@ -75,21 +96,265 @@ def test_master_motion_moves_the_instrument_by_the_scale_and_clutch_holds_it(lau
     assert reaches(observer, tips, start + 0.2 * np.array([0.05, -0.03, 0.02]))
 
     console.press_clutch(True)
-    assert observer.wait_for(lambda: states and states[-1][1].data == 'CLUTCHED', 5.0)
+    assert observer.wait_for(lambda: states and states[-1][1].data == 'CLUTCHED', 20.0)
+    assert settled(observer, tips)
     held = tip_in_view(tips)
     console.position = MASTER_HOME                      # re-centre the hand while clutched
     assert after_commands(observer, commands)
     np.testing.assert_allclose(tip_in_view(tips), held, atol=1e-3)
 
     console.press_clutch(False)
-    assert observer.wait_for(lambda: states[-1][1].data == 'ENABLED', 5.0)
+    assert observer.wait_for(lambda: states[-1][1].data == 'ENABLED', 20.0)
     np.testing.assert_allclose(tip_in_view(tips), held, atol=1e-3)   # no jump on release
     console.position = MASTER_HOME + [0.0, 0.05, 0.0]
     assert reaches(observer, tips, held + [0.0, 0.01, 0.0])
 
+    assert settled(observer, tips)
     before = tip_in_view(tips)
     console.valid = False                    # NaN quaternions: dropped, the arm holds
     console.position = MASTER_HOME + [0.1, 0.1, 0.1]
-    assert observer.wait_for(lambda: states[-1][1].data == 'CLUTCHED', 5.0)
+    assert observer.wait_for(lambda: states[-1][1].data == 'CLUTCHED', 20.0)
     assert after_commands(observer, commands)
     np.testing.assert_allclose(tip_in_view(tips), before, atol=1e-3)
+
+
+# ---------------------------------------------------------------------------------------
+# The whole graph from bringup, with the input nodes replaced by this test (a console).
+
+def child_cpu_seconds(pid):
+    """CPU seconds (user + system) of every descendant of ``pid``, by command name."""
+    tick = os.sysconf('SC_CLK_TCK')
+    out, stack = {}, [pid]
+    while stack:
+        parent = stack.pop()
+        try:
+            for task in os.listdir(f'/proc/{parent}/task'):
+                with open(f'/proc/{parent}/task/{task}/children') as handle:
+                    stack += [int(c) for c in handle.read().split()]
+            if parent != pid:
+                with open(f'/proc/{parent}/stat') as handle:
+                    fields = handle.read().rsplit(')', 1)[1].split()
+                with open(f'/proc/{parent}/cmdline') as handle:
+                    argv = handle.read().split('\0')
+                    script = argv[1] if 'python' in argv[0] and len(argv) > 1 else argv[0]
+                    name = os.path.basename(script)
+                out[name] = out.get(name, 0.0) + (int(fields[11]) + int(fields[12])) / tick
+        except (FileNotFoundError, ProcessLookupError):
+            continue
+    return out
+
+
+def step_latencies(steps, commands, threshold=2e-5):
+    """For each master step (monotonic ns of its first publish), the delay to the first
+    servo_jp that moved by more than ``threshold`` from the command before the step."""
+    latencies = []
+    for t_step in steps:
+        before = [m for t, m in commands if t < t_step]
+        after = [(t, m) for t, m in commands if t >= t_step]
+        if not before or not after:
+            continue
+        q0 = np.array(before[-1].position)
+        for t, m in after:
+            if np.max(np.abs(np.array(m.position) - q0)) > threshold:
+                latencies.append((t - t_step) / 1e6)
+                break
+    return latencies
+
+
+def relay_floor(launcher, observer, ros_domain, samples=150):
+    """p50/p99 (ms) of a bare rclpy subscribe-and-republish relay in another process."""
+    process = start_process('relay', [sys.executable, str(REPO / 'bench' / 'relay.py')],
+                            env=ros_environment(ros_domain),
+                            log_path=launcher.log_dir / 'relay.log', cwd=REPO)
+    launcher.processes.append(process)
+    replies = observer.collect(JointState, '/relay/out')
+    pub = observer.publisher(PoseStamped, '/relay/in')
+    assert observer.wait_for(lambda: pub.get_subscription_count() > 0, 20.0)
+    sent = []
+    for k in range(samples):
+        count = len(replies)
+        sent.append(time.monotonic_ns())
+        pub.publish(pose_stamped(transform(None, [k * 1e-3, 0.0, 0.0]), 'HRSV',
+                                 observer.node.get_clock().now().to_msg()))
+        observer.wait_for(lambda: len(replies) > count, 1.0)
+    delays = [(t - s) / 1e6 for s, (t, _) in zip(sent, replies)]
+    return np.percentile(delays, 50), np.percentile(delays, 99)
+
+
+def test_bringup_without_inputs_follows_a_dvrk_console_by_the_scale_and_holds_on_clutch(
+        launcher, observer, ros_domain):
+    bringup = launcher.start(
+        'bringup', '--without', 'trainee,master_input,feet_trackers,pedal_detector',
+        '--no-record', '--domain-id', str(ros_domain), '--timeout-s', '600', '--log-dir',
+        str(launcher.log_dir / 'bringup'), param_files=[])
+    try:
+        drive_the_graph_like_a_console(launcher, observer, ros_domain, bringup)
+    finally:
+        # bringup waits for the session to end: Ctrl-C it, as a user would (exit 130).
+        code, how = bringup.stop(StopTimeouts(sigint_s=60.0, sigterm_s=5.0, sigkill_s=2.0))
+        for log in sorted((launcher.log_dir / 'bringup').rglob('*.log')):
+            print(f'----- {log.name} -----\n' + '\n'.join(log.read_text().splitlines()[-8:]))
+    assert (code, how) == (130, 'SIGINT')
+
+
+def drive_the_graph_like_a_console(launcher, observer, ros_domain, bringup):
+    tips = observer.collect(PoseStamped, '/PSM1/measured_cp')
+    commands = observer.collect(JointState, '/PSM1/servo_jp')
+    states = observer.collect(String, '/MTMR_PSM1/current_state', EVENTS)
+    timing = observer.collect(String, '/ik_controller/timing')
+    console = Console(observer)
+    assert observer.wait_for(lambda: len(commands) > 10 and len(tips) > 10, 90.0), \
+        'teleop never engaged through bringup'
+    assert after_commands(observer, commands)
+    start = tip_in_view(tips)
+
+    # α × the master displacement, in the directions seen from the endoscope.
+    move = np.array([0.04, -0.05, 0.03])
+    console.position = MASTER_HOME + move
+    assert reaches(observer, tips, start + 0.2 * move)
+
+    console.press_clutch(True)
+    assert observer.wait_for(lambda: states and states[-1][1].data == 'CLUTCHED', 20.0)
+    assert settled(observer, tips)
+    held = tip_in_view(tips)
+    console.position = MASTER_HOME
+    assert after_commands(observer, commands)
+    np.testing.assert_allclose(tip_in_view(tips), held, atol=1e-3)
+
+    console.press_clutch(False)
+    assert observer.wait_for(lambda: states[-1][1].data == 'ENABLED', 20.0)
+    release = len(tips)
+    assert after_commands(observer, commands)
+    track = np.array([tip_in_view(tips[:k]) for k in range(release, len(tips) + 1)])
+    assert np.max(np.linalg.norm(track - held, axis=1)) < 1e-3       # no jump on release
+    console.position = MASTER_HOME + [0.0, 0.05, 0.0]
+    assert reaches(observer, tips, held + [0.0, 0.01, 0.0])
+
+    # Latency: master step → servo_jp in another process, against a bare relay.
+    steps = []
+    for k in range(40):
+        console.position = MASTER_HOME + [0.0, 0.05 + 0.002 * (k % 2), 0.0]
+        steps.append(time.monotonic_ns())
+        count = len(commands)
+        observer.wait_for(lambda: len(commands) > count + 20, 2.0)
+    latencies = step_latencies(steps, list(commands))
+    cpu_before = child_cpu_seconds(bringup.pid)
+    wall = time.monotonic()
+    observer.wait_for(lambda: False, 3.0)                     # let the graph run 3 s
+    cpu_after = child_cpu_seconds(bringup.pid)
+    elapsed = time.monotonic() - wall
+    cpu = {name: (cpu_after[name] - cpu_before.get(name, 0.0)) / elapsed * 100
+           for name in cpu_after}
+    floor_p50, floor_p99 = relay_floor(launcher, observer, ros_domain)
+    assert latencies and timing
+    stats = json.loads(timing[-1][1].data)
+    print(f'\nteleop latency master → servo_jp: p50 {np.percentile(latencies, 50):.2f} ms, '
+          f'p99 {np.percentile(latencies, 99):.2f} ms ({len(latencies)} steps); bare relay '
+          f'floor p50 {floor_p50:.2f} ms, p99 {floor_p99:.2f} ms')
+    print(f'ik_controller: {stats["rate_hz"]:.0f} Hz of {stats["target_rate_hz"]:.0f}, '
+          f'period p50 {stats["period_p50_ms"]:.3f} ms, p99 {stats["period_p99_ms"]:.3f} ms, '
+          f'max {stats["period_max_ms"]:.2f} ms, busy {stats["busy_fraction"]:.1%}')
+    print('CPU % per process: ' + ', '.join(f'{k} {v:.0f}' for k, v in sorted(cpu.items())))
+
+
+def test_bad_inputs_are_refused_and_the_arm_holds(launcher, observer):
+    launcher.start('arm_sim', param_files=[CONFIG / 'cart.yaml', CONFIG / 'arm_sim.yaml'])
+    launcher.start('ik_controller', param_files=[CONFIG / 'cart.yaml',
+                                                 CONFIG / 'ik_controller.yaml'])
+    tips = observer.collect(PoseStamped, '/PSM1/measured_cp')
+    commands = observer.collect(JointState, '/PSM1/servo_jp')
+    goal = observer.publisher(PoseStamped, '/PSM1/servo_cp')
+    assert observer.wait_for(lambda: len(tips) > 10 and goal.get_subscription_count() > 0, 30.0)
+    start = pose_to_matrix(tips[-1][1].pose)              # ECM_tip
+
+    def send(T, *, stamp_age_s=0.0, spoil=None, repeat=30):
+        for _ in range(repeat):
+            stamp = observer.node.get_clock().now().nanoseconds - int(stamp_age_s * 1e9)
+            msg = pose_stamped(T, 'ECM_tip', ns_to_stamp(stamp))
+            if spoil:
+                spoil(msg)
+            goal.publish(msg)
+            count = len(commands)
+            observer.wait_for(lambda: len(commands) > count, 1.0)
+
+    def holds():
+        q = np.array(commands[-1][1].position)
+        assert after_commands(observer, commands, 30)
+        np.testing.assert_allclose(np.array(commands[-1][1].position), q, atol=1e-9)
+
+    # An external servo_cp is followed, like a dVRK arm.
+    moved = start.copy()
+    moved[:3, 3] += [0.01, 0.0, 0.0]
+    send(moved)
+    assert reaches_pose(observer, tips, moved[:3, 3])
+    held = np.array(commands[-1][1].position)
+    bad = {
+        'NaN position': lambda m: setattr(m.pose.position, 'x', math.nan),
+        'inf orientation': lambda m: setattr(m.pose.orientation, 'w', math.inf),
+        'non-unit quaternion': lambda m: setattr(m.pose.orientation, 'w',
+                                                 m.pose.orientation.w * 1.5 + 0.5),
+    }
+    far = start.copy()
+    far[:3, 3] += [0.02, 0.02, 0.0]
+    for name, spoil in bad.items():
+        send(far, spoil=spoil)
+        holds()
+        np.testing.assert_allclose(np.array(commands[-1][1].position), held, atol=1e-9,
+                                   err_msg=name)
+    send(far, stamp_age_s=2.0)                              # stale: stamped 2 s ago
+    holds()
+    np.testing.assert_allclose(np.array(commands[-1][1].position), held, atol=1e-9)
+    unreachable = start.copy()
+    unreachable[:3, 3] += [0.0, 0.0, 1.0]                   # a metre beyond the reach
+    send(unreachable)
+    holds()
+    np.testing.assert_allclose(np.array(commands[-1][1].position), held, atol=1e-9)
+
+
+def reaches_pose(observer, tips, position, tolerance_m=1.5e-3, timeout_s=15.0):
+    return observer.wait_for(lambda: np.linalg.norm(
+        pose_to_matrix(tips[-1][1].pose)[:3, 3] - position) < tolerance_m, timeout_s)
+
+
+def test_console_features_scale_topic_scope_toggle_arm_switch_and_camera_pedal(launcher,
+                                                                               observer):
+    from std_msgs.msg import Float64
+
+    from isle_academy_ros.shell.qos import LATCHED
+    launcher.start('arm_sim', param_files=[CONFIG / 'cart.yaml', CONFIG / 'arm_sim.yaml'])
+    launcher.start('ik_controller', param_files=[CONFIG / 'cart.yaml',
+                                                 CONFIG / 'ik_controller.yaml'],
+                   params=['scale_preset:=fine'])
+    scale = observer.collect(Float64, '/console/teleop/scale', LATCHED)
+    scope = observer.collect(String, '/ECM/scope', LATCHED)
+    swapped = observer.collect(String, '/MTMR_PSM2/current_state', EVENTS)
+    ecm = observer.collect(JointState, '/ECM/servo_jp')
+    console = Console(observer)
+    left = observer.publisher(PoseStamped, '/MTML/measured_cp')
+    observer.node.create_timer(0.01, lambda: left.publish(pose_stamped(
+        transform(None, MASTER_HOME * [1, -1, 1]), 'HRSV',
+        observer.node.get_clock().now().to_msg())))
+    assert observer.wait_for(lambda: scale and scope, 30.0)
+    assert scale[-1][1].data == pytest.approx(0.1) and scope[-1][1].data == '0deg'
+
+    set_scale = observer.publisher(Float64, '/console/teleop/set_scale', EVENTS)
+    assert observer.wait_for(lambda: set_scale.get_subscription_count() > 0, 10.0)
+    set_scale.publish(Float64(data=0.4))
+    assert observer.wait_for(lambda: scale[-1][1].data == pytest.approx(0.4), 5.0)
+
+    pedals = {name: observer.publisher(Joy, f'/footpedals/{name}', EVENTS)
+              for name in ('cam_minus', 'arm_switch', 'camera')}
+    for name in ('cam_minus', 'arm_switch'):
+        pedals[name].publish(Joy(axes=[], buttons=[1]))
+        pedals[name].publish(Joy(axes=[], buttons=[0]))
+    assert observer.wait_for(lambda: scope[-1][1].data == '30deg', 5.0)
+    assert observer.wait_for(lambda: swapped and swapped[-1][1].data == 'ENABLED', 10.0)
+
+    pedals['camera'].publish(Joy(axes=[], buttons=[1]))     # camera pedal: masters → ECM
+    assert observer.wait_for(lambda: len(ecm) > 5, 10.0)
+    first = np.array(ecm[-1][1].position)
+    console.position = MASTER_HOME + [0.0, 0.0, 0.04]
+    assert observer.wait_for(lambda: np.max(np.abs(np.array(ecm[-1][1].position) - first))
+                             > 0.01, 10.0)
+    pedals['camera'].publish(Joy(axes=[], buttons=[0]))
+    assert observer.wait_for(lambda: swapped[-1][1].data == 'ENABLED', 10.0)

@@ -1,6 +1,7 @@
 """The recorder as a process: topics from the graph into a bag rosbags reads back."""
 import os
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -10,6 +11,7 @@ import pytest
 import ros_harness
 from rosbags.highlevel import AnyReader
 
+from isle_academy_ros.recording.bag_metadata import read_metadata
 from isle_academy_ros.recording.bag_reader import BagReader
 from isle_academy_ros.recording.recorder_core import parse_status
 
@@ -146,7 +148,8 @@ class TickPublisher:
         self._thread.join(timeout=2.0)
 
 
-def test_a_killed_recorder_leaves_every_flushed_message_readable(launcher, observer, tmp_path):
+def test_a_killed_recorder_leaves_every_flushed_message_readable_and_repair_finishes_it(
+        launcher, observer, tmp_path):
     from std_msgs.msg import String
 
     from isle_academy_ros.shell.qos import EVENTS, LATCHED
@@ -173,3 +176,20 @@ def test_a_killed_recorder_leaves_every_flushed_message_readable(launcher, obser
     assert got == [delivered(d) for d in ticks.sent[:len(got)]]
     lost = sent_before_kill - len(got)
     assert lost <= 3.0 * rate_hz, f'{lost} messages lost: more than about the last second'
+
+    # rosbags refuses the unfinished file; `repair` rebuilds summary and metadata.yaml
+    bag = tmp_path / 'bags' / 'killed'
+    with pytest.raises(Exception, match='magic|summary|footer|EOF|end'):
+        with AnyReader([bag]) as reader:
+            list(reader.messages())
+    result = subprocess.run([str(ros_harness.BIN / 'repair'), str(bag)], capture_output=True,
+                            text=True, timeout=60, env=ros_harness.ros_environment(0))
+    assert result.returncode == 0, result.stderr
+    assert f'rewritten with {len(got)} messages' in result.stdout
+    for target in (bag, bag / 'killed_0.mcap'):
+        with AnyReader([target]) as reader:
+            repaired = [bytes(raw) for _, _, raw in reader.messages()]
+        assert repaired == got, target
+    information = read_metadata(bag / 'metadata.yaml')
+    assert information['message_count'] == len(got)
+    assert (bag / 'killed_0.mcap.orig').is_file()

@@ -112,3 +112,64 @@ def test_a_negative_start_offset_is_refused():
     with pytest.raises(ValueError, match='start offset must be >= 0'):
         run_replay(list, print, now_ns=lambda: 0, wait_until=lambda _: True,
                    start_offset_ns=-1)
+
+
+def test_a_duration_plays_only_that_much_bag_time_after_the_offset():
+    clock = FakeClock()
+    run_replay(lambda: bag(0, 10, 20, 30, 40), clock.publish, now_ns=clock.now_ns,
+               wait_until=clock.wait_until, start_offset_ns=10 * MS, duration_ns=20 * MS)
+    assert [m.data for _, m in clock.sent] == [bytes([1]), bytes([2]), bytes([3])]
+
+
+def test_remap_rules_map_recorded_names_to_published_ones():
+    from isle_academy_ros.recording.replay_core import parse_remaps, remapped
+    remaps = parse_remaps(['/MTMR/measured_cp:=/recorded/MTMR/measured_cp'])
+    assert remapped(['/MTMR/measured_cp', '/clock_x'], remaps) == {
+        '/MTMR/measured_cp': '/recorded/MTMR/measured_cp', '/clock_x': '/clock_x'}
+
+
+@pytest.mark.parametrize('rule', ['/a=/b', 'a:=/b', '/a:=', '/a:=b'])
+def test_a_malformed_remap_rule_is_refused_naming_it(rule):
+    from isle_academy_ros.recording.replay_core import parse_remaps
+    with pytest.raises(ValueError, match=r'remap .*expected "/old_topic:=/new_topic"'):
+        parse_remaps([rule])
+
+
+def test_two_topics_remapped_onto_one_name_are_refused():
+    from isle_academy_ros.recording.replay_core import parse_remaps, remapped
+    with pytest.raises(ValueError, match='would both be published on /b'):
+        remapped(['/a', '/b'], parse_remaps(['/a:=/b']))
+
+
+class ManualTime:
+    def __init__(self):
+        self.ns = 0
+
+    def __call__(self):
+        return self.ns
+
+
+def test_a_paused_clock_stands_still_and_resumes_where_it_stopped():
+    from isle_academy_ros.recording.replay_core import PlaybackClock
+    real = ManualTime()
+    clock = PlaybackClock(real)
+    real.ns = 100
+    assert clock.pause() and not clock.pause()
+    real.ns = 500
+    assert clock.now_ns() == 100
+    assert clock.resume() and not clock.resume()
+    real.ns = 600
+    assert clock.now_ns() == 200
+
+
+def test_a_step_releases_exactly_one_message_and_jumps_the_paused_clock_to_it():
+    from isle_academy_ros.recording.replay_core import PlaybackClock
+    clock = PlaybackClock(ManualTime(), paused=True)
+    assert not PlaybackClock(ManualTime()).step()       # running: nothing to step
+    assert clock.step()
+    assert clock.wait_until(1_000)                      # a /clock tick on the way ...
+    assert clock.wait_until(5_000)                      # ... and the message itself
+    clock.published()
+    assert clock.now_ns() == 5_000 and clock.paused
+    clock.stop()
+    assert not clock.wait_until(9_000)                  # paused, no step: only stop ends it

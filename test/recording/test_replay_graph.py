@@ -97,3 +97,70 @@ def test_replay_of_a_missing_bag_ends_with_a_configuration_error(launcher, tmp_p
     assert ros_harness.wait_until(lambda: not replay.running(), 20.0)
     assert replay.returncode() == 2
     assert 'no such bag folder or file' in replay.log_tail()
+
+
+def make_ticks_bag(path, count, spacing_ms):
+    """``count`` String messages on /chatter, ``spacing_ms`` apart; returns the payloads."""
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+    t0 = time.time_ns()
+    payloads = [serialize_message(String(data=f'tick {i:03d}')) for i in range(count)]
+    payloads = [p + b'\0' * (-len(p) % 4) for p in payloads]
+    with BagWriter(path) as bag:
+        bag.add_topic('/chatter', DefinitionCache().definition('std_msgs/msg/String'),
+                      [OfferedQos()])
+        for i, data in enumerate(payloads):
+            bag.write('/chatter', data, t0 + i * spacing_ms * MS)
+    return payloads
+
+
+def call(observer, client, timeout_s=10.0):
+    from std_srvs.srv import Trigger
+    assert client.wait_for_service(timeout_sec=timeout_s), client.srv_name
+    future = client.call_async(Trigger.Request())
+    assert observer.wait_for(future.done, timeout_s), f'{client.srv_name} did not answer'
+    return future.result()
+
+
+def test_a_paused_replay_steps_one_message_at_a_time_then_resumes_on_a_remapped_topic(
+        launcher, observer, tmp_path):
+    from std_msgs.msg import String
+    from std_srvs.srv import Trigger
+
+    from isle_academy_ros.shell.qos import EVENTS
+    payloads = make_ticks_bag(tmp_path / 'ticks', 12, 50)
+    received = observer.collect(String, '/talk', EVENTS, raw=True)
+    original = observer.collect(String, '/chatter', EVENTS, raw=True)
+    replay = launcher.start('replay', params=[f'bag:={tmp_path / "ticks"}', 'start_paused:=true',
+                                              'remap:=["/chatter:=/talk"]',
+                                              'wait_for_subscribers_s:=15.0'])
+    clients = {name: observer.node.create_client(Trigger, f'/replay/{name}')
+               for name in ('pause', 'resume', 'step')}
+    assert observer.wait_for(lambda: all(c.service_is_ready() for c in clients.values()), 15.0)
+    for k in range(1, 4):
+        answer = call(observer, clients['step'])
+        assert answer.success, answer.message
+        assert observer.wait_for(lambda k=k: len(received) >= k, 10.0), f'step {k} sent nothing'
+        assert [bytes(d) for _, d in received] == payloads[:k]
+    assert call(observer, clients['pause']).success is False    # already paused
+    assert call(observer, clients['resume']).success
+    assert ros_harness.wait_until(lambda: not replay.running(), 30.0), 'replay did not end'
+    assert replay.returncode() == 0, replay.log_tail()
+    assert observer.wait_for(lambda: len(received) == len(payloads), 5.0), len(received)
+    assert [bytes(d) for _, d in received] == payloads
+    assert original == []
+
+
+def test_rate_two_plays_a_bag_in_half_its_recorded_duration(launcher, observer, tmp_path):
+    from std_msgs.msg import String
+
+    from isle_academy_ros.shell.qos import EVENTS
+    payloads = make_ticks_bag(tmp_path / 'ticks', 31, 100)     # 3.0 s of bag time
+    received = observer.collect(String, '/chatter', EVENTS, raw=True)
+    replay = launcher.start('replay', params=[f'bag:={tmp_path / "ticks"}', 'rate:=2.0',
+                                              'wait_for_subscribers_s:=15.0'])
+    assert ros_harness.wait_until(lambda: not replay.running(), 30.0), 'replay did not end'
+    assert observer.wait_for(lambda: len(received) == len(payloads), 5.0), len(received)
+    span_s = (received[-1][0] - received[0][0]) / 1e9
+    # 1.5 s expected; lateness can only stretch it, and only by a scheduling delay
+    assert 1.4 <= span_s <= 2.1, f'rate 2.0 played 3.0 s of bag in {span_s:.3f} s'

@@ -44,3 +44,27 @@ def test_the_final_breakdown_prints_every_metric_and_the_total():
              'efficiency_points': 50.0, 'penalty_points': 10.0, 'total': 40.0}
     text = format_breakdown(final)
     assert 'time' in text and 'glass_contact' in text and '40.00' in text
+
+
+def test_a_command_line_override_wins_over_every_parameter_file(ros_domain):
+    """rcl ranks a node's own YAML above `-p` when a shared `/**` file comes before it;
+    the graph's file order must keep `-p` (what users type) on top."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.node import Node
+
+    from isle_academy_ros.config import share_path
+    trainee = next(node for node in GRAPH if node.executable == 'trainee')
+    argv = ['trainee', '--ros-args']
+    for name in trainee.param_files:
+        argv += ['--params-file', str(share_path('config', name))]
+    argv += ['-p', 'rate_hz:=50.0']
+    context = Context()
+    rclpy.init(args=argv, context=context, domain_id=ros_domain)
+    try:
+        node = Node('trainee', context=context)
+        assert node.declare_parameter('rate_hz', 1.0).value == 50.0
+        assert node.declare_parameter('console_pose_xyz_yaw', [0.0]).value == [0.45, 0.0, 0.0, 0.0]
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
