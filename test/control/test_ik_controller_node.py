@@ -47,6 +47,12 @@ class Console:
         self.clutch.publish(Joy(axes=[], buttons=[1 if pressed else 0]))
 
 
+def start_sim_and_controller(launcher):
+    launcher.start('arm_sim', param_files=[CONFIG / 'arm_sim.yaml', CONFIG / 'cart.yaml'])
+    launcher.start('ik_controller', param_files=[CONFIG / 'ik_controller.yaml',
+                                                 CONFIG / 'cart.yaml'])
+
+
 def tip_in_view(messages):
     return (inverse(T_TIP_VIEW) @ pose_to_matrix(messages[-1][1].pose))[:3, 3]
 
@@ -80,9 +86,7 @@ def after_commands(observer, commands, count=60):
 
 
 def test_master_motion_moves_the_instrument_by_the_scale_and_clutch_holds_it(launcher, observer):
-    launcher.start('arm_sim', param_files=[CONFIG / 'cart.yaml', CONFIG / 'arm_sim.yaml'])
-    launcher.start('ik_controller', param_files=[CONFIG / 'cart.yaml',
-                                                 CONFIG / 'ik_controller.yaml'])
+    start_sim_and_controller(launcher)
     tips = observer.collect(PoseStamped, '/PSM1/measured_cp')
     commands = observer.collect(JointState, '/PSM1/servo_jp')
     states = observer.collect(String, '/MTMR_PSM1/current_state', EVENTS)
@@ -258,9 +262,7 @@ def drive_the_graph_like_a_console(launcher, observer, ros_domain, bringup):
 
 
 def test_bad_inputs_are_refused_and_the_arm_holds(launcher, observer):
-    launcher.start('arm_sim', param_files=[CONFIG / 'cart.yaml', CONFIG / 'arm_sim.yaml'])
-    launcher.start('ik_controller', param_files=[CONFIG / 'cart.yaml',
-                                                 CONFIG / 'ik_controller.yaml'])
+    start_sim_and_controller(launcher)
     tips = observer.collect(PoseStamped, '/PSM1/measured_cp')
     commands = observer.collect(JointState, '/PSM1/servo_jp')
     goal = observer.publisher(PoseStamped, '/PSM1/servo_cp')
