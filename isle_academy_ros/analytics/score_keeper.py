@@ -17,8 +17,8 @@ a grace period). The final breakdown is recomputed from the stamped samples insi
 run, so live and offline agree exactly given the same messages.
 
 ``live_tally`` keeps the scorer's live breakdown up to date as samples arrive (the node);
-without it only the final is computed, at half the cost (offline). Link frames are cached
-per joint vector, so a repeated sample costs one dictionary lookup.
+without it only the final is computed (offline), from all samples at once
+(:meth:`InstrumentFrames.batch`).
 """
 from __future__ import annotations
 
@@ -28,10 +28,10 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from isle_academy_ros.analytics.scoring import SessionScorer
-from isle_academy_ros.control.kinematics import PSM_CHAIN, link_frames
+from isle_academy_ros.control.kinematics import PSM_CHAIN, link_frames, link_frames_batch
 from isle_academy_ros.scenarios.definition import definition_from_json
 
-__all__ = ['INSTRUMENTS', 'SCORED_TOPICS', 'ScoreKeeper', 'cached_psm_frames']
+__all__ = ['INSTRUMENTS', 'SCORED_TOPICS', 'ScoreKeeper', 'InstrumentFrames']
 
 INSTRUMENTS = ('PSM1', 'PSM2')
 #: The recorded topics the score depends on (all std_msgs/String but the joint states).
@@ -39,17 +39,26 @@ SCORED_TOPICS = ('/scenario/definition', '/scenario/events', '/sim/events',
                  *(f'/{arm}/measured_js' for arm in INSTRUMENTS))
 
 
-def cached_psm_frames() -> Callable[[np.ndarray], list[np.ndarray]]:
-    """PSM link frames of ``q`` (as :func:`link_frames`), remembering the last joint vector:
-    an arm that holds still reports the same ``q`` again and again."""
-    last: list = [None, None]
+class InstrumentFrames:
+    """The frames the score follows for a PSM: its link frames (base first) and the tool
+    tip last, all in the arm's base frame; the last joint vector is remembered, since an
+    arm that holds still reports the same ``q`` again and again."""
 
-    def frames(q: np.ndarray) -> list[np.ndarray]:
+    def __init__(self, chain=PSM_CHAIN) -> None:
+        self.chain = chain
+        self._last_key, self._last = None, None
+
+    def __call__(self, q) -> list[np.ndarray]:
         key = np.asarray(q, dtype=float).tobytes()
-        if key != last[0]:
-            last[0], last[1] = key, link_frames(PSM_CHAIN, q)
-        return last[1]
-    return frames
+        if key != self._last_key:
+            links = link_frames(self.chain, q)
+            self._last_key, self._last = key, [*links, links[-1] @ self.chain.tool_tip]
+        return self._last
+
+    def batch(self, Q: np.ndarray) -> np.ndarray:
+        """N×n joint vectors → N×(n+2)×4×4 frames (links, then the tool tip)."""
+        links = link_frames_batch(self.chain, Q)
+        return np.concatenate([links, (links[:, -1] @ self.chain.tool_tip)[:, None]], axis=1)
 
 
 class ScoreKeeper:
@@ -57,7 +66,7 @@ class ScoreKeeper:
 
     def __init__(self, frames_of: Callable[[np.ndarray], Sequence[np.ndarray]] | None = None,
                  live_tally: bool = False) -> None:
-        self._frames_of = frames_of or cached_psm_frames()
+        self._frames_of = frames_of or InstrumentFrames()
         self._live_tally = live_tally
         self.scorer: SessionScorer | None = None
         self.finals: list[dict] = []

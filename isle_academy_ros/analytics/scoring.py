@@ -47,6 +47,23 @@ class MotionTally:
                                                     self._previous[-1][:3, 3]))
         self._previous = [f.copy() for f in frames]
 
+    def add_batch(self, frames: np.ndarray) -> None:
+        """:meth:`add` for a whole sequence at once: ``frames`` is N×L×4×4 (N samples in
+        time order, L frames each, tool tip last)."""
+        if len(frames) == 0:
+            return
+        if self._previous is not None:
+            frames = np.concatenate([np.asarray(self._previous)[None], frames])
+        P, R = frames[..., :3, 3], frames[..., :3, :3]
+        self.link_translation_m += float(np.linalg.norm(P[1:] - P[:-1], axis=-1).sum())
+        M = np.swapaxes(R[:-1], -1, -2) @ R[1:]           # relative rotation of each step
+        cos = (np.trace(M, axis1=-2, axis2=-1) - 1.0) / 2.0
+        sin = np.linalg.norm(np.stack([M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0],
+                                       M[..., 1, 0] - M[..., 0, 1]], axis=-1), axis=-1) / 2.0
+        self.link_rotation_rad += float(np.arctan2(sin, cos).sum())
+        self.tip_path_m += float(np.linalg.norm(P[1:, -1] - P[:-1, -1], axis=-1).sum())
+        self._previous = [f.copy() for f in frames[-1]]
+
     def pause(self) -> None:
         """Forget the last frames, so time outside the run adds nothing."""
         self._previous = None
@@ -55,8 +72,10 @@ class MotionTally:
 class SessionScorer:
     """Accumulates the metrics of one run and produces its breakdown.
 
-    ``frames_of`` maps joint positions of an instrument arm to its link frames (see
-    :func:`isle_academy_ros.control.kinematics.link_frames`). Every sample and event is
+    ``frames_of`` maps joint positions of an instrument arm to its frames: every link
+    frame, then the tool tip (see
+    :class:`isle_academy_ros.analytics.score_keeper.InstrumentFrames`); if it also has a
+    ``batch`` method (N×n joint positions → N×L×4×4), the final recompute uses it. Every sample and event is
     kept with its stamp: the live breakdown is tallied as samples arrive, and the final
     one is recomputed from the samples stamped inside the run, in stamp order, so it
     does not depend on the order in which the inputs were delivered.
@@ -136,10 +155,14 @@ class SessionScorer:
 
     def _recompute(self) -> None:
         self.motion = {}
+        batch = getattr(self._frames_of, 'batch', None)
         for arm, samples in self._samples.items():
             tally = MotionTally()
-            for stamp, q in sorted(samples, key=lambda s: s[0]):
-                if self._inside(stamp):
+            inside = [q for stamp, q in sorted(samples, key=lambda s: s[0]) if self._inside(stamp)]
+            if batch is not None and inside:
+                tally.add_batch(batch(np.array(inside)))
+            else:
+                for q in inside:
                     tally.add(self._frames_of(q))
             self.motion[arm] = tally
         inside = sorted((e for e in self._contacts if self._inside(int(e.get('stamp_ns', 0)))),

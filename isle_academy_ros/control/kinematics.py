@@ -35,7 +35,7 @@ from isle_academy_ros.geometry.se3 import rot_x
 
 __all__ = [
     'Joint', 'Chain', 'PSM_CHAIN', 'ECM_CHAIN', 'ECM_SCOPE_TIPS', 'PSM_JAW_LIMITS_RAD',
-    'PSM_TOOL_TIP', 'dh_transform', 'link_frames', 'forward_kinematics',
+    'PSM_TOOL_TIP', 'dh_transform', 'link_frames', 'link_frames_batch', 'forward_kinematics',
     'space_jacobian', 'body_jacobian', 'forward_kinematics_and_body_jacobian',
     'clamp_to_limits', 'within_limits', 'insertion_index', 'insertion_depth_m',
     'insertion_for_depth', 'check_joint_vector',
@@ -251,6 +251,29 @@ def link_frames(chain: Chain, q) -> list[np.ndarray]:
     """
     q = check_joint_vector(chain, q)
     return list(_link_stack(chain._tables, q))
+
+
+def link_frames_batch(chain: Chain, Q) -> np.ndarray:
+    """:func:`link_frames` of N joint vectors at once: ``Q`` is N×n, the result
+    N×(n+1)×4×4 (base first), every frame in the base frame {b}."""
+    Q = np.asarray(Q, dtype=float)
+    if Q.ndim != 2 or Q.shape[1] != chain.dof or not np.all(np.isfinite(Q)):
+        raise ValueError(f'{chain.name}: expected N×{chain.dof} finite joint values, '
+                         f'got shape {Q.shape}')
+    tables = chain._tables
+    theta = tables.theta0 + tables.revolute * Q
+    basis = np.empty((len(Q), tables.n, 1, 4))
+    basis[..., 0, 0] = np.cos(theta)
+    basis[..., 0, 1] = np.sin(theta)
+    basis[..., 0, 2] = tables.d0 + tables.prismatic * Q
+    basis[..., 0, 3] = 1.0
+    A = (basis @ tables.K).reshape(len(Q), tables.n, 4, 4)
+    frames = np.empty((len(Q), tables.n + 1, 4, 4))
+    frames[:, 0] = _EYE4
+    frames[:, 1] = A[:, 0]
+    for i in range(1, tables.n):
+        np.matmul(frames[:, i], A[:, i], out=frames[:, i + 1])
+    return frames
 
 
 def forward_kinematics(chain: Chain, q) -> np.ndarray:

@@ -45,13 +45,17 @@ class BagWriter:
 
     Use as a context manager, or call :meth:`open` and :meth:`close`. ``session`` is the
     string→string map of the ``isle_academy_session`` record; ``monotonic`` (s) is the
-    clock of the time-based flush, injectable for tests. OS errors become
+    clock of the time-based flush, injectable for tests. With ``max_file_size_bytes`` or
+    ``max_file_duration_ns`` (0: no limit) the bag is split like rosbag2 splits it:
+    ``<name>_0.mcap``, ``<name>_1.mcap`` ..., each a complete MCAP file with every schema
+    and channel, all listed in metadata.yaml. OS errors become
     :class:`BagWriteError` naming the file. Safe to call from several threads.
     """
 
     def __init__(self, path: str | Path, *, session: Mapping[str, str] | None = None,
                  chunk_size_bytes: int = DEFAULT_CHUNK_SIZE_BYTES,
                  flush_period_s: float = 1.0, metadata_period_s: float = 0.0,
+                 max_file_size_bytes: int = 0, max_file_duration_ns: int = 0,
                  monotonic: Callable[[], float] = time.monotonic) -> None:
         self.path = Path(path)
         if not self.path.name:
@@ -64,6 +68,10 @@ class BagWriter:
                                  f'got {type(value).__name__}')
         if chunk_size_bytes <= 0 or flush_period_s <= 0:
             raise ValueError('chunk_size_bytes and flush_period_s must be positive')
+        if max_file_size_bytes < 0 or max_file_duration_ns < 0:
+            raise ValueError('max_file_size_bytes and max_file_duration_ns must be >= 0')
+        self._max_file_size = int(max_file_size_bytes)
+        self._max_file_duration_ns = int(max_file_duration_ns)
         self._chunk_size = int(chunk_size_bytes)
         self._flush_period_s = float(flush_period_s)
         self._metadata_period_s = max(0.0, float(metadata_period_s))
@@ -76,7 +84,11 @@ class BagWriter:
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self._topics: dict[str, TopicEntry] = {}
+        self._definitions: dict[str, MessageDefinition] = {}
         self._file = FileEntry(self.mcap_path.name)
+        self._files: list[FileEntry] = [self._file]
+        self._file_first_ns: int | None = None
+        self._message_count = 0
         self._first_ns: int | None = None
         self._last_ns = 0
         self._pending_bytes = 0
@@ -109,18 +121,53 @@ class BagWriter:
             except OSError as err:
                 raise BagWriteError(f'{self.path}: cannot create bag folder: '
                                     f'{err.strerror or err}') from err
-            try:
-                self._stream = open(self.mcap_path, 'xb')  # noqa: SIM115
-                self._writer = Writer(self._stream, chunk_size=4 * self._chunk_size,
-                                      compression=CompressionType.ZSTD)
-                self._writer.start(profile='ros2', library=f'isle_academy_ros {__version__}')
-                self._writer.add_metadata(SESSION_RECORD, self.session)
-                self._writer.flush()
-            except OSError as err:
-                raise self._error('cannot create', err) from err
+            self._start_file()
             self._last_flush_s = self._monotonic()
             self._write_metadata_yaml()
         return self
+
+    def _start_file(self) -> None:
+        """Create ``self.mcap_path``: header, session record, every known schema and
+        channel (a split file must be readable on its own)."""
+        try:
+            self._stream = open(self.mcap_path, 'xb')  # noqa: SIM115
+            self._writer = Writer(self._stream, chunk_size=4 * self._chunk_size,
+                                  compression=CompressionType.ZSTD)
+            self._writer.start(profile='ros2', library=f'isle_academy_ros {__version__}')
+            self._writer.add_metadata(SESSION_RECORD, self.session)
+            self._schemas, self._channels = {}, {}
+            for entry in self._topics.values():
+                self._register(entry.name, self._definitions[entry.type_name],
+                               entry.offered_qos_profiles, entry.serialization_format)
+            self._writer.flush()
+        except OSError as err:
+            raise self._error('cannot create', err) from err
+
+    def _split(self) -> None:
+        """Finish the current file and go on in the next one."""
+        try:
+            self._writer.finish()
+            self._stream.flush()
+            os.fsync(self._stream.fileno())
+            self._stream.close()
+        except OSError as err:
+            raise self._error('cannot finish', err) from err
+        self._flushed_count = self._message_count
+        self.mcap_path = self.path / f'{self.path.name}_{len(self._files)}.mcap'
+        self._file = FileEntry(self.mcap_path.name)
+        self._files.append(self._file)
+        self._file_first_ns = None
+        self._pending_bytes = 0
+        self._start_file()
+        self._write_metadata_yaml()
+
+    def _split_due(self) -> bool:
+        if self._file.message_count == 0:
+            return False
+        if self._max_file_size and self._stream.tell() >= self._max_file_size:
+            return True
+        return bool(self._max_file_duration_ns) and self._file_first_ns is not None and \
+            self._last_ns - self._file_first_ns >= self._max_file_duration_ns
 
     def close(self) -> None:
         """Write the rosbag2 record, the summary and the final metadata.yaml. Idempotent."""
@@ -143,7 +190,7 @@ class BagWriter:
                     self._stream.close()
                 except OSError:
                     pass
-            self._flushed_count = self._file.message_count
+            self._flushed_count = self._message_count
             self._write_metadata_yaml()
 
     # ----------------------------------------------------------------- writing
@@ -153,7 +200,7 @@ class BagWriter:
         """Register topic ``name`` (one channel) of ``definition.type_name``; the schema is
         shared by all topics of a type. Re-adding a topic with another type is an error."""
         with self._lock:
-            writer = self._require_open()
+            self._require_open()
             known = self._topics.get(name)
             if known is not None:
                 if known.type_name != definition.type_name:
@@ -162,20 +209,25 @@ class BagWriter:
                 return
             profiles = list(offered_qos_profiles)
             try:
-                schema_id = self._schemas.get(definition.type_name)
-                if schema_id is None:
-                    schema_id = writer.register_schema(definition.type_name,
-                                                       definition.encoding,
-                                                       definition.text.encode('utf-8'))
-                    self._schemas[definition.type_name] = schema_id
-                self._channels[name] = writer.register_channel(
-                    name, serialization_format, schema_id,
-                    {'offered_qos_profiles': dump_qos_profiles(profiles),
-                     'topic_type_hash': definition.type_hash})
+                self._register(name, definition, profiles, serialization_format)
             except OSError as err:
                 raise self._error('cannot write', err) from err
+            self._definitions[definition.type_name] = definition
             self._topics[name] = TopicEntry(name, definition.type_name, profiles,
                                             definition.type_hash, serialization_format)
+
+    def _register(self, name: str, definition: MessageDefinition, profiles,
+                  serialization_format: str) -> None:
+        """Schema (once per type) and channel of ``name`` in the current file."""
+        schema_id = self._schemas.get(definition.type_name)
+        if schema_id is None:
+            schema_id = self._writer.register_schema(definition.type_name, definition.encoding,
+                                                     definition.text.encode('utf-8'))
+            self._schemas[definition.type_name] = schema_id
+        self._channels[name] = self._writer.register_channel(
+            name, serialization_format, schema_id,
+            {'offered_qos_profiles': dump_qos_profiles(profiles),
+             'topic_type_hash': definition.type_hash})
 
     def has_topic(self, name: str) -> bool:
         with self._lock:
@@ -200,14 +252,22 @@ class BagWriter:
                 raise self._error('cannot write', err) from err
             self._topics[topic].message_count += 1
             self._file.message_count += 1
+            self._message_count += 1
             self._first_ns = log_time_ns if self._first_ns is None \
                 else min(self._first_ns, log_time_ns)
+            self._file_first_ns = log_time_ns if self._file_first_ns is None \
+                else min(self._file_first_ns, log_time_ns)
+            self._file.starting_time_ns = self._file_first_ns
+            self._file.duration_ns = max(self._file.duration_ns,
+                                         log_time_ns - self._file_first_ns)
             self._last_ns = max(self._last_ns, log_time_ns)
             self._pending_bytes += len(data) + _MESSAGE_OVERHEAD_BYTES
             if self._pending_bytes >= self._chunk_size:
                 self.flush()
             else:
                 self.flush_if_due()
+            if self._split_due():
+                self._split()
 
     def flush_if_due(self) -> bool:
         """Flush if messages are pending and ``flush_period_s`` has passed; True if it did."""
@@ -228,17 +288,17 @@ class BagWriter:
             except OSError as err:
                 raise self._error('cannot write', err) from err
             self._pending_bytes = 0
-            self._flushed_count = self._file.message_count
+            self._flushed_count = self._message_count
             self._last_flush_s = self._monotonic()
-            if self._metadata_count != self._file.message_count and \
+            if self._metadata_count != self._message_count and \
                     self._last_flush_s - self._last_metadata_s >= self._metadata_period_s:
                 self._write_metadata_yaml()
 
     # ----------------------------------------------------------------- state
     @property
     def message_count(self) -> int:
-        """Messages written so far."""
-        return self._file.message_count
+        """Messages written so far (all files)."""
+        return self._message_count
 
     @property
     def flushed_count(self) -> int:
@@ -253,10 +313,7 @@ class BagWriter:
     def information(self) -> dict:
         """The ``rosbag2_bagfile_information`` mapping of the bag as written so far."""
         with self._lock:
-            if self._first_ns is not None:
-                self._file.starting_time_ns = self._first_ns
-                self._file.duration_ns = self._last_ns - self._first_ns
-            return bag_information(list(self._topics.values()), [self._file])
+            return bag_information(list(self._topics.values()), list(self._files))
 
     # ----------------------------------------------------------------- helpers
     def _require_open(self) -> Writer:
@@ -277,5 +334,5 @@ class BagWriter:
             os.replace(temporary, target)
         except OSError as err:
             raise BagWriteError(f'{target}: cannot write: {err.strerror or err}') from err
-        self._metadata_count = self._file.message_count
+        self._metadata_count = self._message_count
         self._last_metadata_s = self._monotonic()

@@ -41,7 +41,8 @@ __all__ = ['RecorderNode', 'main']
 STATUS_PERIOD_S = 0.5
 PARAMETERS = ('bag_root', 'session_name', 'include_topics', 'exclude_topics',
               'session.scenario', 'session.trainee_id', 'discovery_period_s', 'flush_period_s',
-              'chunk_size_kib', 'subscription_depth', 'metadata_period_s')
+              'chunk_size_kib', 'subscription_depth', 'metadata_period_s',
+              'max_bagfile_size_mib', 'max_bagfile_duration_s')
 #: Most messages taken from one subscription per callback (see ``_on_message``).
 DRAIN_LIMIT = 1000
 
@@ -62,6 +63,8 @@ class RecorderNode(Node):
         self.declare_parameter('chunk_size_kib', 256)
         self.declare_parameter('subscription_depth', 100)
         self.declare_parameter('metadata_period_s', 5.0)
+        self.declare_parameter('max_bagfile_size_mib', 0.0)
+        self.declare_parameter('max_bagfile_duration_s', 0.0)
 
         discovery_period_s = self._positive('discovery_period_s')
         flush_period_s = self._positive('flush_period_s')
@@ -86,6 +89,12 @@ class RecorderNode(Node):
         self._discover()
         self.create_timer(discovery_period_s, self._discover)
         self.create_timer(STATUS_PERIOD_S, self._on_status_timer)
+
+    def _not_negative(self, name: str) -> float:
+        value = float(self.get_parameter(name).value)
+        if not value >= 0.0:
+            raise ConfigError(f'recorder parameter {name} must be >= 0 (0: no split), got {value}')
+        return value
 
     def _positive(self, name: str) -> float:
         value = self.get_parameter(name).value
@@ -113,7 +122,11 @@ class RecorderNode(Node):
             parameters=parameters)
         writer = BagWriter(path, session=facts, chunk_size_bytes=int(chunk_size_kib * 1024),
                            flush_period_s=flush_period_s,
-                           metadata_period_s=self._metadata_period_s)
+                           metadata_period_s=self._metadata_period_s,
+                           max_file_size_bytes=int(self._not_negative('max_bagfile_size_mib')
+                                                   * 1024 * 1024),
+                           max_file_duration_ns=int(
+                               self._not_negative('max_bagfile_duration_s') * 1e9))
         try:
             return writer.open()
         except (BagExistsError, BagWriteError) as err:

@@ -99,3 +99,29 @@ def test_the_final_breakdown_does_not_depend_on_delivery_order(definition):
     random.Random(3).shuffle(shuffled)
     assert run(inputs) == run(shuffled)
     assert run(inputs)['metrics'][1]['value'] > 0
+
+
+def test_the_batched_tally_equals_the_sample_by_sample_one():
+    from isle_academy_ros.analytics.score_keeper import InstrumentFrames
+    frames = InstrumentFrames()
+    qs = np.array([q_at(k * 0.01) for k in range(300)])
+    one_by_one, batched = MotionTally(), MotionTally()
+    for q in qs:
+        one_by_one.add(frames(q))
+    batched.add_batch(frames.batch(qs[:120]))
+    batched.add_batch(frames.batch(qs[120:]))        # continues from the last frames
+    for name in ('link_translation_m', 'link_rotation_rad', 'tip_path_m'):
+        assert getattr(batched, name) == pytest.approx(getattr(one_by_one, name), rel=1e-9)
+    assert one_by_one.tip_path_m > 0
+
+
+def test_instrument_frames_end_at_the_tool_tip():
+    from isle_academy_ros.analytics.score_keeper import InstrumentFrames
+    from isle_academy_ros.control.kinematics import forward_kinematics, link_frames_batch
+    q = q_at(0.7)
+    frames = InstrumentFrames()(q)
+    np.testing.assert_allclose(frames[-1], forward_kinematics(PSM_CHAIN, q), atol=1e-12)
+    np.testing.assert_allclose(link_frames_batch(PSM_CHAIN, q[None])[0],
+                               np.array(link_frames(PSM_CHAIN, q)), atol=1e-12)
+    with pytest.raises(ValueError, match='expected N×6 finite joint values'):
+        link_frames_batch(PSM_CHAIN, np.full((2, 6), np.nan))

@@ -269,3 +269,45 @@ def test_a_full_disk_during_recording_is_a_write_error_naming_the_file(tmp_path,
     with pytest.raises(BagWriteError, match=r's1_0\.mcap: cannot write: No space left'):
         for i in range(1000):
             bag.write('/x', serialize_message(String(data='x' * 100)), T0 + i)
+
+
+def long_session(seconds=6, rate_hz=50):
+    """JointStates and Strings over ``seconds`` of log time."""
+    messages = []
+    for k in range(seconds * rate_hz):
+        t_ns = 1_700_000_000_000_000_000 + k * 1_000_000_000 // rate_hz
+        messages.append(('/PSM1/measured_js', 'sensor_msgs/msg/JointState',
+                         serialize_message(joint_state(k)), t_ns, t_ns))
+        if k % 10 == 0:
+            messages.append(('/scenario/status', 'std_msgs/msg/String',
+                             serialize_message(String(data=f'status {k}')), t_ns, t_ns))
+    return messages
+
+
+@pytest.mark.parametrize('limit', [{'max_file_duration_ns': 2_000_000_000},
+                                   {'max_file_size_bytes': 4096, 'chunk_size_bytes': 1024}])
+def test_a_split_bag_lists_every_file_and_reads_back_whole(tmp_path, limit):
+    path = tmp_path / 'split'
+    messages = write_bag(path, long_session(), **limit)
+    metadata = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    files = metadata['relative_file_paths']
+    assert len(files) >= 3 and files == [f'split_{k}.mcap' for k in range(len(files))]
+    assert sum(f['message_count'] for f in metadata['files']) == len(messages)
+    for entry in metadata['files']:                     # every file stands alone
+        with open(path / entry['path'], 'rb') as stream:
+            reader = make_reader(stream)
+            summary = reader.get_summary()
+            assert {c.topic for c in summary.channels.values()} == {'/PSM1/measured_js',
+                                                                    '/scenario/status'}
+            assert sum(summary.statistics.channel_message_counts.values()) == \
+                entry['message_count']
+    with AnyReader([path]) as reader:
+        got = [(c.topic, bytes(raw)) for c, _, raw in reader.messages()]
+    assert sorted(got) == sorted((m[0], m[2]) for m in messages)
+    with BagReader(path) as reader:
+        assert sum(1 for _ in reader.messages()) == len(messages)
+
+
+def test_split_limits_must_not_be_negative(tmp_path):
+    with pytest.raises(ValueError, match='max_file_size_bytes and max_file_duration_ns'):
+        BagWriter(tmp_path / 'bad', max_file_size_bytes=-1)

@@ -193,3 +193,27 @@ def test_a_killed_recorder_leaves_every_flushed_message_readable_and_repair_fini
     information = read_metadata(bag / 'metadata.yaml')
     assert information['message_count'] == len(got)
     assert (bag / 'killed_0.mcap.orig').is_file()
+
+
+def test_the_recorder_splits_its_bag_by_recorded_duration(launcher, observer, tmp_path):
+    from std_msgs.msg import String
+
+    from isle_academy_ros.shell.qos import EVENTS, LATCHED
+    statuses = observer.collect(String, '/recorder/status', LATCHED)
+    ticks = observer.publisher(String, '/ticks', EVENTS)
+    sent = []
+    observer.node.create_timer(0.02, lambda: (ticks.publish(String(data=str(len(sent)))),
+                                              sent.append(1)))
+    recorder = start_recorder(launcher, tmp_path, 'split_session',
+                              'max_bagfile_duration_s:=0.5')
+    assert observer.wait_for(lambda: recorded_counts(statuses).get('/ticks', 0) >= 100, 30.0)
+    code, how = recorder.stop()
+    assert (code, how) == (0, 'SIGINT'), recorder.log_tail()
+    bag = tmp_path / 'bags' / 'split_session'
+    files = read_metadata(bag / 'metadata.yaml')['relative_file_paths']
+    assert len(files) >= 3 and all((bag / f).is_file() for f in files)
+    with AnyReader([bag]) as reader:
+        recorded = [int(reader.deserialize(raw, c.msgtype).data)
+                    for c, _, raw in reader.messages() if c.topic == '/ticks']
+    assert recorded == sorted(recorded) and len(recorded) >= 100
+    assert len(set(recorded)) == len(recorded)

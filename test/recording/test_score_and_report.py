@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from isle_academy_ros.analytics.score_keeper import ScoreKeeper
+from isle_academy_ros.analytics.score_keeper import InstrumentFrames, ScoreKeeper
 from isle_academy_ros.analytics.rescore import score_bag
 from isle_academy_ros.analytics.scoring import SessionScorer
+from isle_academy_ros.control.kinematics import PSM_CHAIN
 from isle_academy_ros.config import share_path
-from isle_academy_ros.control.kinematics import PSM_CHAIN, link_frames
 from isle_academy_ros.environment import prepare_ros_environment
 from isle_academy_ros.recording.bag_qos import OfferedQos
 from isle_academy_ros.recording.bag_writer import BagWriter
@@ -86,7 +86,7 @@ def reference_final(rows):
     scorer, end = None, None
     for _, topic, msg in rows:
         if topic == '/scenario/definition':
-            scorer = SessionScorer(SCENARIO, lambda q: link_frames(PSM_CHAIN, q))
+            scorer = SessionScorer(SCENARIO, InstrumentFrames())
         elif topic == '/scenario/events':
             event = json.loads(msg.data)
             if event['type'] in ('passed', 'failed', 'aborted'):
