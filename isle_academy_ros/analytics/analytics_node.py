@@ -19,7 +19,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from isle_academy_ros.analytics.score_keeper import INSTRUMENTS, ScoreKeeper
-from isle_academy_ros.shell.messages import joint_state, stamp_to_ns
+from isle_academy_ros.shell.messages import joint_state
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import EVENT_LOG, EVENTS, LATCHED, STREAM
 
@@ -37,17 +37,13 @@ class Analytics(Node):
         self.breakdown_pub = self.create_publisher(JointState, '/score/breakdown', STREAM)
         self.penalty_pub = self.create_publisher(String, '/score/penalty_events', EVENTS)
         self.final_pub = self.create_publisher(String, '/score/final', LATCHED)
-        self.create_subscription(String, '/scenario/definition',
-                                 lambda m: self.fed(self.keeper.on_definition, m.data), LATCHED)
-        self.create_subscription(String, '/scenario/events',
-                                 lambda m: self.fed(self.keeper.on_scenario_event, m.data),
-                                 EVENT_LOG)
+        for topic, kind, qos in (('/scenario/definition', String, LATCHED),
+                                 ('/scenario/events', String, EVENT_LOG),
+                                 *((f'/{arm}/measured_js', JointState, STREAM)
+                                   for arm in INSTRUMENTS)):
+            self.create_subscription(kind, topic,
+                                     lambda m, t=topic: self.fed(self.keeper.feed, t, m), qos)
         self.create_subscription(String, '/sim/events', self.on_sim_event, EVENTS)
-        for arm in INSTRUMENTS:
-            self.create_subscription(
-                JointState, f'/{arm}/measured_js',
-                lambda m, a=arm: self.fed(self.keeper.on_joints, a, m.position,
-                                          stamp_to_ns(m.header.stamp)), STREAM)
         self.create_timer(1.0 / live_hz, self.publish_total)
         self.create_timer(1.0 / breakdown_hz, self.publish_breakdown)
 
@@ -69,7 +65,7 @@ class Analytics(Node):
 
     def on_sim_event(self, msg):
         before = len(self.keeper.scorer.penalty_events) if self.keeper.scorer else 0
-        self.fed(self.keeper.on_sim_event, msg.data)
+        self.fed(self.keeper.feed, '/sim/events', msg)
         scorer = self.keeper.scorer
         if scorer is not None and scorer.running:
             for penalty in scorer.penalty_events[before:]:

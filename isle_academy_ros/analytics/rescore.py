@@ -23,21 +23,7 @@ from isle_academy_ros.recording.decoding import decoded_messages
 from isle_academy_ros.recording.errors import RecordingError
 from isle_academy_ros.recording.progress import Progress
 
-__all__ = ['feed', 'score_bag', 'main']
-
-
-def feed(scorer: ScoreKeeper, topic: str, msg) -> None:
-    """Give one decoded message of :data:`SCORED_TOPICS` to ``scorer``."""
-    if topic == '/scenario/definition':
-        scorer.on_definition(msg.data)
-    elif topic == '/scenario/events':
-        scorer.on_scenario_event(msg.data)
-    elif topic == '/sim/events':
-        scorer.on_sim_event(msg.data)
-    else:
-        stamp = msg.header.stamp
-        scorer.on_joints(topic.split('/')[1], msg.position,
-                         int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec))
+__all__ = ['score_bag', 'main']
 
 
 def score_bag(path: str | Path, progress: Progress | None = None) -> ScoreKeeper:
@@ -49,7 +35,7 @@ def score_bag(path: str | Path, progress: Progress | None = None) -> ScoreKeeper
         first = None
         for item in decoded_messages(reader, SCORED_TOPICS):
             first = item.log_time_ns if first is None else first
-            feed(scorer, item.topic, item.message)
+            scorer.feed(item.topic, item.message)
             if progress is not None:
                 progress.update(item.log_time_ns - first)
         scorer.finish()  # the bag is over: nothing later can arrive

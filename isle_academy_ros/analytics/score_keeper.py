@@ -30,6 +30,7 @@ import numpy as np
 from isle_academy_ros.analytics.scoring import SessionScorer
 from isle_academy_ros.control.kinematics import PSM_CHAIN, link_frames, link_frames_batch
 from isle_academy_ros.scenarios.definition import definition_from_json
+from isle_academy_ros.shell.messages import stamp_to_ns
 
 __all__ = ['INSTRUMENTS', 'SCORED_TOPICS', 'ScoreKeeper', 'InstrumentFrames']
 
@@ -143,6 +144,17 @@ class ScoreKeeper:
             self.scorer.keep_joint_positions(arm, q, int(stamp_ns))
         if self._ending is not None:
             self._finish_when_complete()
+
+    def feed(self, topic: str, msg) -> None:
+        """One message of :data:`SCORED_TOPICS` (a decoded ROS message), routed by topic."""
+        if topic == '/scenario/definition':
+            self.on_definition(msg.data)
+        elif topic == '/scenario/events':
+            self.on_scenario_event(msg.data)
+        elif topic == '/sim/events':
+            self.on_sim_event(msg.data)
+        else:
+            self.on_joints(topic.split('/')[1], msg.position, stamp_to_ns(msg.header.stamp))
 
     @property
     def final(self) -> dict | None:

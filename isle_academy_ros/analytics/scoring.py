@@ -92,6 +92,7 @@ class SessionScorer:
         self.motion: dict[str, MotionTally] = {}
         self.penalty_events: list[dict] = []
         self._samples: dict[str, list[tuple[int, np.ndarray]]] = {}
+        self._latest_ns: dict[str, int] = {}
         self._contacts: list[dict] = []
         self._roles = {p.contact_role: p for p in definition.penalties}
 
@@ -126,13 +127,13 @@ class SessionScorer:
 
     def latest_sample_ns(self) -> dict[str, int]:
         """The newest joint-sample stamp (ns) of every arm that has reported."""
-        return {arm: max(stamp for stamp, _ in samples)
-                for arm, samples in self._samples.items() if samples}
+        return dict(self._latest_ns)
 
     def keep_joint_positions(self, arm: str, q: np.ndarray, stamp_ns: int) -> None:
         """Keep a sample for the final recompute only, without the live tally (offline
         scoring, where only the final breakdown is wanted, uses this)."""
         self._samples.setdefault(arm, []).append((int(stamp_ns), np.array(q, dtype=float)))
+        self._latest_ns[arm] = max(int(stamp_ns), self._latest_ns.get(arm, int(stamp_ns)))
 
     def _penalty_for(self, event: dict) -> dict | None:
         rule = self._roles.get(event.get('role'))

@@ -3,28 +3,17 @@ picture as ``sensor_msgs/Image`` and the same scene as ``visualization_msgs/Mark
 in the ``console`` frame (see :mod:`isle_academy_ros.pedals.minimap`)."""
 from __future__ import annotations
 
-import numpy as np
 from builtin_interfaces.msg import Time
-from sensor_msgs.msg import Image
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from isle_academy_ros.pedals.layout import CONSOLE_FRAME, FOOT_NAMES
 from isle_academy_ros.pedals.minimap import PEDAL_RGB, PRESSED_RGB, MinimapScene
 
-__all__ = ['image_message', 'marker_array', 'FOOT_DISC_THICKNESS_M']
+__all__ = ['marker_array', 'FOOT_DISC_THICKNESS_M']
 
 #: Thickness (m) of the flat disc marking a foot.
 FOOT_DISC_THICKNESS_M = 0.005
-
-
-def image_message(image: np.ndarray, stamp: Time, frame_id: str = CONSOLE_FRAME) -> Image:
-    """An ``rgb8`` Image of an ``(h, w, 3)`` uint8 array (row 0 = the top row)."""
-    height, width = image.shape[:2]
-    msg = Image(height=height, width=width, encoding='rgb8', is_bigendian=0, step=width * 3)
-    msg.header.stamp, msg.header.frame_id = stamp, frame_id
-    msg.data = np.ascontiguousarray(image, dtype=np.uint8).tobytes()
-    return msg
 
 
 def _colour(rgb, alpha: float = 1.0) -> ColorRGBA:

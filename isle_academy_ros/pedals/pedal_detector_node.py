@@ -46,9 +46,9 @@ from isle_academy_ros.pedals.detection import (CalibrationError, DetectorConfig,
                                                PedalEvent, PedalValue, detector_config)
 from isle_academy_ros.pedals.layout import CONSOLE_FRAME, FOOT_NAMES, load_pedal_layout
 from isle_academy_ros.pedals.minimap import Minimap, minimap_style
-from isle_academy_ros.pedals.minimap_messages import image_message, marker_array
+from isle_academy_ros.pedals.minimap_messages import marker_array
 from isle_academy_ros.pedals.trackers import foot_topic, status_name
-from isle_academy_ros.shell.messages import pose_to_matrix
+from isle_academy_ros.shell.messages import pose_to_matrix, rgb_image
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import EVENTS, STREAM
 
@@ -218,7 +218,7 @@ class PedalDetectorNode(Node):
         pressed = self._core.values()
         feet = {foot: self._core.foot_view(foot) for foot in FOOT_NAMES}
         stamp = self.get_clock().now().to_msg()
-        self._image.publish(image_message(self._minimap.render(pressed, feet), stamp))
+        self._image.publish(rgb_image(self._minimap.render(pressed, feet), stamp, CONSOLE_FRAME))
         scene = self._minimap.scene(pressed, feet, self._core.block_offset_m,
                                     self._core.floors())
         self._markers.publish(marker_array(scene, stamp))

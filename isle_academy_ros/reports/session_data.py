@@ -11,7 +11,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from isle_academy_ros.analytics.score_keeper import SCORED_TOPICS, ScoreKeeper
-from isle_academy_ros.analytics.rescore import feed
 from isle_academy_ros.recording.bag_reader import BagReader
 from isle_academy_ros.recording.decoding import decoded_messages
 from isle_academy_ros.recording.progress import Progress
@@ -83,7 +82,7 @@ def load_session(bag: str | Path, progress: Progress | None = None,
             if progress is not None:
                 progress.update(item.log_time_ns - first)
             if topic in SCORED_TOPICS:
-                feed(scorer, topic, msg)
+                scorer.feed(topic, msg)
                 if topic == '/scenario/events':
                     events.append(json.loads(msg.data))
             elif topic in _TIP_TOPICS:

@@ -6,12 +6,12 @@ from collections.abc import Sequence
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose, PoseStamped
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Image, JointState
 
 from isle_academy_ros.geometry import quaternion_to_rotation, rotation_to_quaternion, transform
 
 __all__ = ['pose_to_matrix', 'matrix_to_pose', 'pose_stamped', 'joint_state', 'stamp_to_ns',
-           'ns_to_stamp', 'joint_positions']
+           'ns_to_stamp', 'joint_positions', 'rgb_image']
 
 
 def pose_to_matrix(pose: Pose) -> np.ndarray:
@@ -72,3 +72,13 @@ def stamp_to_ns(stamp: Time) -> int:
 def ns_to_stamp(ns: int) -> Time:
     """Integer nanoseconds as a builtin_interfaces/Time."""
     return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
+
+
+def rgb_image(rgb: np.ndarray, stamp: Time, frame_id: str) -> Image:
+    """An ``rgb8`` Image of an h×w×3 uint8 array (row 0 = the top row)."""
+    height, width = rgb.shape[:2]
+    msg = Image(height=int(height), width=int(width), encoding='rgb8', is_bigendian=0,
+                step=int(width) * 3)
+    msg.header.stamp, msg.header.frame_id = stamp, frame_id
+    msg.data = np.ascontiguousarray(rgb, dtype=np.uint8).tobytes()
+    return msg

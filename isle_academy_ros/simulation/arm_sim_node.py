@@ -30,11 +30,11 @@ from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, cart_from_par
 from isle_academy_ros.geometry import inverse
 from isle_academy_ros.geometry.frames import ECM_TIP, WORLD, base_frame
 from isle_academy_ros.shell.messages import joint_positions, joint_state, ns_to_stamp, \
-    pose_stamped, stamp_to_ns
+    pose_stamped, rgb_image, stamp_to_ns
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
 from isle_academy_ros.simulation.camera import CameraModel
-from isle_academy_ros.simulation.markers import camera_info, image_message, marker_array
+from isle_academy_ros.simulation.markers import camera_info, marker_array
 from isle_academy_ros.simulation.world import PSM_ARMS, World, WorldConfig
 
 
@@ -277,7 +277,7 @@ class ArmSim(Node):
 
     def publish_image(self, sim_ns, rgb):
         stamp = ns_to_stamp(self.stamp_ns(sim_ns))
-        self.image_pub.publish(image_message(rgb, stamp, ECM_TIP))
+        self.image_pub.publish(rgb_image(rgb, stamp, ECM_TIP))
         self.info_pub.publish(camera_info(self.camera, stamp, ECM_TIP))
 
     def close(self):

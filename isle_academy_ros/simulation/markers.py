@@ -9,13 +9,13 @@ import math
 
 import numpy as np
 from geometry_msgs.msg import Point
-from sensor_msgs.msg import CameraInfo, Image
+from sensor_msgs.msg import CameraInfo
 from visualization_msgs.msg import Marker, MarkerArray
 
 from isle_academy_ros.shell.messages import matrix_to_pose
 from isle_academy_ros.simulation.camera import CameraModel
 
-__all__ = ['marker_array', 'image_message', 'camera_info']
+__all__ = ['marker_array', 'camera_info']
 
 _TYPES = {'box': Marker.CUBE, 'sphere': Marker.SPHERE, 'cylinder': Marker.CYLINDER,
           'ring': Marker.LINE_STRIP}
@@ -70,19 +70,6 @@ def marker_array(shapes: list[dict], stamp, frame: str, tips=None) -> MarkerArra
         m.scale.x, m.scale.y, m.scale.z = 0.03, 0.003, 0.003
         out.markers.append(m)
     return out
-
-
-def image_message(rgb: np.ndarray, stamp, frame: str) -> Image:
-    """An ``rgb8`` Image of an h × w × 3 uint8 array."""
-    msg = Image()
-    msg.header.stamp = stamp
-    msg.header.frame_id = frame
-    msg.height, msg.width = int(rgb.shape[0]), int(rgb.shape[1])
-    msg.encoding = 'rgb8'
-    msg.is_bigendian = 0
-    msg.step = msg.width * 3
-    msg.data = rgb.tobytes()
-    return msg
 
 
 def camera_info(camera: CameraModel, stamp, frame: str) -> CameraInfo:
