@@ -210,6 +210,8 @@ def test_pressing_the_clutch_again_and_again_reports_each_press_and_its_latency(
     driver.move('left', above, 0.3)
     assert observer.wait_for(lambda: driver.idle('left'), 3.0)
     start_ns, latencies_ms = time.monotonic_ns(), []
+    # the released state first (the steady republish), so the sequence below starts at 0
+    assert observer.wait_for(lambda: first_time(clutch, 0, start_ns) is not None, 3.0)
     for i in range(PRESSES):
         push_ns = time.monotonic_ns()
         driver.arm()
