@@ -3,12 +3,16 @@
 A scenario file (``config/scenarios/<name>.yaml``) holds the props in a fixture frame, one
 fixture pose per repetition, the steps with their instruction text and success
 condition, penalties and scoring thresholds. Frames and units: see the file's header.
+Mesh props name a Wavefront OBJ file in the ``meshes/`` directory beside the scenario
+file (``config/scenarios/meshes/``).
 """
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
+
+import math
 
 import numpy as np
 
@@ -19,15 +23,26 @@ __all__ = ['Prop', 'Step', 'Penalty', 'TimeScoring', 'EconomyScoring', 'Scenario
            'load_scenario', 'scenario_path', 'list_scenarios', 'scene_for_repetition',
            'definition_to_json', 'definition_from_json', 'SHAPES', 'ROLES']
 
-SHAPES = ('box', 'sphere', 'cylinder', 'ring')
+SHAPES = ('box', 'sphere', 'cylinder', 'ring', 'mesh', 'wire')
+MESH_DIRECTORY = 'meshes'  # beside the scenario file
+#: Consecutive wire points closer than this (m) would make a degenerate segment.
+MIN_WIRE_SEGMENT_M = 1e-6
 ROLES = ('glass', 'target', 'environment', 'movable', 'ring', 'tower')
 
 
 @dataclass(frozen=True)
 class Prop:
     """A body of the scene. ``size_m`` (box), ``radius_m`` (sphere, cylinder; a ring's
-    centre-line radius), ``length_m`` (cylinder, along its z axis) and ``thickness_m``
-    (a ring's tube, the ring lies in its x-y plane); ``pose`` is in the fixture frame.
+    centre-line radius; a wire's radius), ``length_m`` (cylinder, along its z axis) and
+    ``thickness_m`` (a ring's tube, the ring lies in its x-y plane); ``pose`` is in the
+    fixture frame.
+
+    A ``mesh`` takes its collision and visual geometry from the Wavefront OBJ file
+    ``mesh_path`` (absolute; vertices in m in the prop frame, each axis multiplied by
+    ``scale``). Static, it collides as the exact (concave) triangle mesh; movable, as
+    the mesh's convex hull, its centre of mass at the prop frame's origin (so model a
+    movable mesh around its mass centre). A ``wire`` is a static polyline of capsules of
+    radius ``radius_m`` through ``points_m`` (m, prop frame), e.g. a rail a ring rides.
 
     Physics (all optional): ``mass_kg`` > 0 makes the body movable (dynamic);
     ``break_force_n``: it breaks (and disappears) when an instrument pushes on it harder
@@ -51,6 +66,9 @@ class Prop:
     attach_to: str | None = None
     contact_stiffness_n_m: float | None = None
     rgba: tuple[float, float, float, float] | None = None
+    mesh_path: str | None = None
+    scale: tuple[float, float, float] | None = None
+    points_m: tuple[tuple[float, float, float], ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -106,7 +124,41 @@ def _pose(mapping: Any, *, source: str, prefix: str) -> tuple[tuple[float, ...],
     return xyz, rpy
 
 
-def _prop(raw: Any, index: int, source: str) -> Prop:
+def _mesh_path(raw: Any, *, source: str, prefix: str, directory: Path) -> str:
+    """The absolute path of the prop's OBJ file, ``mesh`` being relative to
+    ``directory`` (``meshes/`` beside the scenario file)."""
+    name = field(raw, 'mesh', str, source=source, prefix=prefix)
+    path = (directory / name).resolve()
+    if path.suffix.lower() != '.obj':
+        raise ConfigError(f"{source}: field '{prefix}.mesh': expected a Wavefront .obj file, "
+                          f'got {name!r}')
+    if not path.is_file():
+        raise ConfigError(f"{source}: field '{prefix}.mesh': no such file {str(path)!r}")
+    return str(path)
+
+
+def _wire_points(raw: Any, *, source: str, prefix: str) -> tuple[tuple[float, ...], ...]:
+    """The wire's centre line: at least two finite 3-vectors (m), consecutive ones
+    distinct (each pair makes one segment)."""
+    points = field(raw, 'points', list, source=source, prefix=prefix)
+    if len(points) < 2:
+        raise ConfigError(f"{source}: field '{prefix}.points': needs at least 2 points, "
+                          f'got {len(points)}')
+    out = []
+    for k, point in enumerate(points):
+        where = f"{source}: field '{prefix}.points[{k}]'"
+        if not isinstance(point, (list, tuple)) or len(point) != 3 or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                for v in point):
+            raise ConfigError(f'{where}: expected 3 finite numbers, got {point!r}')
+        out.append(tuple(float(v) for v in point))
+        if k and math.dist(out[k - 1], out[k]) < MIN_WIRE_SEGMENT_M:
+            raise ConfigError(f'{where}: must differ from points[{k - 1}], got {point!r}')
+    return tuple(out)
+
+
+def _prop(raw: Any, index: int, source: str, directory: Path) -> Prop:
+    """One prop; ``directory``: where mesh files are looked up."""
     prefix = f'props[{index}]'
     name = field(raw, 'name', str, source=source, prefix=prefix)
     role = field(raw, 'role', str, source=source, prefix=prefix)
@@ -121,7 +173,7 @@ def _prop(raw: Any, index: int, source: str) -> Prop:
     size = radius = length = None
     if shape == 'box':
         size = vector(raw, 'size', 3, source=source, prefix=prefix, positive=True)
-    else:
+    elif shape != 'mesh':
         radius = number(raw, 'radius', source=source, prefix=prefix, minimum=1e-4)
     if shape == 'cylinder':
         length = number(raw, 'length', source=source, prefix=prefix, minimum=1e-4)
@@ -131,7 +183,17 @@ def _prop(raw: Any, index: int, source: str) -> Prop:
         if thickness >= radius:
             raise ConfigError(f"{source}: field '{prefix}.thickness': must be less than the "
                               f'radius {radius}, got {thickness}')
+    mesh_path = scale = points = None
+    if shape == 'mesh':
+        mesh_path = _mesh_path(raw, source=source, prefix=prefix, directory=directory)
+        scale = vector(raw, 'scale', 3, source=source, prefix=prefix, default=[1.0, 1.0, 1.0],
+                       positive=True)
+    if shape == 'wire':
+        points = _wire_points(raw, source=source, prefix=prefix)
     mass = number(raw, 'mass', source=source, prefix=prefix, default=0.0, minimum=0.0)
+    if shape == 'wire' and mass > 0.0:
+        raise ConfigError(f"{source}: field '{prefix}.mass': a wire is static (mass 0), "
+                          f'got {mass}')
 
     def optional(key):
         return number(raw, key, source=source, prefix=prefix, default=None, minimum=1e-9) \
@@ -146,14 +208,15 @@ def _prop(raw: Any, index: int, source: str) -> Prop:
     return Prop(name, role, shape, pose, size, radius, length, mass, thickness,
                 optional('break_force_n'), optional('excessive_force_n'),
                 optional('attach_force_n'), attach_to, optional('contact_stiffness_n_m'),
-                rgba)
+                rgba, mesh_path, scale, points)
 
 
 def _parse(raw: Any, source: str) -> ScenarioDefinition:
     if not isinstance(raw, dict):
         raise ConfigError(f"{source}: field '<root>': expected a mapping, got "
                           f'{type(raw).__name__}')
-    props = tuple(_prop(p, i, source)
+    meshes = Path(source).parent / MESH_DIRECTORY
+    props = tuple(_prop(p, i, source, meshes)
                   for i, p in enumerate(field(raw, 'props', list, source=source)))
     names = [p.name for p in props]
     duplicates = sorted({n for n in names if names.count(n) > 1})
@@ -242,8 +305,9 @@ def scene_for_repetition(definition: ScenarioDefinition, repetition: int) -> dic
     """The props of repetition ``repetition`` (0-based) placed in ``world``, as a
     JSON-ready dict: ``{"repetition", "props": [{name, role, shape, size_m, radius_m,
     length_m, mass_kg, position_m, orientation_xyzw, thickness_m, break_force_n,
-    excessive_force_n, attach_force_n, attach_to, contact_stiffness_n_m, rgba}],
-    "approach_position_m"}`` (the physics fields null when not set)."""
+    excessive_force_n, attach_force_n, attach_to, contact_stiffness_n_m, rgba, mesh_path,
+    scale, points_m}], "approach_position_m"}`` (the physics fields null when not set;
+    ``mesh_path``/``scale`` only for a mesh, ``points_m`` (prop frame) only for a wire)."""
     fixture = _pose_matrix(definition.fixture_poses[repetition])
     props = []
     for prop in definition.props:
@@ -258,6 +322,8 @@ def scene_for_repetition(definition: ScenarioDefinition, repetition: int) -> dic
             'excessive_force_n': prop.excessive_force_n, 'attach_force_n': prop.attach_force_n,
             'attach_to': prop.attach_to, 'contact_stiffness_n_m': prop.contact_stiffness_n_m,
             'rgba': list(prop.rgba) if prop.rgba else None,
+            'mesh_path': prop.mesh_path, 'scale': list(prop.scale) if prop.scale else None,
+            'points_m': [list(p) for p in prop.points_m] if prop.points_m else None,
         })
     approach = fixture @ transform(None, definition.approach_xyz)
     return {'scenario': definition.name, 'repetition': repetition, 'props': props,
@@ -270,15 +336,20 @@ def definition_to_json(definition: ScenarioDefinition) -> dict:
 
 
 def definition_from_json(data: dict) -> ScenarioDefinition:
-    """Inverse of :func:`definition_to_json`."""
+    """Inverse of :func:`definition_to_json` (also of older JSON without the mesh and
+    wire fields)."""
     def pose(p):
         return tuple(tuple(v) for v in p)
+
+    def optional(p, key):  # JSON lists back to the tuples of the frozen dataclass
+        return tuple(p[key]) if p.get(key) else None
     return ScenarioDefinition(
         name=data['name'], title=data['title'], instrument=data['instrument'],
         time_limit_s=data['time_limit_s'],
         props=tuple(Prop(**{**p, 'pose': pose(p['pose']),
-                            'size_m': tuple(p['size_m']) if p['size_m'] else None,
-                            'rgba': tuple(p['rgba']) if p.get('rgba') else None})
+                            'size_m': optional(p, 'size_m'), 'rgba': optional(p, 'rgba'),
+                            'scale': optional(p, 'scale'),
+                            'points_m': pose(p['points_m']) if p.get('points_m') else None})
                     for p in data['props']),
         approach_xyz=tuple(data['approach_xyz']),
         fixture_poses=tuple(pose(p) for p in data['fixture_poses']),

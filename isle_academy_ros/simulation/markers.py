@@ -6,6 +6,7 @@ Message types only (no rclpy). Poses are 4×4 in ``world``; lengths in m.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 from geometry_msgs.msg import Point
@@ -18,7 +19,7 @@ from isle_academy_ros.simulation.camera import CameraModel
 __all__ = ['marker_array', 'camera_info']
 
 _TYPES = {'box': Marker.CUBE, 'sphere': Marker.SPHERE, 'cylinder': Marker.CYLINDER,
-          'ring': Marker.LINE_STRIP}
+          'ring': Marker.LINE_STRIP, 'mesh': Marker.MESH_RESOURCE, 'wire': Marker.LINE_STRIP}
 
 
 def _marker(ns, mid, kind, stamp, frame, T, rgba) -> Marker:
@@ -50,6 +51,12 @@ def marker_array(shapes: list[dict], stamp, frame: str, tips=None) -> MarkerArra
         elif shape['shape'] == 'cylinder':
             m.scale.x = m.scale.y = 2.0 * shape['radius_m']
             m.scale.z = float(shape['length_m'])
+        elif shape['shape'] == 'mesh':  # the OBJ itself, scaled per axis
+            m.mesh_resource = Path(shape['mesh_path']).as_uri()
+            m.scale.x, m.scale.y, m.scale.z = (float(v) for v in shape['scale'] or (1, 1, 1))
+        elif shape['shape'] == 'wire':  # its centre line, as wide as the wire
+            m.scale.x = 2.0 * shape['radius_m']
+            m.points = [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in shape['points_m']]
         else:  # ring: a closed line of the tube's width in the ring's x-y plane
             m.scale.x = float(shape['thickness_m'])
             r = shape['radius_m']

@@ -26,7 +26,8 @@ from isle_academy_ros.geometry import inverse, quaternion_to_rotation, transform
 from isle_academy_ros.geometry import rotation_to_quaternion
 from isle_academy_ros.simulation.camera import CameraModel
 
-__all__ = ['WorldConfig', 'World', 'ArmState', 'TABLE_NAME', 'PSM_ARMS', 'ring_segments']
+__all__ = ['WorldConfig', 'World', 'ArmState', 'TABLE_NAME', 'PSM_ARMS', 'ring_segments',
+           'wire_segments']
 
 TABLE_NAME = 'table'
 PSM_ARMS = ('PSM1', 'PSM2')
@@ -144,6 +145,23 @@ def ring_segments(radius_m: float, thickness_m: float, count: int = RING_SEGMENT
         yaw = angle + math.pi / 2.0
         out.append(([chord / 2.0, thickness_m / 2.0, thickness_m / 2.0], position,
                      [0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)]))
+    return out
+
+
+def wire_segments(points_m):
+    """A wire's centre line (points in the prop frame, m) as one segment per pair of
+    consecutive points: [(length, midpoint, quaternion xyzw)], the quaternion turning
+    the segment frame's z axis (a PyBullet capsule's axis) onto the segment."""
+    out = []
+    for a, b in zip(points_m, points_m[1:]):
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        length = float(np.linalg.norm(b - a))
+        d = (b - a) / length
+        # Half-way quaternion between z and d: (z × d, 1 + z·d), normalised; for d = -z
+        # that vanishes and any half turn about an axis across z will do.
+        q = np.array([-d[1], d[0], 0.0, 1.0 + d[2]])
+        q = q / np.linalg.norm(q) if np.linalg.norm(q) > 1e-9 else np.array([1.0, 0, 0, 0])
+        out.append((length, ((a + b) / 2.0).tolist(), q.tolist()))
     return out
 
 
@@ -265,42 +283,15 @@ class World:
                 self._attach(self.bodies[self.props[prop['name']]])
 
     def _create_prop(self, prop: dict) -> int:
-        c = self.client
+        """One PyBullet body for a scene prop (see scenarios.definition) at its pose in
+        ``world``, with its contact and friction parameters."""
         rgba = list(prop.get('rgba') or ROLE_COLOURS.get(prop['role'], (0.8, 0.8, 0.8, 1.0)))
         mass = float(prop.get('mass_kg') or 0.0)
-        pose = dict(basePosition=prop['position_m'], baseOrientation=prop['orientation_xyzw'])
-        if prop['shape'] == 'ring':
-            parts = ring_segments(prop['radius_m'], prop['thickness_m'])
-            halves, positions, quats = ([list(part[i]) for part in parts] for i in range(3))
-            n = len(parts)  # (PyBullet needs lists here: tuples crash it)
-            shape = c.createCollisionShapeArray([pybullet.GEOM_BOX] * n, halfExtents=halves,
-                                                collisionFramePositions=positions,
-                                                collisionFrameOrientations=quats)
-            visual = c.createVisualShapeArray([pybullet.GEOM_BOX] * n, halfExtents=halves,
-                                              visualFramePositions=positions,
-                                              visualFrameOrientations=quats,
-                                              rgbaColors=[rgba] * n)
-            r = prop['radius_m']
-            uid = c.createMultiBody(mass, shape, visual, baseInertialFramePosition=[0, 0, 0],
-                                    **pose)
-            if mass > 0:  # a thin hoop: I = m r² about its axis, m r²/2 across
-                c.changeDynamics(uid, -1, localInertiaDiagonal=[mass * r * r / 2,
-                                                                mass * r * r / 2, mass * r * r])
-        else:
-            if prop['shape'] == 'box':
-                half = [s / 2 for s in prop['size_m']]
-                shape = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
-                visual = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=rgba)
-            elif prop['shape'] == 'sphere':
-                shape = c.createCollisionShape(pybullet.GEOM_SPHERE, radius=prop['radius_m'])
-                visual = c.createVisualShape(pybullet.GEOM_SPHERE, radius=prop['radius_m'],
-                                             rgbaColor=rgba)
-            else:
-                shape = c.createCollisionShape(pybullet.GEOM_CYLINDER, radius=prop['radius_m'],
-                                               height=prop['length_m'])
-                visual = c.createVisualShape(pybullet.GEOM_CYLINDER, radius=prop['radius_m'],
-                                             length=prop['length_m'], rgbaColor=rgba)
-            uid = c.createMultiBody(mass, shape, visual, **pose)
+        build = {'ring': self._ring_body, 'mesh': self._mesh_body,
+                 'wire': self._wire_body}.get(prop['shape'], self._primitive_body)
+        uid = build(prop, mass, rgba, dict(basePosition=prop['position_m'],
+                                           baseOrientation=prop['orientation_xyzw']))
+        c = self.client
         stiffness = prop.get('contact_stiffness_n_m')
         if stiffness:
             c.changeDynamics(uid, -1, contactStiffness=float(stiffness),
@@ -309,6 +300,76 @@ class World:
             c.changeDynamics(uid, -1, lateralFriction=1.0, rollingFriction=1e-4,
                              spinningFriction=1e-4)
         return uid
+
+    def _primitive_body(self, prop: dict, mass: float, rgba: list, pose: dict) -> int:
+        """A box, sphere or cylinder (its axis along the prop's z)."""
+        c = self.client
+        if prop['shape'] == 'box':
+            half = [s / 2 for s in prop['size_m']]
+            shape = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
+            visual = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=rgba)
+        elif prop['shape'] == 'sphere':
+            shape = c.createCollisionShape(pybullet.GEOM_SPHERE, radius=prop['radius_m'])
+            visual = c.createVisualShape(pybullet.GEOM_SPHERE, radius=prop['radius_m'],
+                                         rgbaColor=rgba)
+        else:
+            shape = c.createCollisionShape(pybullet.GEOM_CYLINDER, radius=prop['radius_m'],
+                                           height=prop['length_m'])
+            visual = c.createVisualShape(pybullet.GEOM_CYLINDER, radius=prop['radius_m'],
+                                         length=prop['length_m'], rgbaColor=rgba)
+        return c.createMultiBody(mass, shape, visual, **pose)
+
+    def _ring_body(self, prop: dict, mass: float, rgba: list, pose: dict) -> int:
+        """A ring in the prop's x-y plane, from the boxes of :func:`ring_segments`."""
+        c = self.client
+        parts = ring_segments(prop['radius_m'], prop['thickness_m'])
+        halves, positions, quats = ([list(part[i]) for part in parts] for i in range(3))
+        n = len(parts)  # (PyBullet needs lists here: tuples crash it)
+        shape = c.createCollisionShapeArray([pybullet.GEOM_BOX] * n, halfExtents=halves,
+                                            collisionFramePositions=positions,
+                                            collisionFrameOrientations=quats)
+        visual = c.createVisualShapeArray([pybullet.GEOM_BOX] * n, halfExtents=halves,
+                                          visualFramePositions=positions,
+                                          visualFrameOrientations=quats,
+                                          rgbaColors=[rgba] * n)
+        r = prop['radius_m']
+        uid = c.createMultiBody(mass, shape, visual, baseInertialFramePosition=[0, 0, 0],
+                                **pose)
+        if mass > 0:  # a thin hoop: I = m r² about its axis, m r²/2 across
+            c.changeDynamics(uid, -1, localInertiaDiagonal=[mass * r * r / 2,
+                                                            mass * r * r / 2, mass * r * r])
+        return uid
+
+    def _mesh_body(self, prop: dict, mass: float, rgba: list, pose: dict) -> int:
+        """A body shaped by the OBJ file ``mesh_path`` (vertices in m in the prop frame,
+        times ``scale``). Bullet collides moving bodies only as convex shapes, so a
+        movable mesh is its convex hull; a static one keeps every concavity."""
+        c = self.client
+        path, scale = str(prop['mesh_path']), list(prop.get('scale') or [1.0, 1.0, 1.0])
+        flags = pybullet.GEOM_FORCE_CONCAVE_TRIMESH if mass <= 0 else 0
+        shape = c.createCollisionShape(pybullet.GEOM_MESH, fileName=path, meshScale=scale,
+                                       flags=flags)
+        visual = c.createVisualShape(pybullet.GEOM_MESH, fileName=path, meshScale=scale,
+                                     rgbaColor=rgba)
+        if shape < 0 or visual < 0:
+            raise ValueError(f"prop {prop['name']!r}: PyBullet cannot load mesh {path!r}")
+        return c.createMultiBody(mass, shape, visual, **pose)
+
+    def _wire_body(self, prop: dict, mass: float, rgba: list, pose: dict) -> int:
+        """A static wire: one capsule per segment of ``points_m`` (prop frame), their
+        round ends overlapping at the joints so a ring slides over them smoothly."""
+        c = self.client
+        parts = wire_segments(prop['points_m'])
+        n, r = len(parts), float(prop['radius_m'])
+        lengths, positions, quats = ([part[i] for part in parts] for i in range(3))
+        shape = c.createCollisionShapeArray([pybullet.GEOM_CAPSULE] * n, radii=[r] * n,
+                                            lengths=lengths, collisionFramePositions=positions,
+                                            collisionFrameOrientations=quats)
+        visual = c.createVisualShapeArray([pybullet.GEOM_CAPSULE] * n, radii=[r] * n,
+                                          lengths=lengths, visualFramePositions=positions,
+                                          visualFrameOrientations=quats,
+                                          rgbaColors=[rgba] * n)
+        return c.createMultiBody(0.0, shape, visual, **pose)  # wires never move
 
     def _attach(self, body: _Body) -> None:
         """Weld ``body`` where it is, to the world or to its ``attach_to`` prop."""
@@ -581,7 +642,8 @@ class World:
 
     def scene_markers(self) -> list[dict]:
         """Every prop and the table as plain shapes: ``name``, ``role``, ``shape``,
-        ``size_m`` / ``radius_m`` / ``length_m`` / ``thickness_m``, ``pose`` (4×4 in
+        ``size_m`` / ``radius_m`` / ``length_m`` / ``thickness_m``, ``mesh_path`` and
+        ``scale`` (mesh), ``points_m`` (wire, in the prop frame), ``pose`` (4×4 in
         world), ``rgba``."""
         out = []
         for body in self.bodies.values():
@@ -593,6 +655,8 @@ class World:
             out.append({'name': body.name, 'role': body.role, 'shape': prop['shape'],
                         'size_m': prop.get('size_m'), 'radius_m': prop.get('radius_m'),
                         'length_m': prop.get('length_m'), 'thickness_m': prop.get('thickness_m'),
+                        'mesh_path': prop.get('mesh_path'), 'scale': prop.get('scale'),
+                        'points_m': prop.get('points_m'),
                         'pose': self._base_pose(body.uid), 'rgba': rgba})
         return out
 

@@ -83,3 +83,79 @@ def test_invalid_fields_are_reported_by_dotted_name(tmp_path, mutate, message):
 def test_unknown_scenario_lists_the_known_ones():
     with pytest.raises(ConfigError, match=r'no such scenario .*known: .*wrist_articulation_1'):
         scenario_path('no_such_scenario', SCENARIOS)
+
+
+SPIKE = SCENARIOS / 'meshes' / 'sea_spike.obj'
+MESH, WIRE = 7, 8  # indices of the props added to Wrist Articulation 1 below
+
+
+def with_mesh_and_wire(tmp_path):
+    """Wrist Articulation 1 plus a scaled mesh and a three-point wire; the mesh file is
+    copied into ``meshes/`` beside where the test writes the scenario."""
+    (tmp_path / 'meshes').mkdir(exist_ok=True)
+    (tmp_path / 'meshes' / 'spike.obj').write_bytes(SPIKE.read_bytes())
+    data = wrist_yaml()
+    data['props'] += [
+        {'name': 'spike', 'role': 'environment', 'shape': 'mesh', 'mesh': 'spike.obj',
+         'scale': [1.0, 1.0, 2.0], 'pose': {'xyz': [0.05, 0.0, 0.0]}},
+        {'name': 'rail', 'role': 'environment', 'shape': 'wire', 'radius': 0.001,
+         'points': [[0.0, 0.0, 0.06], [0.02, 0.0, 0.05], [0.04, 0.01, 0.04]],
+         'pose': {'xyz': [0.0, 0.0, 0.0]}},
+    ]
+    return data
+
+
+def test_the_shipped_mesh_is_a_small_obj_in_metres():
+    vertices = [line.split()[1:] for line in SPIKE.read_text().splitlines()
+                if line.startswith('v ')]
+    assert 4 <= len(vertices) <= 50
+    assert max(abs(float(v)) for vertex in vertices for v in vertex) < 0.1, 'metres, not mm'
+
+
+def test_a_mesh_and_a_wire_load_into_the_scene_and_survive_json(tmp_path):
+    definition = load_scenario(write(tmp_path, with_mesh_and_wire(tmp_path), 'props.yaml'))
+    spike, rail = definition.props[MESH], definition.props[WIRE]
+    assert spike.shape == 'mesh' and Path(spike.mesh_path).is_absolute()
+    assert Path(spike.mesh_path) == (tmp_path / 'meshes' / 'spike.obj').resolve()
+    assert spike.scale == (1.0, 1.0, 2.0) and spike.mass_kg == 0.0
+    assert rail.shape == 'wire' and rail.radius_m == 0.001 and rail.mass_kg == 0.0
+    assert rail.points_m == ((0.0, 0.0, 0.06), (0.02, 0.0, 0.05), (0.04, 0.01, 0.04))
+    assert definition.props[0].mesh_path is None and definition.props[0].points_m is None
+    again = definition_from_json(json.loads(json.dumps(definition_to_json(definition))))
+    assert again == definition
+    props = {p['name']: p for p in scene_for_repetition(definition, 1)['props']}
+    assert props['spike']['mesh_path'] == spike.mesh_path
+    assert props['spike']['scale'] == [1.0, 1.0, 2.0]
+    assert props['rail']['points_m'][2] == [0.04, 0.01, 0.04], 'points stay in the prop frame'
+    assert props['ball']['mesh_path'] is None and props['ball']['points_m'] is None
+
+
+def test_a_mesh_scale_defaults_to_one(tmp_path):
+    data = with_mesh_and_wire(tmp_path)
+    del data['props'][MESH]['scale']
+    assert load_scenario(write(tmp_path, data)).props[MESH].scale == (1.0, 1.0, 1.0)
+
+
+@pytest.mark.parametrize('mutate, message', [
+    (lambda p: p[MESH].update(mesh='no_such.obj'), r"props\[7\]\.mesh': no such file"),
+    (lambda p: p[MESH].pop('mesh'), r"props\[7\]\.mesh': missing"),
+    (lambda p: p[MESH].update(mesh='spike.stl'), r"props\[7\]\.mesh': expected a Wavefront"),
+    (lambda p: p[MESH].update(scale=[1.0, 0.0, 1.0]), r"props\[7\]\.scale': must be positive"),
+    (lambda p: p[WIRE].update(points=[[0.0, 0.0, 0.0]]),
+     r"props\[8\]\.points': needs at least 2 points, got 1"),
+    (lambda p: p[WIRE].update(points=[[0.0, 0.0, 0.0], [0.01, float('nan'), 0.0]]),
+     r"props\[8\]\.points\[1\]': expected 3 finite numbers"),
+    (lambda p: p[WIRE].update(points=[[0.0, 0.0, 0.0], [0.01, 0.0]]),
+     r"props\[8\]\.points\[1\]': expected 3 finite numbers"),
+    (lambda p: p[WIRE].update(points=[[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.01, 0.0, 0.0]]),
+     r"props\[8\]\.points\[2\]': must differ from points\[1\]"),
+    (lambda p: p[WIRE].update(radius=0.0), r"props\[8\]\.radius': must be >="),
+    (lambda p: p[WIRE].update(radius=-0.001), r"props\[8\]\.radius': must be >="),
+    (lambda p: p[WIRE].pop('radius'), r"props\[8\]\.radius': missing"),
+    (lambda p: p[WIRE].update(mass=0.01), r"props\[8\]\.mass': a wire is static"),
+])
+def test_malformed_meshes_and_wires_are_reported_by_dotted_name(tmp_path, mutate, message):
+    data = with_mesh_and_wire(tmp_path)
+    mutate(data['props'])
+    with pytest.raises(ConfigError, match=r'broken\.yaml: .*' + message):
+        load_scenario(write(tmp_path, data))
