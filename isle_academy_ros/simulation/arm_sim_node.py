@@ -27,6 +27,7 @@ from visualization_msgs.msg import MarkerArray
 
 from isle_academy_ros.config import share_path
 from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
+from isle_academy_ros.control.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.geometry import inverse
 from isle_academy_ros.geometry.frames import ECM_TIP, WORLD, base_frame
 from isle_academy_ros.shell.messages import joint_positions, joint_state, ns_to_stamp, \
@@ -98,7 +99,7 @@ class SimLoop(threading.Thread):
             if self._due('scene', steps):
                 sink.publish_scene(world.time_ns, world.scene_markers(), dict(world.counters))
             if self._due('image', steps):
-                sink.publish_image(world.time_ns, world.render(sink.camera))
+                sink.publish_image(world.time_ns, world.render(sink.camera, sink.scope_tip))
             if period_s:
                 next_step += period_s
                 delay = next_step - time.monotonic()
@@ -178,7 +179,9 @@ class ArmSim(Node):
             self.clock_pub = self.create_publisher(Clock, '/clock', STREAM)
         self.in_view = {}
         self.last_tips = None
+        self.scope_tip = ECM_SCOPE_TIPS[0]
         self.create_subscription(String, '/scenario/scene', self.on_scene, LATCHED)
+        self.create_subscription(String, '/ECM/scope', self.on_scope, LATCHED)
         self.create_timer(0.5, self.check_loop)
         self.loop.start()
 
@@ -213,6 +216,16 @@ class ArmSim(Node):
             self.get_logger().warn(f'/scenario/scene ignored: {err}')
             return
         self.loop.command(('scene', None), scene)
+
+    def on_scope(self, msg):
+        """The endoscope in use ('0deg' or '30deg', from ik_controller): the image and the
+        instruments-in-view test look through it."""
+        try:
+            angle = int(msg.data.removesuffix('deg'))
+            self.scope_tip = ECM_SCOPE_TIPS[angle]
+        except (ValueError, KeyError):
+            self.get_logger().warn(f'/ECM/scope ignored: {msg.data!r} is not one of '
+                                   f'{[f"{a}deg" for a in sorted(ECM_SCOPE_TIPS)]}')
 
     def on_pace(self, topic, msg):
         stamp = stamp_to_ns(msg.header.stamp)
@@ -272,7 +285,7 @@ class ArmSim(Node):
             return
         ecm, tips = self.last_tips
         for arm, tip in tips.items():
-            seen = self.camera.in_view(ecm, tip[:3, 3])
+            seen = self.camera.in_view(ecm @ self.scope_tip, tip[:3, 3])
             self.pubs[arm, 'in_view'].publish(Bool(data=seen))
 
     def publish_image(self, sim_ns, rgb):

@@ -660,12 +660,15 @@ class World:
                         'pose': self._base_pose(body.uid), 'rgba': rgba})
         return out
 
-    def render(self, camera: CameraModel) -> np.ndarray:
+    def render(self, camera: CameraModel, scope_tip: np.ndarray | None = None) -> np.ndarray:
         """The endoscope image (height × width × 3, uint8 RGB) seen from the ECM tip in
         the optical convention (z along the view, x image-right, y image-down), with
-        PyBullet's CPU renderer."""
+        PyBullet's CPU renderer. ``scope_tip``: the scope's optical frame in the ECM tip
+        frame (``ECM_SCOPE_TIPS``; identity for the 0° scope)."""
         c = self.client
         T = self.arm_state('ECM').tip_world
+        if scope_tip is not None:
+            T = T @ scope_tip
         eye = T[:3, 3]
         view = c.computeViewMatrix(eye.tolist(), (eye + T[:3, 2]).tolist(), (-T[:3, 1]).tolist())
         projection = c.computeProjectionMatrixFOV(camera.fov_y_deg, camera.width / camera.height,

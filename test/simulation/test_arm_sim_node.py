@@ -174,6 +174,21 @@ def test_the_scene_the_endoscope_image_and_the_tips_in_view_are_published(launch
     assert in_view[-1][1].data, 'the instrument tip at home is in the endoscope view'
     assert observer.wait_for(lambda: markers and any(
         m.text == 'ball' for m in markers[-1][1].markers), 10.0)
+    # Switching to the 30° scope changes what the endoscope sees (the ECM does not move);
+    # switching back gives the straight view again (up to the arms' settling).
+    def difference(image):
+        return float(np.mean(np.abs(np.frombuffer(bytes(image.data), np.uint8).astype(float)
+                                    - straight)))
+    count = len(images)
+    assert observer.wait_for(lambda: len(images) >= count + 2, 10.0)
+    straight = np.frombuffer(bytes(images[-1][1].data), np.uint8).astype(float)
+    scope = observer.publisher(String, '/ECM/scope', LATCHED)
+    scope.publish(String(data='30deg'))
+    assert observer.wait_for(lambda: difference(images[-1][1]) > 10.0, 10.0), \
+        'the 30° scope renders nearly the same image as the 0° one'
+    scope.publish(String(data='0deg'))
+    assert observer.wait_for(lambda: difference(images[-1][1]) < 2.0, 10.0), \
+        'back on the 0° scope the image is not the straight view again'
 
 
 def test_a_movable_prop_pose_is_published_as_it_falls(observer, sim):
