@@ -18,6 +18,9 @@ same run on the same machine (absolute numbers drift with load; ratios much less
 - replay timing: inter-message timing error (p50, p99, max) of the replay loop at rate
   1.0 publishing raw bytes with rclpy, 5 s of a 1.2 kHz topic mix, against a naive
   sleep-until-deadline loop.
+- simulated-time demo: the whole demo through bringup on wall time and with
+  ``--sim-time``, wall seconds of each as a ratio (>1: faster than real time), and both
+  final totals.
 """
 import json
 import math
@@ -321,8 +324,11 @@ def teleop_latency(steps=60):
                   'relay floor p99 ms': float(np.percentile(floor, 99)),
                   'ratio p99 latency/floor': float(np.percentile(latencies, 99)
                                                    / np.percentile(floor, 99)),
-                  'ik_controller achieved Hz': stats.get('rate_hz', math.nan),
-                  'ik_controller period p99 ms': stats.get('period_p99_ms', math.nan),
+                  'ik_controller periods/s': stats.get('rate_hz', math.nan),
+                  'ik_controller wake-ups/s': stats.get('wakeups_per_s', math.nan),
+                  'ik_controller wake-up gap p50 ms': stats.get('wakeup_gap_p50_ms', math.nan),
+                  'ik_controller wake-up gap p99 ms': stats.get('wakeup_gap_p99_ms', math.nan),
+                  'ik_controller dropped periods/s': stats.get('dropped_periods', math.nan),
                   'ik_controller busy fraction': stats.get('busy_fraction', math.nan)}
         _write('teleop_latency', {**result, 'steps': len(latencies), 'timing': stats})
         return result
@@ -465,12 +471,49 @@ def replay_timing(seconds=5.0):
             'ratio p99 ours/naive': float(np.percentile(ours, 99) / max(np.percentile(naive, 99), 1e-9))}
 
 
+
+def simulated_time_demo():
+    """The whole demo (all nodes, recording, scoring) through bringup, once on wall time
+    and once with --sim-time, in this run: wall seconds of each, their ratio, the
+    simulated session length and both final totals (they must agree)."""
+    import subprocess
+    import tempfile
+    sys.path.insert(0, str(REPO / 'test'))
+    from ros_harness import DomainLease, ros_environment
+    lease = DomainLease()
+    root = Path(tempfile.mkdtemp(prefix='bench_demo_'))
+    runs = {}
+    try:
+        for mode, extra in (('wall', []), ('simulated', ['--sim-time'])):
+            started = time.monotonic()
+            subprocess.run([str(Path(sys.prefix) / 'bin' / 'bringup'), '--domain-id',
+                            str(lease.domain_id), '--bag-root', str(root / mode), '--log-dir',
+                            str(root / mode / 'logs'), '--session-name', 'demo',
+                            '--linger-s', '0', *extra], cwd=REPO, check=True, timeout=600,
+                           env=ros_environment(lease.domain_id), stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+            final = json.loads((root / mode / 'demo' / 'score.json').read_text())
+            runs[mode] = (time.monotonic() - started, final)
+    finally:
+        lease.release()
+    (wall_s, wall_final), (sim_s, sim_final) = runs['wall'], runs['simulated']
+    result = {'demo on wall time s': wall_s, 'demo on simulated time s': sim_s,
+              'ratio wall/simulated (>1: faster than real time)': wall_s / sim_s,
+              'simulated session s': sim_final['metrics'][0]['value'],
+              'wall-time session s': wall_final['metrics'][0]['value'],
+              'total on wall time': wall_final['total'],
+              'total on simulated time': sim_final['total'],
+              'totals agree (1 = yes)': float(wall_final['total'] == sim_final['total'])}
+    _write('simulated_time_demo', result)
+    return result
+
 def main():
     for name, bench in (('physics', physics), ('inverse kinematics', inverse_kinematics),
                         ('IK vs pybullet and ikpy', ik_comparison),
                         ('teleop latency', teleop_latency),
                         ('scoring', scoring), ('offline score', offline_score),
-                        ('replay timing', replay_timing)):
+                        ('replay timing', replay_timing),
+                        ('simulated-time demo', simulated_time_demo)):
         print(f'== {name}')
         for key, value in bench().items():
             print(f'  {key:<44} {value:12.3f}')

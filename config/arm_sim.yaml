@@ -5,7 +5,7 @@
     scene_rate_hz: 10.0           # /sim/scene_markers, /<PSM>/in_view, /sim/counters
     real_time_factor: 1.0         # pace: 1 = wall time, 0 = as fast as possible
     publish_clock: false          # publish /clock from the simulation (use_sim_time elsewhere)
-    clock_rate_hz: 250.0          # /clock messages per simulated second
+    clock_rate_hz: 100.0          # /clock messages per simulated second (each one wakes every node)
     gui: false                    # PyBullet window (needs a display)
     psm_home_joint_positions: [0.0, 0.0, 0.12, 0.0, 0.0, 0.0]
     grasp_release_force_n: 8.0    # a pull above this on a held object breaks the grasp

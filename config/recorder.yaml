@@ -12,6 +12,7 @@ recorder:
     flush_period_s: 0.5             # a kill -9 loses at most about this + 0.5 s
     chunk_size_kib: 256             # MCAP chunk size before a forced flush
     subscription_depth: 100         # keep_last depth of each recording subscription
+    drain_period_s: 0.02            # the subscriptions are polled this often (depth must cover it)
     max_bagfile_size_mib: 0.0       # split into <session>_1.mcap ... past this size (0: never)
     max_bagfile_duration_s: 0.0     # ... or past this span of recorded time (0: never)
     metadata_period_s: 5.0          # metadata.yaml rewritten at most this often (repair rebuilds it)

@@ -55,7 +55,14 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                         help='run on simulated time: arm_sim publishes /clock, every node '
                              'uses it; FACTOR paces the physics at FACTOR × wall time '
                              '(default: as fast as possible)')
+    parser.add_argument('--sim-state-rate', type=float, default=100.0, metavar='HZ',
+                        help='with --sim-time: arm_sim state topics at HZ of simulated time '
+                             '(default 100; 250 is the wall-time rate). Every state message '
+                             'costs each of its subscribers, so on a small machine the batch '
+                             'rate decides whether the graph outruns wall time')
     args = parser.parse_args(argv)
+    if not args.sim_state_rate > 0:
+        parser.error('--sim-state-rate must be > 0')
     args.without = [n for n in args.without.split(',') if n]
     unknown = sorted(set(args.without) - set(node_names()))
     if unknown:
@@ -160,11 +167,13 @@ class Bringup:
             argv += ['-p', f'bag_root:={self.args.bag_root}', '-p',
                      f'session_name:={self.session}', '-p',
                      f'session.scenario:={self.args.scenario}']
-        if self.args.sim_time is not None:
+        # The recorder keeps wall time: its bag times are DDS receive times either way.
+        if self.args.sim_time is not None and node.executable != 'recorder':
             argv += ['-p', 'use_sim_time:=true']
             if node.executable == 'arm_sim':
                 argv += ['-p', 'publish_clock:=true', '-p',
-                         f'real_time_factor:={float(self.args.sim_time)}']
+                         f'real_time_factor:={float(self.args.sim_time)}', '-p',
+                         f'publish_rate_hz:={float(self.args.sim_state_rate)}']
         if node.executable == 'analytics' and not self.args.no_record:
             summary = Path(self.args.bag_root) / self.session / 'score.json'
             argv += ['-p', f'summary_path:={summary}']

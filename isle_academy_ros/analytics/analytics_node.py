@@ -14,17 +14,17 @@ import sys
 from pathlib import Path
 
 from geometry_msgs.msg import Vector3Stamped
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from isle_academy_ros.analytics.score_keeper import INSTRUMENTS, ScoreKeeper
+from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_state
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import EVENT_LOG, EVENTS, LATCHED, STREAM
 
 
-class Analytics(Node):
+class Analytics(GraphNode):
     def __init__(self):
         super().__init__('analytics')
         self.summary_path = self.declare_parameter('summary_path', '').value

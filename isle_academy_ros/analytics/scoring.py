@@ -92,6 +92,7 @@ class SessionScorer:
         self.motion: dict[str, MotionTally] = {}
         self.penalty_events: list[dict] = []
         self._samples: dict[str, list[tuple[int, np.ndarray]]] = {}
+        self._untallied: dict[str, list[np.ndarray]] = {}
         self._latest_ns: dict[str, int] = {}
         self._contacts: list[dict] = []
         self._roles = {p.contact_role: p for p in definition.penalties}
@@ -123,7 +124,20 @@ class SessionScorer:
         """Feed measured joint positions of ``arm`` (``PSM1``...) taken at ``stamp_ns``."""
         self.keep_joint_positions(arm, q, stamp_ns)
         if self.running and self._inside(stamp_ns):
-            self.motion.setdefault(arm, MotionTally()).add(self._frames_of(q))
+            self._untallied.setdefault(arm, []).append(np.array(q, dtype=float))
+
+    def _tally_live(self) -> None:
+        """Add the samples that arrived since the last look to the live tally, in one
+        batch per arm (a 250 Hz stream costs far less that way than one at a time)."""
+        batch = getattr(self._frames_of, 'batch', None)
+        for arm, pending in self._untallied.items():
+            tally = self.motion.setdefault(arm, MotionTally())
+            if batch is not None:
+                tally.add_batch(batch(np.array(pending)))
+            else:
+                for q in pending:
+                    tally.add(self._frames_of(q))
+        self._untallied = {}
 
     def latest_sample_ns(self) -> dict[str, int]:
         """The newest joint-sample stamp (ns) of every arm that has reported."""
@@ -155,7 +169,7 @@ class SessionScorer:
         return penalty
 
     def _recompute(self) -> None:
-        self.motion = {}
+        self.motion, self._untallied = {}, {}
         batch = getattr(self._frames_of, 'batch', None)
         for arm, samples in self._samples.items():
             tally = MotionTally()
@@ -172,6 +186,7 @@ class SessionScorer:
 
     def breakdown(self, now_ns: int) -> dict:
         """Every metric with its value, unit and points, the penalties and the total."""
+        self._tally_live()
         d = self.definition
         end = self.end_ns if self.end_ns is not None else now_ns
         elapsed = 0.0 if self.start_ns is None else max(0.0, (end - self.start_ns) / 1e9)

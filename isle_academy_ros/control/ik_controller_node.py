@@ -1,183 +1,123 @@
-"""ik_controller: teleoperation (MTM → instrument pose), Newton-Raphson IK → servo_jp,
-the camera pedal (masters → ECM), and dVRK-style ``servo_cp`` for external publishers.
+"""ik_controller: the console (masters, pedals) → Newton-Raphson IK → ``servo_jp`` for
+PSM1, PSM2, their jaws and the ECM; dVRK-style ``/<PSM>/servo_cp`` from any publisher.
 
-Each cycle (``rate_hz``, 1 kHz by default), for each master/instrument pair (MTMR drives
-``mtmr_drives``, MTML the other PSM; ``/footpedals/arm_switch`` swaps them): the master
-pose (HRSV, clamped into the console workspace) gives the desired instrument pose in the
-camera view; that pose is taken into the arm's base frame through the ECM tip pose
-(with the selected scope) and the cart mount, solved by IK from the last command
-(warm start, step bounded by ``max_joint_velocity``) and sent as ``/<PSM>/servo_jp``.
-IK runs only when an input changed or the last solve had not arrived yet; an unchanged
-command is republished at ``hold_publish_rate_hz``. A fresh ``/<PSM>/servo_cp`` from any
-publisher takes precedence over teleop for that arm. Clutch or camera pedal, a stale or
-invalid input (NaN/inf, non-unit quaternion, older than ``input_timeout_s``) make the arm
-hold; following resumes with every anchor re-taken so nothing jumps.
+The control law is :class:`isle_academy_ros.control.console.Console`; this node turns
+messages into its inputs (refusing NaN/inf and non-unit quaternions with a throttled
+warning) and runs it at ``rate_hz`` of the node's clock on a
+:class:`~isle_academy_ros.shell.fixed_rate.FixedRateLoop`, publishing the newest commands
+after each wake-up and the loop's timing on ``/ik_controller/timing`` every second.
+The streamed inputs (master poses, grippers, measured joints) are sampled by the loop at
+each wake-up (``shell.polled``: newest value wins), so the executor thread only handles
+the pedals, the scale and ``servo_cp``, and does not hold the GIL while the loop is due.
 """
-import collections
 import json
 import math
 import sys
 import threading
 import time
 
-import numpy as np
 from geometry_msgs.msg import PoseStamped
-from rclpy.node import Node
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Bool, Float64, String
 
 from isle_academy_ros.config import ConfigError
 from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
-from isle_academy_ros.control.ik import IKSolver
-from isle_academy_ros.control.kinematics import ECM_CHAIN, ECM_SCOPE_TIPS, PSM_CHAIN, \
-    forward_kinematics
-from isle_academy_ros.control.teleop import CLUTCHED, DISABLED, FOLLOWING, CameraControl, \
-    TeleopConfig, TeleopPair, WorkspaceLimits, resolve_scale
-from isle_academy_ros.geometry import inverse
-from isle_academy_ros.geometry.frames import ECM_TIP, R_TIP_VIEW, T_TIP_VIEW, WORLD, base_frame
-from isle_academy_ros.shell.messages import joint_positions, joint_state, pose_stamped, \
-    pose_to_matrix, stamp_to_ns
+from isle_academy_ros.control.console import MASTERS, PEDALS, PSMS, Console, ConsoleConfig, \
+    latest_commands
+from isle_academy_ros.control.kinematics import ECM_CHAIN, PSM_CHAIN
+from isle_academy_ros.control.teleop import FOLLOWING, WorkspaceLimits, resolve_scale
+from isle_academy_ros.geometry.frames import ECM_TIP
+from isle_academy_ros.shell.fixed_rate import FixedRateLoop
+from isle_academy_ros.shell.graph_node import GraphNode
+from isle_academy_ros.shell.messages import joint_positions, joint_state, ns_to_stamp, \
+    pose_stamped, pose_to_matrix, stamp_to_ns
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.polled import Polled, never_called, take_latest
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
 
-MASTERS = ('MTMR', 'MTML')
-PSMS = ('PSM1', 'PSM2')
-PEDALS = ('clutch', 'camera', 'cam_minus', 'arm_switch')
 
-
-class Latest:
-    """The last valid value of an input, when (ns) it arrived and a sequence number."""
-    __slots__ = ('value', 'stamp_ns', 'seq')
-
-    def __init__(self):
-        self.value, self.stamp_ns, self.seq = None, None, 0
-
-    def set(self, value, now_ns):
-        self.value, self.stamp_ns, self.seq = value, now_ns, self.seq + 1
-
-    def fresh(self, now_ns, timeout_ns):
-        return self.value is not None and now_ns - self.stamp_ns <= timeout_ns
-
-
-class IKController(Node):
+class IKController(GraphNode):
     def __init__(self):
         super().__init__('ik_controller')
-        self.lock = threading.Lock()
-        self.stop = threading.Event()
+        self.lock = threading.Lock()        # the console is shared by callbacks and the loop
         for name, default in CART_PARAMETER_DEFAULTS.items():
             self.declare_parameter(name, default)
         p = lambda name, default: self.declare_parameter(name, default).value  # noqa: E731
-        self.rate_hz = float(p('rate_hz', 1000.0))
         preset, number = p('scale_preset', ''), p('scale', 0.2)
         try:
             scale = resolve_scale(preset if preset else number)
+            self.console = Console(ConsoleConfig(
+                bases=cart_from_parameters(lambda n: self.get_parameter(n).value).bases,
+                rate_hz=float(p('rate_hz', 1000.0)), scale=scale,
+                input_timeout_s=p('input_timeout_s', 0.1),
+                max_stamp_age_s=p('max_stamp_age_s', 0.5),
+                max_joint_velocity=tuple(p('max_joint_velocity',
+                                           [1.5, 1.5, 0.15, 3.0, 3.0, 3.0])),
+                hold_publish_rate_hz=p('hold_publish_rate_hz', 100.0),
+                mtmr_drives=p('mtmr_drives', 'PSM1'),
+                scope_angle_deg=int(p('scope_angle_deg', 0)),
+                workspace=WorkspaceLimits(tuple(p('workspace_lower_m', [0.15, -0.35, -0.45])),
+                                          tuple(p('workspace_upper_m', [0.60, 0.35, 0.10]))),
+                camera_gain=float(p('camera_gain', 0.5))))
         except ValueError as err:
-            raise ConfigError(f'ik_controller: scale / scale_preset: {err}') from None
-        self.timeout_ns = int(p('input_timeout_s', 0.1) * 1e9)
-        self.max_age_ns = int(p('max_stamp_age_s', 0.5) * 1e9)
-        self.max_step = np.asarray(p('max_joint_velocity', [1.5, 1.5, 0.15, 3.0, 3.0, 3.0]),
-                                   dtype=float) / self.rate_hz
-        self.hold_period_ns = int(1e9 / p('hold_publish_rate_hz', 100.0))
-        self.mtmr_drives = p('mtmr_drives', 'PSM1')
-        if self.mtmr_drives not in PSMS:
-            raise ConfigError(f'ik_controller: mtmr_drives must be one of {PSMS}, '
-                             f'got {self.mtmr_drives!r}')
-        self.scope_deg = int(p('scope_angle_deg', 0))
-        if self.scope_deg not in ECM_SCOPE_TIPS:
-            raise ConfigError(f'ik_controller: scope_angle_deg must be one of '
-                             f'{sorted(ECM_SCOPE_TIPS)}, got {self.scope_deg}')
-        self.workspace = WorkspaceLimits(tuple(p('workspace_lower_m', [0.15, -0.35, -0.45])),
-                                         tuple(p('workspace_upper_m', [0.60, 0.35, 0.10])))
-        self.bases = cart_from_parameters(lambda n: self.get_parameter(n).value).bases
-        self.solver = IKSolver(PSM_CHAIN, max_iterations=20, position_tolerance_m=1e-5,
-                               orientation_tolerance_rad=1e-4)
-        ecm_solver = IKSolver(ECM_CHAIN)
-        self.camera = CameraControl(ECM_CHAIN, ecm_solver.lower, ecm_solver.upper,
-                                    float(p('camera_gain', 0.5)))
-        self.pairs = {psm: TeleopPair(TeleopConfig(scale=scale)) for psm in PSMS}
-        self.masters = {m: Latest() for m in MASTERS}
-        self.grippers = {m: Latest() for m in MASTERS}
-        self.limited = {m: False for m in MASTERS}
-        self.measured = {a: Latest() for a in PSMS + ('ECM',)}
-        self.external = {a: Latest() for a in PSMS}
-        self.commanded = {a: None for a in PSMS}
-        self.solved = {a: (None, True) for a in PSMS}    # (input seq, converged)
-        self.last_publish = {a: 0 for a in PSMS}
-        self.last_states = {}
-        self.ecm_tip = Latest()
-        self.view_key, self.world_view = None, None
-        self.pedals = {name: 0 for name in PEDALS}
+            raise ConfigError(f'ik_controller: {err}') from None
         self.pubs = {}
+        polled = Polled()
+        self.sampled = []                   # (subscription, handler, key), read by the loop
+
+        def sample(kind, topic, handler, key):
+            sub = self.create_subscription(kind, topic, never_called, STREAM,
+                                           callback_group=polled)
+            self.sampled.append((sub, handler, key))
+            return sub
+        self.measured_subs = {}
         for mtm in MASTERS:
-            self.create_subscription(PoseStamped, f'/{mtm}/measured_cp',
-                                     self.locked(self.on_master, mtm), STREAM)
-            self.create_subscription(JointState, f'/{mtm}/gripper/measured_js',
-                                     self.locked(self.on_gripper, mtm), STREAM)
-            self.pubs[mtm] = self.create_publisher(Bool, f'/{mtm}/workspace_limited', EVENTS)
+            sample(PoseStamped, f'/{mtm}/measured_cp', self.on_master, mtm)
+            sample(JointState, f'/{mtm}/gripper/measured_js', self.on_gripper, mtm)
+            self.pubs['workspace_limited', mtm] = self.create_publisher(
+                Bool, f'/{mtm}/workspace_limited', EVENTS)
             for psm in PSMS:
-                self.pubs[mtm, psm] = (
+                self.pubs['state', (mtm, psm)] = (
                     self.create_publisher(String, f'/{mtm}_{psm}/current_state', EVENTS),
                     self.create_publisher(Bool, f'/{mtm}_{psm}/following', EVENTS))
         for psm in PSMS:
-            self.create_subscription(JointState, f'/{psm}/measured_js',
-                                     self.locked(self.on_measured, psm), STREAM)
+            # Only needed until the first command: where the arm stands.
+            self.measured_subs[psm] = sample(JointState, f'/{psm}/measured_js',
+                                             self.on_measured, psm)
             self.create_subscription(PoseStamped, f'/{psm}/servo_cp',
                                      self.locked(self.on_servo_cp, psm), STREAM)
-            self.pubs[psm] = {
-                'servo_jp': self.create_publisher(JointState, f'/{psm}/servo_jp', STREAM),
-                'setpoint_cp': self.create_publisher(PoseStamped, f'/{psm}/setpoint_cp', STREAM),
-                'jaw': self.create_publisher(JointState, f'/{psm}/jaw/servo_jp', STREAM),
-            }
-        self.create_subscription(JointState, '/ECM/measured_js',
-                                 self.locked(self.on_measured, 'ECM'), STREAM)
-        self.create_subscription(PoseStamped, '/ECM/measured_cp', self.locked(self.on_ecm),
-                                 STREAM)
-        self.ecm_pub = self.create_publisher(JointState, '/ECM/servo_jp', STREAM)
-        self.scope_pub = self.create_publisher(String, '/ECM/scope', LATCHED)
-        self.scale_pub = self.create_publisher(Float64, '/console/teleop/scale', LATCHED)
+            self.pubs['servo_jp', psm] = self.create_publisher(JointState, f'/{psm}/servo_jp',
+                                                               STREAM)
+            self.pubs['setpoint_cp', psm] = self.create_publisher(
+                PoseStamped, f'/{psm}/setpoint_cp', STREAM)
+            self.pubs['jaw', psm] = self.create_publisher(JointState, f'/{psm}/jaw/servo_jp',
+                                                          STREAM)
+        sample(JointState, '/ECM/measured_js', self.on_measured, 'ECM')
+        self.pubs['ecm_servo_jp', 'ECM'] = self.create_publisher(JointState, '/ECM/servo_jp',
+                                                                 STREAM)
+        self.pubs['scope', None] = self.create_publisher(String, '/ECM/scope', LATCHED)
+        self.pubs['scale', None] = self.create_publisher(Float64, '/console/teleop/scale',
+                                                         LATCHED)
         self.timing_pub = self.create_publisher(String, '/ik_controller/timing', STREAM)
         self.create_subscription(Float64, '/console/teleop/set_scale',
                                  self.locked(self.on_set_scale), EVENTS)
         for pedal in PEDALS:
             self.create_subscription(Joy, f'/footpedals/{pedal}',
                                      self.locked(self.on_pedal, pedal), EVENTS)
-        self.scope_pub.publish(String(data=f'{self.scope_deg}deg'))
-        self.scale_pub.publish(Float64(data=scale))
-        self.periods = collections.deque(maxlen=int(self.rate_hz) * 2)
-        self.busy_s, self.solves, self.last_cycle = 0.0, 0, None
-        self.last_report = time.monotonic()
-        # The cycle runs on its own thread with absolute deadlines: an rclpy timer at 1 kHz
-        # costs more in executor overhead than the work itself. Callbacks and the cycle
-        # share ``self.lock``.
-        # A short GIL switch interval lets the cycle thread in soon after it wakes, rather
+        self.send(self.console.announcements())
+        self.create_timer(0.5, self.drop_measured_subscriptions)
+        # A short GIL switch interval lets the loop thread in soon after it wakes, rather
         # than up to 5 ms later while the executor thread deserialises messages.
         sys.setswitchinterval(1e-3)
-        self.thread = threading.Thread(target=self.run_cycles, name='ik_cycle', daemon=True)
-        self.thread.start()
-
-    def run_cycles(self):
-        period = 1.0 / self.rate_hz
-        deadline = time.perf_counter()
-        while not self.stop.is_set():
-            deadline += period
-            delay = deadline - time.perf_counter()
-            if delay > 0:
-                time.sleep(delay)
-            elif delay < -period:
-                deadline = time.perf_counter()        # overrun: start again from now
-            try:
-                with self.lock:
-                    self.on_cycle()
-            except Exception as err:  # noqa: BLE001  (a shut-down context at exit)
-                if self.stop.is_set() or not self.context.ok():
-                    return                            # shutting down
-                self.get_logger().error(f'cycle failed: {err!r}', throttle_duration_sec=1.0)
+        self.loop = FixedRateLoop(self.get_clock(), self.console.config.rate_hz, self.on_periods,
+                                  self.on_loop_error, name='ik_cycle')
+        self.last_report, self.solves_reported = time.monotonic(), 0
+        self.loop.start()
 
     def close(self):
-        self.stop.set()
-        self.thread.join(timeout=2.0)
+        self.loop.stop()
 
-    # -- inputs ---------------------------------------------------------------------------
+    # -- inputs (executor thread) -------------------------------------------------------
     def locked(self, callback, *first):
         """A subscription callback that runs ``callback(*first, msg)`` under the lock."""
         def call(msg):
@@ -191,26 +131,18 @@ class IKController(Node):
     def warn(self, text):
         self.get_logger().warn(text, throttle_duration_sec=1.0)
 
-    def _pose(self, msg, what, now, check_age=True):
-        """The pose of a command input as 4×4, or None (and a warning) when it is not
-        finite, its quaternion is not unit, or (``check_age``) its stamp is too old."""
+    def pose(self, msg, what):
+        """A PoseStamped's pose as 4×4, or None (and a warning) if NaN or not unit."""
         try:
-            T = pose_to_matrix(msg.pose)
+            return pose_to_matrix(msg.pose)
         except ValueError as err:
             self.warn(f'{what} ignored: {err}')
             return None
-        stamp = stamp_to_ns(msg.header.stamp)
-        if check_age and stamp and now - stamp > self.max_age_ns:
-            self.warn(f'{what} ignored: stamped {(now - stamp) / 1e6:.0f} ms ago '
-                      f'(max_stamp_age_s {self.max_age_ns / 1e9:g})')
-            return None
-        return T
 
     def on_master(self, mtm, msg):
-        now = self.now_ns()
-        T = self._pose(msg, f'/{mtm}/measured_cp', now)
+        T = self.pose(msg, f'/{mtm}/measured_cp')
         if T is not None:
-            self.masters[mtm].set(T, now)
+            self.send(self.console.master(mtm, T, stamp_to_ns(msg.header.stamp), self.now_ns()))
 
     def on_gripper(self, mtm, msg):
         try:
@@ -218,36 +150,29 @@ class IKController(Node):
         except ValueError as err:
             self.warn(f'/{mtm}/gripper ignored: {err}')
             return
-        self.grippers[mtm].set(float(opening), self.now_ns())
+        self.console.gripper(mtm, opening, self.now_ns())
 
     def on_measured(self, arm, msg):
         dof = ECM_CHAIN.dof if arm == 'ECM' else PSM_CHAIN.dof
         try:
-            self.measured[arm].set(joint_positions(msg, dof), self.now_ns())
+            self.console.measured_joints(arm, joint_positions(msg, dof), self.now_ns())
         except ValueError as err:
             self.warn(f'/{arm}/measured_js ignored: {err}')
 
-    def on_ecm(self, msg):
-        # Measured state is stamped with the simulation's time: no age check.
-        T = self._pose(msg, '/ECM/measured_cp', self.now_ns(), check_age=False)
-        if T is not None:
-            self.ecm_tip.set(T, self.now_ns())
+    def drop_measured_subscriptions(self):
+        """Stop sampling a PSM's measured_js once commanding has started from it."""
+        with self.lock:
+            done = [self.measured_subs.pop(psm) for psm in list(self.measured_subs)
+                    if not self.console.needs_measured(psm)]
+            self.sampled = [entry for entry in self.sampled if entry[0] not in done]
+        for sub in done:
+            self.destroy_subscription(sub)
 
     def on_servo_cp(self, psm, msg):
-        now = self.now_ns()
-        T = self._pose(msg, f'/{psm}/servo_cp', now)
-        if T is None:
-            return
-        frame = msg.header.frame_id or ECM_TIP
-        if frame == ECM_TIP and self.ecm_tip.value is not None:
-            T = inverse(self.bases[psm]) @ self.ecm_tip.value @ T
-        elif frame == WORLD:
-            T = inverse(self.bases[psm]) @ T
-        elif frame != base_frame(psm):
-            self.warn(f'/{psm}/servo_cp ignored: frame {frame!r} is not {ECM_TIP}, {WORLD} '
-                      f'or {base_frame(psm)} (or the ECM pose is not known yet)')
-            return
-        self.external[psm].set(T, now)
+        T = self.pose(msg, f'/{psm}/servo_cp')
+        if T is not None:
+            self.send(self.console.servo_cp(psm, T, msg.header.frame_id or ECM_TIP,
+                                            stamp_to_ns(msg.header.stamp), self.now_ns()))
 
     def on_set_scale(self, msg):
         try:
@@ -255,183 +180,74 @@ class IKController(Node):
         except ValueError as err:
             self.warn(f'/console/teleop/set_scale ignored: {err}')
             return
-        for mtm, psm in self.assignment():
-            master = self.masters[mtm]
-            self.pairs[psm].set_scale(scale, master.value)
-        self.scale_pub.publish(Float64(data=scale))
+        self.send(self.console.set_scale(scale))
 
     def on_pedal(self, pedal, msg):
         if len(msg.buttons) != 1:
             self.warn(f'/footpedals/{pedal} needs buttons=[v]; ignored')
             return
-        value, before = msg.buttons[0], self.pedals[pedal]
-        self.pedals[pedal] = value
-        if value and not before:                 # pressed or tapped: a rising edge
-            if pedal == 'cam_minus':
-                self.scope_deg = 30 if self.scope_deg == 0 else 0
-                self.scope_pub.publish(String(data=f'{self.scope_deg}deg'))
-                self.get_logger().info(f'scope switched to {self.scope_deg}°')
-            elif pedal == 'arm_switch':
-                self.mtmr_drives = PSMS[1] if self.mtmr_drives == PSMS[0] else PSMS[0]
-                for mtm in MASTERS:
-                    for psm in PSMS:
-                        self.publish_state(mtm, psm, DISABLED)
-                for pair in self.pairs.values():
-                    pair.disable()
-                self.get_logger().info(f'MTMR now drives {self.mtmr_drives}')
+        self.send(self.console.pedal(pedal, msg.buttons[0]))
 
-    def assignment(self):
-        other = PSMS[1] if self.mtmr_drives == PSMS[0] else PSMS[0]
-        return (('MTMR', self.mtmr_drives), ('MTML', other))
+    # -- the loop (its own thread) ------------------------------------------------------
+    def on_periods(self, now_ns, periods):
+        period = self.console.period_ns
+        with self.lock:
+            for sub, handler, key in self.sampled:
+                msg = take_latest(sub)
+                if msg is not None:
+                    handler(key, msg)
+            outputs = []
+            for k in range(periods):
+                outputs += self.console.cycle(now_ns - (periods - 1 - k) * period)
+            self.send(latest_commands(outputs), now_ns)
+        if time.monotonic() - self.last_report >= 1.0:
+            self.report()
 
-    # -- the cycle --------------------------------------------------------------------------
-    def on_cycle(self):
-        started = time.perf_counter()
-        if self.last_cycle is not None:
-            self.periods.append(started - self.last_cycle)
-        self.last_cycle = started
-        now = self.now_ns()
-        if self.ecm_tip.value is not None:
-            key = (self.ecm_tip.seq, self.scope_deg)
-            if self.view_key != key:
-                self.view_key = key
-                self.world_view = self.ecm_tip.value @ ECM_SCOPE_TIPS[self.scope_deg] @ T_TIP_VIEW
-            world_view = self.world_view
-            camera = self.pedals['camera'] == 1
-            self.cycle_camera(camera, now)
-            hold = camera or self.pedals['clutch'] == 1
-            for mtm, psm in self.assignment():
-                self.cycle_arm(mtm, psm, world_view, hold, now)
-        self.busy_s += time.perf_counter() - started
-        if started - self.last_report >= 1.0:
-            self.report(started)
+    def on_loop_error(self, err):
+        if self.context.ok():
+            self.get_logger().error(f'cycle failed: {err!r}', throttle_duration_sec=1.0)
 
-    def master_pose(self, mtm):
-        T, limited = self.workspace.clamp(self.masters[mtm].value)
-        if limited != self.limited[mtm]:
-            self.limited[mtm] = limited
-            self.pubs[mtm].publish(Bool(data=limited))
-        if limited:
-            self.warn(f'{mtm} is outside the console workspace: the instrument stops at its '
-                      'edge')
-        return T
+    def send(self, outputs, now_ns=None):
+        """Publish or log the console's outputs."""
+        stamp = ns_to_stamp(now_ns if now_ns is not None else self.now_ns())
+        for kind, arm, value in outputs:
+            if kind == 'servo_jp':
+                q, T_tip = value
+                self.pubs['servo_jp', arm].publish(joint_state(PSM_CHAIN.joint_names, stamp, q))
+                if T_tip is not None:
+                    self.pubs['setpoint_cp', arm].publish(pose_stamped(T_tip, ECM_TIP, stamp))
+            elif kind == 'jaw':
+                self.pubs['jaw', arm].publish(joint_state(['jaw'], stamp, [value]))
+            elif kind == 'ecm_servo_jp':
+                self.pubs[kind, arm].publish(joint_state(ECM_CHAIN.joint_names, stamp, value))
+            elif kind == 'state':
+                state_pub, following_pub = self.pubs['state', arm]
+                state_pub.publish(String(data=value))
+                following_pub.publish(Bool(data=value == FOLLOWING))
+                self.get_logger().info(f'{arm[0]}_{arm[1]}: {value}')
+            elif kind == 'workspace_limited':
+                self.pubs[kind, arm].publish(Bool(data=value))
+            elif kind == 'scope':
+                self.pubs['scope', None].publish(String(data=f'{value}deg'))
+            elif kind == 'scale':
+                self.pubs['scale', None].publish(Float64(data=value))
+            elif kind == 'warning':
+                self.warn(value)
+            else:
+                self.get_logger().info(value)
 
-    def cycle_camera(self, pressed, now):
-        fresh = all(self.masters[m].fresh(now, self.timeout_ns) for m in MASTERS)
-        if not (pressed and fresh and self.measured['ECM'].value is not None):
-            self.camera.release()
+    def report(self):
+        """The loop's timing over the last second, as JSON on /ik_controller/timing."""
+        now = time.monotonic()
+        elapsed, self.last_report = now - self.last_report, now
+        stats = self.loop.timing.report(time.perf_counter(), self.now_ns())
+        solves, before = self.console.solves, self.solves_reported
+        self.solves_reported = solves
+        if stats is None:
             return
-        right, left = (self.master_pose(m)[:3, 3] for m in MASTERS)
-        if not self.camera.engaged:
-            q = self.measured['ECM'].value
-            R_b_view = forward_kinematics(ECM_CHAIN, q)[:3, :3] @ \
-                ECM_SCOPE_TIPS[self.scope_deg][:3, :3] @ R_TIP_VIEW
-            self.camera.engage((right + left) / 2, right - left, q, R_b_view)
-        q_ecm = self.camera.update((right + left) / 2, right - left)
-        self.ecm_pub.publish(joint_state(ECM_CHAIN.joint_names,
-                                         self.get_clock().now().to_msg(), q_ecm))
-
-    def instrument_in_view(self, psm, world_view):
-        return inverse(world_view) @ self.bases[psm] @ forward_kinematics(PSM_CHAIN,
-                                                                          self.commanded[psm])
-
-    def cycle_arm(self, mtm, psm, world_view, hold, now):
-        pair, master, external = self.pairs[psm], self.masters[mtm], self.external[psm]
-        if self.commanded[psm] is None:
-            if self.measured[psm].value is None:
-                return
-            self.commanded[psm] = self.measured[psm].value.copy()
-        changed = False
-        if external.fresh(now, self.timeout_ns):
-            if pair.state != DISABLED:
-                pair.disable()
-                self.publish_state(mtm, psm, DISABLED)
-            changed = self.solve(psm, external.value, external.seq, hold_unreachable=True)
-        elif master.fresh(now, self.timeout_ns):
-            seq = (master.seq, self.view_key)
-            if pair.state == DISABLED or (pair.state == CLUTCHED and not hold):
-                pair.engage(self.master_pose(mtm), self.instrument_in_view(psm, world_view))
-                self.solved[psm] = (None, True)
-            if hold:
-                pair.set_clutch(True, None)
-            self.publish_state(mtm, psm, pair.state)
-            if pair.state == FOLLOWING and self.solved[psm] != (seq, True):
-                desired = pair.update(self.master_pose(mtm))
-                target = inverse(self.bases[psm]) @ world_view @ desired
-                changed = self.solve(psm, target, seq)
-        elif pair.state == FOLLOWING:
-            pair.set_clutch(True, None)          # a silent master: hold
-            self.publish_state(mtm, psm, pair.state)
-        if changed or now - self.last_publish[psm] >= self.hold_period_ns:
-            self.publish_command(psm, now)
-        self.cycle_jaw(mtm, psm)
-
-    def solve(self, psm, target, seq, hold_unreachable=False):
-        """IK toward ``target`` (4×4 in the PSM base) unless this input was already solved
-        and reached; True when the command changed."""
-        last_seq, converged = self.solved[psm]
-        if seq == last_seq and converged:
-            return False
-        result = self.solver.solve(target, self.commanded[psm], max_joint_step=self.max_step)
-        self.solves += 1
-        if not result.reachable:
-            self.warn(f'{psm}: target out of reach, '
-                      + ('holding' if hold_unreachable else 'holding the closest pose')
-                      + f' ({result.position_error_m * 1000:.1f} mm off)')
-            self.solved[psm] = (seq, True)
-            if hold_unreachable:
-                return False
-        else:
-            self.solved[psm] = (seq, result.success)
-        changed = not np.array_equal(result.q, self.commanded[psm])
-        self.commanded[psm] = result.q
-        return changed
-
-    def publish_command(self, psm, now):
-        self.last_publish[psm] = now
-        stamp = self.get_clock().now().to_msg()
-        q = self.commanded[psm]
-        self.pubs[psm]['servo_jp'].publish(joint_state(PSM_CHAIN.joint_names, stamp, q))
-        if self.ecm_tip.value is not None:
-            T_base_tip = forward_kinematics(PSM_CHAIN, q)
-            T_tip = inverse(self.ecm_tip.value) @ self.bases[psm] @ T_base_tip
-            self.pubs[psm]['setpoint_cp'].publish(pose_stamped(T_tip, ECM_TIP, stamp))
-
-    def cycle_jaw(self, mtm, psm):
-        gripper = self.grippers[mtm]
-        if gripper.value is None:
-            return
-        pair = self.pairs[psm]
-        before = pair._jaw
-        jaw = pair.jaw(gripper.value, 1.0 / self.rate_hz)
-        if before is None or jaw != before or gripper.seq != getattr(pair, 'jaw_seq', None):
-            pair.jaw_seq = gripper.seq
-            self.pubs[psm]['jaw'].publish(joint_state(['jaw'], self.get_clock().now().to_msg(),
-                                                      [jaw]))
-
-    def publish_state(self, mtm, psm, state):
-        if self.last_states.get((mtm, psm)) == state:
-            return
-        self.last_states[mtm, psm] = state
-        state_pub, following_pub = self.pubs[mtm, psm]
-        state_pub.publish(String(data=state))
-        following_pub.publish(Bool(data=state == FOLLOWING))
-        self.get_logger().info(f'{mtm}_{psm}: {state}')
-
-    def report(self, now_s):
-        """Achieved cycle rate and jitter over the last ~2 s, as JSON on /ik_controller/timing."""
-        elapsed = now_s - self.last_report
-        periods = np.array(self.periods) if self.periods else np.zeros(1)
-        stats = {'rate_hz': len(self.periods) / max(float(periods.sum()), 1e-9),
-                 'target_rate_hz': self.rate_hz,
-                 'period_p50_ms': float(np.percentile(periods, 50)) * 1e3,
-                 'period_p99_ms': float(np.percentile(periods, 99)) * 1e3,
-                 'period_max_ms': float(periods.max()) * 1e3,
-                 'busy_fraction': self.busy_s / elapsed, 'ik_solves_per_s': self.solves / elapsed}
-        self.busy_s, self.solves, self.last_report = 0.0, 0, now_s
-        if not all(math.isfinite(v) for v in stats.values()):
-            return
-        self.timing_pub.publish(String(data=json.dumps(stats)))
+        stats['ik_solves_per_s'] = (solves - before) / elapsed
+        if all(math.isfinite(v) for v in stats.values()):
+            self.timing_pub.publish(String(data=json.dumps(stats)))
 
 
 def main(args=None):

@@ -8,13 +8,13 @@ Subscribes ``/vr/<side>_controller/pose`` (PoseStamped, vr_world) and
 import sys
 
 from geometry_msgs.msg import PoseStamped
-from rclpy.node import Node
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Bool
 
 from isle_academy_ros.geometry.frames import HRSV
 from isle_academy_ros.input.vr_mapping import ViewerPlacement, gripper_from_trigger, \
     master_from_controller
+from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_state, pose_stamped, pose_to_matrix
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import STREAM
@@ -26,7 +26,7 @@ MASTERS = {'right': 'MTMR', 'left': 'MTML'}
 GRIPPER_CLOSED_RAD = 0.1
 
 
-class MasterInput(Node):
+class MasterInput(GraphNode):
     def __init__(self):
         super().__init__('master_input')
         default = ViewerPlacement()

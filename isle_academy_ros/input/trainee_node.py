@@ -19,7 +19,6 @@ import sys
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from rclpy.node import Node
 from sensor_msgs.msg import Joy
 from std_msgs.msg import String
 
@@ -31,6 +30,7 @@ from isle_academy_ros.input.trainee import Observation, Skill, Trainee, parse_pe
 from isle_academy_ros.input.vr_mapping import ViewerPlacement, controller_from_master
 from isle_academy_ros.pedals.layout import load_pedal_layout
 from isle_academy_ros.pedals.trackers import PARAMETER_DEFAULTS, feet_trackers_config
+from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import pose_stamped, pose_to_matrix
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
@@ -43,7 +43,7 @@ SHARED_PARAMETERS = ('console_pose_xyz_yaw', 'left_tracker_id', 'right_tracker_i
 WITHDRAW_HEIGHT_M = 0.03
 
 
-class TraineeNode(Node):
+class TraineeNode(GraphNode):
     def __init__(self):
         super().__init__('trainee')
         p = self.declare_parameter

@@ -18,13 +18,13 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from isle_academy_ros.pedals.layout import CONSOLE_FRAME, FOOT_NAMES
 from isle_academy_ros.pedals.trackers import (PARAMETER_DEFAULTS, RejectedSample, TrackerHealth,
                                               TrackerMonitor, feet_trackers_config, foot_topic,
                                               status_name, tracker_topic)
+from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import pose_stamped
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import EVENTS, STREAM
@@ -35,7 +35,7 @@ __all__ = ['FeetTrackersNode', 'main']
 TRACKER_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
-class FeetTrackersNode(Node):
+class FeetTrackersNode(GraphNode):
     """Checks both foot trackers and republishes their sole poses in the console frame."""
 
     def __init__(self) -> None:

@@ -35,7 +35,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from sensor_msgs.msg import Image, Joy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
@@ -48,6 +47,7 @@ from isle_academy_ros.pedals.layout import CONSOLE_FRAME, FOOT_NAMES, load_pedal
 from isle_academy_ros.pedals.minimap import Minimap, minimap_style
 from isle_academy_ros.pedals.minimap_messages import marker_array
 from isle_academy_ros.pedals.trackers import foot_topic, status_name
+from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import pose_to_matrix, rgb_image
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import EVENTS, STREAM
@@ -86,7 +86,7 @@ def parse_block_offset(value, *, source: str = 'parameters') -> tuple[float, flo
     return tuple(float(v) for v in values)
 
 
-class PedalDetectorNode(Node):
+class PedalDetectorNode(GraphNode):
     """Detects pedal presses of the two feet and publishes them like the dVRK console."""
 
     def __init__(self) -> None:

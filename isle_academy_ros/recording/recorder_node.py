@@ -6,19 +6,22 @@ the publishers offer: reliable if all are, transient_local if all are (so latche
 messages recorded before the recorder started are caught). Receive time → MCAP
 log_time, the publisher's source time → publish_time (int ns, system clock).
 
+The subscriptions are polled every ``drain_period_s`` (``shell.polled``) rather than
+dispatched by the executor: a session streams ~5,000 messages/s into the recorder.
+Messages wait in each subscription's keep-last queue (``subscription_depth``) between
+polls and keep their receive time.
+
 Publishes ``~/status`` (``/recorder/status``, std_msgs/String, LATCHED, 2 Hz) with JSON
 ``{"bag", "messages", "flushed", "topics": {name: count}}``; its own status topic is never
 recorded. On shutdown ``close()`` finalises the MCAP file and metadata.yaml without ROS.
 """
 from __future__ import annotations
 
-import functools
 import sys
 import time
 from datetime import datetime
 from pathlib import Path
 
-from rclpy.node import Node
 from std_msgs.msg import String
 
 from isle_academy_ros.config import ConfigError
@@ -33,7 +36,9 @@ from isle_academy_ros.recording.rclpy_bridge import (declare_string_list, messag
 from isle_academy_ros.recording.recorder_core import (DEFAULT_EXCLUDE, TopicSelection,
                                                       default_session_name, session_facts,
                                                       status_json)
+from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.polled import Polled, never_called, take_all
 from isle_academy_ros.shell.qos import LATCHED
 
 __all__ = ['RecorderNode', 'main']
@@ -42,12 +47,12 @@ STATUS_PERIOD_S = 0.5
 PARAMETERS = ('bag_root', 'session_name', 'include_topics', 'exclude_topics',
               'session.scenario', 'session.trainee_id', 'discovery_period_s', 'flush_period_s',
               'chunk_size_kib', 'subscription_depth', 'metadata_period_s',
-              'max_bagfile_size_mib', 'max_bagfile_duration_s')
-#: Most messages taken from one subscription per callback (see ``_on_message``).
+              'max_bagfile_size_mib', 'max_bagfile_duration_s', 'drain_period_s')
+#: Most messages taken from one subscription per poll.
 DRAIN_LIMIT = 1000
 
 
-class RecorderNode(Node):
+class RecorderNode(GraphNode):
     """Discovers topics, subscribes raw, writes them to one bag (see module docstring)."""
 
     def __init__(self) -> None:
@@ -65,12 +70,15 @@ class RecorderNode(Node):
         self.declare_parameter('metadata_period_s', 5.0)
         self.declare_parameter('max_bagfile_size_mib', 0.0)
         self.declare_parameter('max_bagfile_duration_s', 0.0)
+        self.declare_parameter('drain_period_s', 0.02)
 
         discovery_period_s = self._positive('discovery_period_s')
         flush_period_s = self._positive('flush_period_s')
         chunk_size_kib = self._positive('chunk_size_kib')
         self._metadata_period_s = self._positive('metadata_period_s')
         self._depth = int(self._positive('subscription_depth'))
+        drain_period_s = self._positive('drain_period_s')
+        self._polled = Polled()
         self._status_pub = self.create_publisher(String, '~/status', LATCHED)
         try:
             self._selection = TopicSelection.of(
@@ -89,6 +97,7 @@ class RecorderNode(Node):
         self._discover()
         self.create_timer(discovery_period_s, self._discover)
         self.create_timer(STATUS_PERIOD_S, self._on_status_timer)
+        self.create_timer(drain_period_s, self._drain)
 
     def _not_negative(self, name: str) -> float:
         value = float(self.get_parameter(name).value)
@@ -174,28 +183,18 @@ class RecorderNode(Node):
             self._fail(err)
             return
         self._recording_subs[topic] = self.create_subscription(
-            msg_type, topic, functools.partial(self._on_message, topic), qos, raw=True)
+            msg_type, topic, never_called, qos, raw=True, callback_group=self._polled)
         self.get_logger().info(f'recording {topic} [{type_name}] '
                                f'({reliability}, {durability})')
 
     # ------------------------------------------------------------------ data
-    def _on_message(self, topic: str, data: bytes, info: dict) -> None:
-        """Write the message, then every further one already waiting on this topic: the
-        executor hands over one message per subscription per wake-up, which on a loaded
-        machine with ~60 topics is too slow and lets the keep-last queues overflow."""
-        self._write(topic, data, info)
-        subscription = self._recording_subs.get(topic)
-        for _ in range(DRAIN_LIMIT):
-            if self._failed or subscription is None:
-                return
-            try:
-                with subscription.handle:
-                    taken = subscription.handle.take_message(subscription.msg_type, True)
-            except Exception:  # noqa: BLE001 - destroyed at shutdown, or another rclpy
-                return
-            if taken is None:
-                return
-            self._write(topic, *taken)
+    def _drain(self) -> None:
+        """Write every message waiting on every recorded topic."""
+        for topic, subscription in list(self._recording_subs.items()):
+            for data, info in take_all(subscription, DRAIN_LIMIT):
+                if self._failed:
+                    return
+                self._write(topic, data, info)
 
     def _write(self, topic: str, data: bytes, info: dict) -> None:
         if self._failed:
@@ -223,7 +222,9 @@ class RecorderNode(Node):
             self.get_logger().error(f'recording stopped: {err}')
 
     def close(self) -> None:
-        """Finalise the bag (needs no ROS: the context may already be shut down)."""
+        """Finalise the bag (needs no ROS: the context may already be shut down), after
+        taking what is still queued if the subscriptions allow it."""
+        self._drain()
         try:
             self._bag.close()
         except RecordingError as err:

@@ -20,7 +20,6 @@ import time
 
 import rclpy
 from rclpy.duration import Duration
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
@@ -33,6 +32,7 @@ from isle_academy_ros.recording.rclpy_bridge import (declare_string_list, messag
 from isle_academy_ros.recording.recorder_core import TopicSelection
 from isle_academy_ros.recording.replay_core import (PlaybackClock, parse_remaps, remapped,
                                                     run_replay, validate_rate)
+from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import ns_to_stamp
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import STREAM
@@ -40,7 +40,7 @@ from isle_academy_ros.shell.qos import STREAM
 __all__ = ['ReplayNode', 'main']
 
 
-class ReplayNode(Node):
+class ReplayNode(GraphNode):
     """Plays one bag on a worker thread (see module docstring)."""
 
     def __init__(self) -> None:

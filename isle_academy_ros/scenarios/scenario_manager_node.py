@@ -5,26 +5,29 @@ Publishes (latched unless noted): ``/scenario/list`` (names), ``/scenario/defini
 in ``world`` for arm_sim), ``/scenario/status`` (JSON, also at ``status_rate_hz``),
 ``/scenario/instruction`` (text), ``/scenario/events`` (JSON, the run's event log: kept
 for late subscribers).
-Subscribes ``/scenario/command`` (``start [name]`` | ``abort``), ``/sim/events`` and the
-instrument's tip pose (``/<PSM>/measured_cp`` in ECM_tip with ``/ECM/measured_cp``).
+Subscribes ``/scenario/command`` (``start [name]`` | ``abort``), ``/sim/events`` and,
+only between repetitions (when the next one waits for the tip to clear it), the
+instrument's tip pose (``/<PSM>/measured_cp`` in ECM_tip with ``/ECM/measured_cp``): two
+250 Hz streams the rest of the run has no use for.
 """
 import json
 import sys
 
 from geometry_msgs.msg import PoseStamped
-from rclpy.node import Node
 from std_msgs.msg import String
 
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.scenarios.definition import definition_to_json, list_scenarios, \
     load_scenario, scenario_path
-from isle_academy_ros.scenarios.session import TERMINAL_STATES, WAITING, ScenarioSession
+from isle_academy_ros.scenarios.session import RESETTING, TERMINAL_STATES, WAITING, \
+    ScenarioSession
+from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import pose_to_matrix
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED, STREAM
 
 
-class ScenarioManager(Node):
+class ScenarioManager(GraphNode):
     def __init__(self):
         super().__init__('scenario_manager')
         directory = self.declare_parameter('scenario_dir', '').value or str(
@@ -39,10 +42,7 @@ class ScenarioManager(Node):
         self.events_pub = self.create_publisher(String, '/scenario/events', EVENT_LOG)
         self.create_subscription(String, '/scenario/command', self.on_command, EVENTS)
         self.create_subscription(String, '/sim/events', self.on_sim_event, EVENTS)
-        self.ecm_tip = None
-        self.create_subscription(PoseStamped, '/ECM/measured_cp', self.on_ecm, STREAM)
-        self.create_subscription(PoseStamped, f'/{self.session.definition.instrument}/measured_cp',
-                                 self.on_tip, STREAM)
+        self.ecm_tip, self.tip_subs = None, []
         self.pubs['list'].publish(String(data=json.dumps(list_scenarios(directory))))
         self.publish_all()
         self.create_timer(1.0 / rate, self.on_timer)
@@ -61,6 +61,20 @@ class ScenarioManager(Node):
                                    f"{event['repetitions']}, {event['elapsed_s']:.1f} s)")
         if events:
             self.publish_all()
+        self.follow_tip(self.session.state == RESETTING)
+
+    def follow_tip(self, wanted):
+        """Subscribe to the tip pose while it matters, and only then."""
+        if wanted and not self.tip_subs:
+            self.tip_subs = [
+                self.create_subscription(PoseStamped, '/ECM/measured_cp', self.on_ecm, STREAM),
+                self.create_subscription(
+                    PoseStamped, f'/{self.session.definition.instrument}/measured_cp',
+                    self.on_tip, STREAM)]
+        elif not wanted and self.tip_subs:
+            for sub in self.tip_subs:
+                self.destroy_subscription(sub)
+            self.tip_subs, self.ecm_tip = [], None
 
     def publish_all(self):
         definition = definition_to_json(self.session.definition)

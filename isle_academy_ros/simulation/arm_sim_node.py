@@ -19,7 +19,6 @@ import threading
 import time
 
 from geometry_msgs.msg import PoseStamped
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Bool, String
@@ -30,6 +29,7 @@ from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, cart_from_par
 from isle_academy_ros.control.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.geometry import inverse
 from isle_academy_ros.geometry.frames import ECM_TIP, WORLD, base_frame
+from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_positions, joint_state, ns_to_stamp, \
     pose_stamped, rgb_image, stamp_to_ns
 from isle_academy_ros.shell.node_main import run_node
@@ -111,14 +111,14 @@ class SimLoop(threading.Thread):
                 time.sleep(0)  # let the executor thread take the commands
 
 
-class ArmSim(Node):
+class ArmSim(GraphNode):
     def __init__(self):
         super().__init__('arm_sim')
         for name, default in CART_PARAMETER_DEFAULTS.items():
             self.declare_parameter(name, default)
         p = {name: self.declare_parameter(name, default).value for name, default in (
             ('physics_rate_hz', 1000.0), ('publish_rate_hz', 250.0), ('scene_rate_hz', 10.0),
-            ('real_time_factor', 1.0), ('publish_clock', False), ('clock_rate_hz', 250.0),
+            ('real_time_factor', 1.0), ('publish_clock', False), ('clock_rate_hz', 100.0),
             ('gui', False),
             ('psm_home_joint_positions', [0.0, 0.0, 0.12, 0.0, 0.0, 0.0]),
             ('grasp_release_force_n', 8.0), ('endoscope.enabled', True),
@@ -148,11 +148,12 @@ class ArmSim(Node):
                  'image': steps(p['endoscope.rate_hz']) if p['endoscope.enabled'] else 0}
         self.pace = {}
         self.max_lead_ns = int(p['pace_max_lead_s'] * 1e9)
-        if self.sim_clock:
-            for topic in p['pace_topics']:
-                kind = JointState if topic.endswith(('servo_jp', '_js')) else PoseStamped
-                self.create_subscription(kind, topic,
-                                         lambda m, t=topic: self.on_pace(t, m), STREAM)
+        # A pace topic this node takes anyway (a servo_jp) is timed in its own callback.
+        self.pace_topics = set(p['pace_topics']) if self.sim_clock else set()
+        own = {f'/{arm}/servo_jp' for arm in self.world.arms}
+        for topic in self.pace_topics - own:
+            kind = JointState if topic.endswith(('servo_jp', '_js')) else PoseStamped
+            self.create_subscription(kind, topic, lambda m, t=topic: self.on_pace(t, m), STREAM)
         self.loop = SimLoop(self.world, self, every, max(0.0, p['real_time_factor']),
                             self.may_advance if self.sim_clock else None)
         self.pubs = {}
@@ -187,6 +188,8 @@ class ArmSim(Node):
 
     # -- commands (executor thread) ---------------------------------------------------
     def on_servo_jp(self, arm, msg):
+        if f'/{arm}/servo_jp' in self.pace_topics:
+            self.on_pace(f'/{arm}/servo_jp', msg)
         try:
             q = joint_positions(msg, len(self.world.arms[arm].joints))
         except ValueError as err:

@@ -255,9 +255,10 @@ def drive_the_graph_like_a_console(launcher, observer, ros_domain, bringup):
     print(f'\nteleop latency master → servo_jp: p50 {np.percentile(latencies, 50):.2f} ms, '
           f'p99 {np.percentile(latencies, 99):.2f} ms ({len(latencies)} steps); bare relay '
           f'floor p50 {floor_p50:.2f} ms, p99 {floor_p99:.2f} ms')
-    print(f'ik_controller: {stats["rate_hz"]:.0f} Hz of {stats["target_rate_hz"]:.0f}, '
-          f'period p50 {stats["period_p50_ms"]:.3f} ms, p99 {stats["period_p99_ms"]:.3f} ms, '
-          f'max {stats["period_max_ms"]:.2f} ms, busy {stats["busy_fraction"]:.1%}')
+    print(f'ik_controller: {stats["rate_hz"]:.0f} periods/s of {stats["target_rate_hz"]:.0f}, '
+          f'{stats["wakeups_per_s"]:.0f} wake-ups/s, gap p50 {stats["wakeup_gap_p50_ms"]:.3f} '
+          f'ms, p99 {stats["wakeup_gap_p99_ms"]:.3f} ms, max {stats["wakeup_gap_max_ms"]:.2f} '
+          f'ms, dropped {stats["dropped_periods"]}, busy {stats["busy_fraction"]:.1%}')
     print('CPU % per process: ' + ', '.join(f'{k} {v:.0f}' for k, v in sorted(cpu.items())))
 
 

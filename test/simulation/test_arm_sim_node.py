@@ -210,4 +210,4 @@ def test_with_publish_clock_the_stamps_are_simulation_time(launcher, observer):
     stamps = [stamp_to_ns(m.header.stamp) for _, m in list(states)[-20:]]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
     assert all(s % 4_000_000 == 0 for s in stamps), 'states every 4 ms of simulated time'
-    assert stamp_to_ns(clock[-1][1].clock) % 4_000_000 == 0
+    assert stamp_to_ns(clock[-1][1].clock) % 10_000_000 == 0, '/clock every 10 ms (100 Hz)'

@@ -132,3 +132,38 @@ def test_ctrl_c_mid_session_stops_everything_and_keeps_the_recording(ros_domain,
     counts, _ = read_bag(tmp_path / 'bags' / 'demo_session')
     assert counts.get('/PSM1/measured_js', 0) > 100
     assert 'received SIGINT' in out.read_text()
+
+
+def run_demo(domain, tmp_path, *extra):
+    """One whole demo through bringup; (final breakdown, bag folder, wall seconds)."""
+    import time
+    tmp_path.mkdir(parents=True, exist_ok=True)
+    started = time.monotonic()
+    process, out = start_bringup(domain, tmp_path, '--linger-s', '0', *extra)
+    try:
+        assert process.wait(timeout=300) == 0, out.read_text()
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+    wall_s = time.monotonic() - started
+    bag = tmp_path / 'bags' / 'demo_session'
+    return json.loads((bag / 'score.json').read_text()), bag, wall_s
+
+
+def test_on_simulated_time_the_demo_scores_what_it_scores_on_wall_time(ros_domain, tmp_path):
+    wall_final, _, wall_s = run_demo(ros_domain, tmp_path / 'wall')
+    sim_final, bag, sim_s = run_demo(ros_domain, tmp_path / 'sim', '--sim-time')
+    print(f'\ndemo on wall time {wall_s:.1f} s, on simulated time {sim_s:.1f} s '
+          f'(ratio {wall_s / sim_s:.2f}); session {wall_final["metrics"][0]["value"]:.1f} s '
+          f'and {sim_final["metrics"][0]["value"]:.1f} s of simulated time')
+    for final in (wall_final, sim_final):
+        assert final['state'] == 'passed'
+        assert final['repetitions_completed'] == final['repetitions']
+    assert sim_final['total'] == wall_final['total']
+    assert processes_on_domain(ros_domain) == []
+    # Everything in the simulated-time bag is stamped with the simulation's clock, which
+    # starts at zero, and /clock itself was recorded.
+    counts, decoded = read_bag(bag)
+    assert counts.get('/clock', 0) > 100
+    stamp = decoded['/PSM1/measured_js'].header.stamp
+    assert 0 < stamp.sec + stamp.nanosec * 1e-9 < 3600, 'state is not stamped with simulated time'
