@@ -33,6 +33,7 @@ from isle_academy_ros.pedals.trackers import PARAMETER_DEFAULTS, feet_trackers_c
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import pose_stamped, pose_to_matrix
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.polled import Polled, never_called, take_latest
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
 
 SHARED_PARAMETERS = ('console_pose_xyz_yaw', 'left_tracker_id', 'right_tracker_id',
@@ -79,9 +80,14 @@ class TraineeNode(GraphNode):
         self.clutch_pressed = False
         self.create_subscription(String, '/scenario/status', self.on_status, LATCHED)
         self.create_subscription(String, '/scenario/scene', self.on_scene, LATCHED)
-        self.create_subscription(PoseStamped, '/ECM/measured_cp', self.on_ecm, STREAM)
-        self.create_subscription(PoseStamped, f'/{self.instrument}/measured_cp', self.on_tip,
-                                 STREAM)
+        # What the person sees on the screen, sampled at each tick (newest wins) rather
+        # than dispatched at the arms' 250 Hz.
+        polled = Polled()
+        self.seen = [(self.create_subscription(PoseStamped, '/ECM/measured_cp', never_called,
+                                               STREAM, callback_group=polled), self.on_ecm),
+                     (self.create_subscription(PoseStamped, f'/{self.instrument}/measured_cp',
+                                               never_called, STREAM, callback_group=polled),
+                      self.on_tip)]
         self.create_subscription(Joy, '/footpedals/clutch', self.on_clutch, EVENTS)
         self.pubs = {
             'right_pose': self.create_publisher(PoseStamped, '/vr/right_controller/pose', STREAM),
@@ -150,6 +156,13 @@ class TraineeNode(GraphNode):
                            seen(targets[0]) if targets else None, withdraw, self.clutch_pressed)
 
     def on_tick(self):
+        for subscription, handler in self.seen:
+            msg = take_latest(subscription)
+            try:
+                if msg is not None:
+                    handler(msg)
+            except ValueError:                  # a NaN pose: the last good one stays
+                pass
         devices = self.person.step(self.dt, self.observe())
         stamp = self.get_clock().now().to_msg()
         for side, hand, trigger in (('right', devices.right_hand, devices.right_trigger),

@@ -6,11 +6,12 @@ from ros_harness import CONFIG
 
 pytestmark = pytest.mark.graph
 
-# Trainee time (s since its first tick): the left foot reaches the clutch at ~1.1 s and
-# holds it until ~5.1 s; from 2.0 s to 3.5 s its tracker reports a valid rotation and no
-# position, as a stuck VR tracker does.
-SCRIPT = 'clutch 0.5 4.0'
-EPISODE = 'left no_position 2.0 1.5'
+# Trainee time (s since its first tick): the left foot reaches the clutch at ~3.6 s and
+# holds it until ~7.6 s; from 4.5 s to 6.0 s its tracker reports a valid rotation and no
+# position, as a stuck VR tracker does. (The first 3 s leave room for discovery on a
+# loaded machine: samples sent before feet_trackers matches the trainee are not seen.)
+SCRIPT = 'clutch 3.0 4.0'
+EPISODE = 'left no_position 4.5 1.5'
 
 
 def left_statuses(diagnostics):
