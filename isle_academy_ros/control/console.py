@@ -45,8 +45,8 @@ COMMANDS = ('servo_jp', 'jaw', 'ecm_servo_jp')
 
 
 class Output(NamedTuple):
-    """Something for the ROS side to send or say. ``kind``: ``servo_jp`` (value: (q,
-    T_ECMtip_tip or None)), ``jaw`` (rad), ``ecm_servo_jp`` (q), ``state`` (arm:
+    """Something for the ROS side to send or say. ``kind``: ``servo_jp`` (value: q; see
+    :meth:`Console.tip_in_ecm` for its pose), ``jaw`` (rad), ``ecm_servo_jp`` (q), ``state`` (arm:
     (mtm, psm), value: DISABLED / ENABLED / CLUTCHED), ``workspace_limited`` (arm: mtm,
     bool), ``scope`` (deg), ``scale``, ``warning`` / ``info`` (text)."""
     kind: str
@@ -75,8 +75,7 @@ class ConsoleConfig:
     hold_publish_rate_hz: float = 100.0
     mtmr_drives: str = 'PSM1'
     scope_angle_deg: int = 0
-    workspace: WorkspaceLimits = field(default_factory=lambda: WorkspaceLimits(
-        (0.15, -0.35, -0.45), (0.60, 0.35, 0.10)))
+    workspace: WorkspaceLimits = field(default_factory=WorkspaceLimits)
     camera_gain: float = 0.5
 
     def __post_init__(self) -> None:
@@ -298,13 +297,15 @@ class Console:
         last = self.last_command_ns[psm]
         if changed or last is None or now_ns - last >= self.hold_period_ns:
             self.last_command_ns[psm] = now_ns
-            out.append(Output('servo_jp', psm, (self.commanded[psm].copy(),
-                                                self._tip_in_ecm(psm))))
+            out.append(Output('servo_jp', psm, self.commanded[psm].copy()))
         self._cycle_jaw(mtm, psm, out)
 
-    def _tip_in_ecm(self, psm: str) -> np.ndarray:
-        return inverse(self.ecm_tip) @ self.bases[psm] @ forward_kinematics(
-            PSM_CHAIN, self.commanded[psm])
+    def tip_in_ecm(self, psm: str, q: np.ndarray) -> np.ndarray | None:
+        """The tip pose (4×4, ECM_tip) of ``psm`` at joints ``q``; None before the ECM pose
+        is known. Asked for only the commands that are sent, not every catch-up period."""
+        if self.ecm_tip is None:
+            return None
+        return inverse(self.ecm_tip) @ self.bases[psm] @ forward_kinematics(PSM_CHAIN, q)
 
     def _solve(self, psm: str, target: np.ndarray, seq, out: list[Output],
                hold_unreachable: bool = False) -> bool:

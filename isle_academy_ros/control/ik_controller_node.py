@@ -46,19 +46,20 @@ class IKController(GraphNode):
         preset, number = p('scale_preset', ''), p('scale', 0.2)
         try:
             scale = resolve_scale(preset if preset else number)
+            d = ConsoleConfig
             self.console = Console(ConsoleConfig(
                 bases=cart_from_parameters(lambda n: self.get_parameter(n).value).bases,
-                rate_hz=float(p('rate_hz', 1000.0)), scale=scale,
-                input_timeout_s=p('input_timeout_s', 0.1),
-                max_stamp_age_s=p('max_stamp_age_s', 0.5),
-                max_joint_velocity=tuple(p('max_joint_velocity',
-                                           [1.5, 1.5, 0.15, 3.0, 3.0, 3.0])),
-                hold_publish_rate_hz=p('hold_publish_rate_hz', 100.0),
-                mtmr_drives=p('mtmr_drives', 'PSM1'),
-                scope_angle_deg=int(p('scope_angle_deg', 0)),
-                workspace=WorkspaceLimits(tuple(p('workspace_lower_m', [0.15, -0.35, -0.45])),
-                                          tuple(p('workspace_upper_m', [0.60, 0.35, 0.10]))),
-                camera_gain=float(p('camera_gain', 0.5))))
+                rate_hz=float(p('rate_hz', d.rate_hz)), scale=scale,
+                input_timeout_s=p('input_timeout_s', d.input_timeout_s),
+                max_stamp_age_s=p('max_stamp_age_s', d.max_stamp_age_s),
+                max_joint_velocity=tuple(p('max_joint_velocity', list(d.max_joint_velocity))),
+                hold_publish_rate_hz=p('hold_publish_rate_hz', d.hold_publish_rate_hz),
+                mtmr_drives=p('mtmr_drives', d.mtmr_drives),
+                scope_angle_deg=int(p('scope_angle_deg', d.scope_angle_deg)),
+                workspace=WorkspaceLimits(
+                    tuple(p('workspace_lower_m', list(WorkspaceLimits.lower_m))),
+                    tuple(p('workspace_upper_m', list(WorkspaceLimits.upper_m)))),
+                camera_gain=float(p('camera_gain', d.camera_gain))))
         except ValueError as err:
             raise ConfigError(f'ik_controller: {err}') from None
         self.pubs = {}
@@ -212,8 +213,9 @@ class IKController(GraphNode):
         stamp = ns_to_stamp(now_ns if now_ns is not None else self.now_ns())
         for kind, arm, value in outputs:
             if kind == 'servo_jp':
-                q, T_tip = value
-                self.pubs['servo_jp', arm].publish(joint_state(PSM_CHAIN.joint_names, stamp, q))
+                self.pubs['servo_jp', arm].publish(joint_state(PSM_CHAIN.joint_names, stamp,
+                                                               value))
+                T_tip = self.console.tip_in_ecm(arm, value)
                 if T_tip is not None:
                     self.pubs['setpoint_cp', arm].publish(pose_stamped(T_tip, ECM_TIP, stamp))
             elif kind == 'jaw':
