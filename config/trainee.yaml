@@ -6,17 +6,22 @@ trainee:
     right_hand_home_m: [0.35, -0.12, -0.25]
     left_hand_home_m: [0.35, 0.12, -0.25]
     layout_file: ""                   # empty: the package's config/pedals.yaml
+    # skill.level sets speed, tremor, overshoot, path inefficiency, hesitation, pressing
+    # force, clutch habit and pedal mistakes between novice (0) and expert (1); practice
+    # raises it: level after k-1 earlier runs = 1 - (1 - level) * exp(-learning_rate (k-1)).
     skill:
-      tip_speed_m_s: 0.025
+      level: 1.0
       approach_gain_per_s: 3.0
       approach_tolerance_m: 0.003
-      hand_radius_m: 0.10
+      grasp_tolerance_m: 0.0006
       recentre_speed_m_s: 0.3
-      tremor_m: 0.0002
       perceived_scale: 0.2
       foot_speed_m_s: 0.6
       tracker_noise_m: 0.0004
       seed: 7
+    practice:
+      run: 1                          # 1 = the first run of this scenario
+      learning_rate: 0.35
     # Feet on demand, both "" (none) by default and deliberately not set here: a value in
     # this file under `trainee:` would win over a `-p` given together with console.yaml
     # (rcl ranks node-named entries above the `/**` ones that `-p` creates).

@@ -35,6 +35,9 @@ penalties:
   glass_contact: {contact_role: glass, points: 5.0}
   environment_collision: {contact_role: environment, points: 2.0}
 
+# Run-ending events (see /sim/events): breaking a pane fails the exercise at once.
+failure: [glass_broken]
+
 scoring:
   time: {start_points: 50.0, threshold_s: 60.0, points_per_s: 0.5}
   economy_of_motion:
@@ -42,3 +45,13 @@ scoring:
     threshold: 3.0            # summed link motion, m (+ rotation weighted below)
     points_per_unit: 10.0
     rotation_weight_m_per_rad: 0.01
+  # The da Vinci Skills Simulator penalty metrics: points_per_unit for every unit of the
+  # measured value (count, s or m) above threshold.
+  penalties:
+    instrument_collisions:   {threshold: 0.0, points_per_unit: 3.0}
+    excessive_force:         {threshold: 0.0, points_per_unit: 3.0}
+    instruments_out_of_view: {threshold: 1.0, points_per_unit: 1.0}
+    master_workspace_range:  {threshold: 0.50, points_per_unit: 40.0}
+    drops:                   {threshold: 0.0, points_per_unit: 6.0}
+    missed_targets:          {threshold: 0.0, points_per_unit: 4.0}
+    misapplied_energy:       {threshold: 0.0, points_per_unit: 2.0}

@@ -1,11 +1,18 @@
 """trainee: the emulated person and their VR devices.
 
-Reads what a trainee would see (``/scenario/status``, ``/scenario/scene``, the instrument
-tip ``/<PSM>/measured_cp`` and the camera ``/ECM/measured_cp``, the clutch state on the
-pedal mini-map ``/footpedals/clutch``) and publishes what their devices report, at
-``rate_hz``: ``/vr/<side>_controller/pose`` (PoseStamped, vr_world),
-``/vr/<side>_controller/joy`` (Joy, ``axes[0]`` trigger) and
+Reads what a trainee would see (``/scenario/status`` with the awaited step,
+``/scenario/scene``, the live poses of movable props ``/sim/props/<name>/pose``, the
+instrument tip ``/<PSM>/measured_cp`` and the camera ``/ECM/measured_cp`` with the scope
+in use ``/ECM/scope``, the pedals the mini-map shows pressed ``/footpedals/<name>``) and
+publishes what their devices report, at ``rate_hz``: ``/vr/<side>_controller/pose``
+(PoseStamped, vr_world), ``/vr/<side>_controller/joy`` (Joy, ``axes[0]`` trigger) and
 ``/vr/trackers/<id>/pose`` (PoseStamped, vr_world) for both feet.
+
+Skill: ``skill.level`` (0 novice .. 1 expert) sets every trait of
+:data:`~isle_academy_ros.input.skill.TRAITS`; ``practice.run`` (1 = first time) and
+``practice.learning_rate`` raise it with practice (see
+:func:`~isle_academy_ros.input.skill.practised_level`); the other ``skill.*`` parameters
+are the body and devices (scale learnt, foot speed, tracker noise, seed).
 
 Feet on demand (strings, empty = none): ``feet.pedal_script`` makes the trainee press
 pedals at given times (``'<pedal> <start_s> <hold_s>; ...'``, see
@@ -17,18 +24,19 @@ seconds since the trainee started.
 import json
 import sys
 
-import numpy as np
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import Joy
 from std_msgs.msg import String
 
 from isle_academy_ros.config import share_path
-from isle_academy_ros.geometry import inverse, transform
-from isle_academy_ros.geometry.frames import T_TIP_VIEW, VR_WORLD
+from isle_academy_ros.geometry import transform
+from isle_academy_ros.geometry.frames import VR_WORLD
+from isle_academy_ros.input.observation import SceneView
+from isle_academy_ros.input.skill import TRAITS, Skill, practised_level, skill_for_level
 from isle_academy_ros.input.tracker_faults import FaultyTracker, parse_fault_episodes
-from isle_academy_ros.input.trainee import Observation, Skill, Trainee, parse_pedal_script
+from isle_academy_ros.input.trainee import Trainee, parse_pedal_script
 from isle_academy_ros.input.vr_mapping import ViewerPlacement, controller_from_master
-from isle_academy_ros.pedals.layout import load_pedal_layout
+from isle_academy_ros.pedals.layout import ENERGY_PEDALS, load_pedal_layout, pedal_topic
 from isle_academy_ros.pedals.trackers import PARAMETER_DEFAULTS, feet_trackers_config
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import pose_stamped, pose_to_matrix
@@ -40,8 +48,8 @@ SHARED_PARAMETERS = ('console_pose_xyz_yaw', 'left_tracker_id', 'right_tracker_i
                      'left_sole_offset_xyz', 'left_sole_offset_rpy', 'right_sole_offset_xyz',
                      'right_sole_offset_rpy')
 
-#: How far (m) above the last approach point the trainee withdraws between repetitions.
-WITHDRAW_HEIGHT_M = 0.03
+#: The pedals the trainee watches on the mini-map (the ones its steps use).
+WATCHED_PEDALS = ('clutch', 'camera', 'cam_minus', *ENERGY_PEDALS)
 
 
 class TraineeNode(GraphNode):
@@ -62,9 +70,14 @@ class TraineeNode(GraphNode):
         self.tracker_ids = {side: trackers.tracker_id(side) for side in ('left', 'right')}
         layout_file = p('layout_file', '').value or str(share_path('config', 'pedals.yaml'))
         defaults = Skill()
-        skill = Skill(**{name: type(getattr(defaults, name))(
+        body = Skill(**{name: type(getattr(defaults, name))(
             p(f'skill.{name}', getattr(defaults, name)).value)
-            for name in defaults.__dataclass_fields__})
+            for name in defaults.__dataclass_fields__ if name not in TRAITS})
+        level = practised_level(float(p('skill.level', 1.0).value),
+                                int(p('practice.run', 1).value),
+                                float(p('practice.learning_rate', 0.35).value))
+        skill = skill_for_level(level, body)
+        self.get_logger().info(f'skill level {level:.2f}')
         homes = {side: transform(None, p(f'{side}_hand_home_m', default).value)
                  for side, default in (('right', [0.35, -0.12, -0.25]),
                                        ('left', [0.35, 0.12, -0.25]))}
@@ -75,20 +88,24 @@ class TraineeNode(GraphNode):
                          for side in ('left', 'right')}
         self.active_faults = {side: None for side in ('left', 'right')}
         self.person = Trainee(skill, layout, homes['right'], homes['left'], script)
-        self.status, self.scene, self.ecm_tip, self.tip = {}, {}, None, None
-        self.last_approach_world = None
-        self.clutch_pressed = False
+        self.status, self.ecm_tip, self.tip = {}, None, None
+        self.view, self.prop_subs = SceneView(), {}
+        self.pedals_down, self.scope_deg = set(), 0
         self.create_subscription(String, '/scenario/status', self.on_status, LATCHED)
         self.create_subscription(String, '/scenario/scene', self.on_scene, LATCHED)
+        self.create_subscription(String, '/ECM/scope', self.on_scope, LATCHED)
         # What the person sees on the screen, sampled at each tick (newest wins) rather
         # than dispatched at the arms' 250 Hz.
-        polled = Polled()
+        self.polled = Polled()
         self.seen = [(self.create_subscription(PoseStamped, '/ECM/measured_cp', never_called,
-                                               STREAM, callback_group=polled), self.on_ecm),
+                                               STREAM, callback_group=self.polled),
+                      self.on_ecm),
                      (self.create_subscription(PoseStamped, f'/{self.instrument}/measured_cp',
-                                               never_called, STREAM, callback_group=polled),
+                                               never_called, STREAM, callback_group=self.polled),
                       self.on_tip)]
-        self.create_subscription(Joy, '/footpedals/clutch', self.on_clutch, EVENTS)
+        for pedal in WATCHED_PEDALS:
+            self.create_subscription(Joy, pedal_topic(pedal),
+                                     lambda m, name=pedal: self.on_pedal(name, m), EVENTS)
         self.pubs = {
             'right_pose': self.create_publisher(PoseStamped, '/vr/right_controller/pose', STREAM),
             'left_pose': self.create_publisher(PoseStamped, '/vr/left_controller/pose', STREAM),
@@ -124,9 +141,17 @@ class TraineeNode(GraphNode):
         self.status = json.loads(msg.data)
 
     def on_scene(self, msg):
-        self.scene = json.loads(msg.data)
-        if self.scene.get('approach_position_m') is not None:
-            self.last_approach_world = np.array(self.scene['approach_position_m'])
+        for name in self.view.set_scene(json.loads(msg.data)):
+            if name not in self.prop_subs:
+                self.prop_subs[name] = self.create_subscription(
+                    PoseStamped, f'/sim/props/{name}/pose', never_called, STREAM,
+                    callback_group=self.polled)
+
+    def on_scope(self, msg):
+        try:
+            self.scope_deg = int(msg.data.removesuffix('deg'))
+        except ValueError:
+            pass
 
     def on_ecm(self, msg):
         self.ecm_tip = pose_to_matrix(msg.pose)
@@ -134,26 +159,19 @@ class TraineeNode(GraphNode):
     def on_tip(self, msg):
         self.tip = pose_to_matrix(msg.pose)
 
-    def on_clutch(self, msg):
-        self.clutch_pressed = bool(msg.buttons) and msg.buttons[0] == 1
+    def on_pedal(self, name, msg):
+        if msg.buttons and msg.buttons[0] == 1:
+            self.pedals_down.add(name)
+        else:
+            self.pedals_down.discard(name)
 
-    def observe(self) -> Observation:
-        state = self.status.get('state', 'waiting')
-        if self.ecm_tip is None or self.tip is None:
-            return Observation(state, None, None, None, None, self.clutch_pressed)
-        view_from_world = inverse(self.ecm_tip @ T_TIP_VIEW)
-
-        def seen(point_world):
-            if point_world is None:
-                return None
-            return (view_from_world @ np.append(np.asarray(point_world, dtype=float), 1.0))[:3]
-        tip = (inverse(T_TIP_VIEW) @ self.tip)[:3, 3]
-        targets = [p['position_m'] for p in self.scene.get('props', []) if p['role'] == 'target']
-        withdraw = None
-        if self.last_approach_world is not None:
-            withdraw = seen(self.last_approach_world + [0.0, 0.0, WITHDRAW_HEIGHT_M])
-        return Observation(state, tip, seen(self.scene.get('approach_position_m')),
-                           seen(targets[0]) if targets else None, withdraw, self.clutch_pressed)
+    def sample_props(self):
+        """The live positions of the movable props (where the person sees them now)."""
+        for name, subscription in self.prop_subs.items():
+            msg = take_latest(subscription)
+            if msg is not None:
+                p = msg.pose.position
+                self.view.move_prop(name, (p.x, p.y, p.z))
 
     def on_tick(self):
         for subscription, handler in self.seen:
@@ -163,7 +181,9 @@ class TraineeNode(GraphNode):
                     handler(msg)
             except ValueError:                  # a NaN pose: the last good one stays
                 pass
-        devices = self.person.step(self.dt, self.observe())
+        self.sample_props()
+        devices = self.person.step(self.dt, self.view.observe(
+            self.status, self.ecm_tip, self.tip, self.scope_deg, self.pedals_down))
         stamp = self.get_clock().now().to_msg()
         for side, hand, trigger in (('right', devices.right_hand, devices.right_trigger),
                                     ('left', devices.left_hand, devices.left_trigger)):
@@ -177,6 +197,7 @@ class TraineeNode(GraphNode):
         if devices.phase != self.last_phase:
             self.last_phase = devices.phase
             self.pubs['phase'].publish(String(data=devices.phase))
+            self.get_logger().debug(f'phase {devices.phase}')
 
 
 def main(args=None):

@@ -28,8 +28,8 @@ from typing import Any
 
 from isle_academy_ros.config import ConfigError, field, load_yaml, number, vector
 
-__all__ = ['FOOT_NAMES', 'REQUIRED_PEDALS', 'CONSOLE_FRAME', 'Pedal', 'PedalLayout',
-           'load_pedal_layout', 'parse_pedal_layout']
+__all__ = ['FOOT_NAMES', 'REQUIRED_PEDALS', 'ENERGY_PEDALS', 'CONSOLE_FRAME', 'Pedal', 'PedalLayout',
+           'load_pedal_layout', 'parse_pedal_layout', 'pedal_topic']
 
 #: The two feet, as used in topic names (``/feet/<foot>/pose``) and in the layout.
 FOOT_NAMES = ('left', 'right')
@@ -38,11 +38,20 @@ FOOT_NAMES = ('left', 'right')
 REQUIRED_PEDALS = ('clutch', 'camera', 'cam_minus', 'cam_plus', 'arm_switch',
                    'coag_left', 'bicoag_left', 'coag', 'bicoag')
 
+#: The energy pedals (right foot): ``*_left`` drive the left instrument, the others the
+#: right one; ``coag*`` monopolar, ``bicoag*`` bipolar.
+ENERGY_PEDALS = ('coag_left', 'bicoag_left', 'coag', 'bicoag')
+
 #: The frame the layout (and the feet poses the detector reads) are expressed in.
 CONSOLE_FRAME = 'console'
 
 #: Names under /footpedals/ that are not pedals (the mini-map topics).
 RESERVED_NAMES = ('click', 'minimap')
+
+def pedal_topic(name: str) -> str:
+    """The dVRK-style topic of a pedal: ``/footpedals/<name>``."""
+    return f'/footpedals/{name}'
+
 
 _NAME = re.compile(r'[a-z][a-z0-9_]*\Z')
 

@@ -43,7 +43,7 @@ from visualization_msgs.msg import MarkerArray
 from isle_academy_ros.config import ConfigError, number, share_path
 from isle_academy_ros.pedals.detection import (CalibrationError, DetectorConfig, PedalDetector,
                                                PedalEvent, PedalValue, detector_config)
-from isle_academy_ros.pedals.layout import CONSOLE_FRAME, FOOT_NAMES, load_pedal_layout
+from isle_academy_ros.pedals.layout import pedal_topic, CONSOLE_FRAME, FOOT_NAMES, load_pedal_layout
 from isle_academy_ros.pedals.minimap import Minimap, minimap_style
 from isle_academy_ros.pedals.minimap_messages import marker_array
 from isle_academy_ros.pedals.trackers import foot_topic, status_name
@@ -52,7 +52,7 @@ from isle_academy_ros.shell.messages import pose_to_matrix, rgb_image
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import EVENTS, STREAM
 
-__all__ = ['PedalDetectorNode', 'main', 'pedal_topic', 'parse_block_offset', 'CLICK_TOPIC',
+__all__ = ['PedalDetectorNode', 'main', 'parse_block_offset', 'CLICK_TOPIC',
            'MINIMAP_IMAGE_TOPIC', 'MINIMAP_MARKERS_TOPIC']
 
 CLICK_TOPIC = '/footpedals/click'
@@ -68,11 +68,6 @@ MAX_BLOCK_OFFSET_M = 0.5
 #: Parameters that configure the core (the fields of DetectorConfig), run-time settable.
 _CORE_PARAMS = tuple(f.name for f in fields(DetectorConfig))
 _USABLE_LEVELS = (DiagnosticStatus.OK, DiagnosticStatus.WARN)
-
-
-def pedal_topic(name: str) -> str:
-    """The dVRK-style topic of a pedal: ``/footpedals/<name>``."""
-    return f'/footpedals/{name}'
 
 
 def parse_block_offset(value, *, source: str = 'parameters') -> tuple[float, float, float]:

@@ -18,16 +18,34 @@ import numpy as np
 
 from isle_academy_ros.config import ConfigError, field, load_yaml, number, vector
 from isle_academy_ros.geometry import rotation_to_quaternion, rpy_to_rotation, transform
+from isle_academy_ros.pedals.layout import ENERGY_PEDALS
 
-__all__ = ['Prop', 'Step', 'Penalty', 'TimeScoring', 'EconomyScoring', 'ScenarioDefinition',
-           'load_scenario', 'scenario_path', 'list_scenarios', 'scene_for_repetition',
-           'definition_to_json', 'definition_from_json', 'SHAPES', 'ROLES']
+__all__ = ['Prop', 'Step', 'Penalty', 'MetricRule', 'TimeScoring', 'EconomyScoring',
+           'ScenarioDefinition', 'load_scenario', 'scenario_path', 'list_scenarios',
+           'scenario_menu',
+           'scene_for_repetition', 'definition_to_json', 'definition_from_json', 'SHAPES',
+           'ROLES', 'STEP_KINDS', 'FAILURE_EVENTS', 'PENALTY_METRICS']
 
 SHAPES = ('box', 'sphere', 'cylinder', 'ring', 'mesh', 'wire')
 MESH_DIRECTORY = 'meshes'  # beside the scenario file
 #: Consecutive wire points closer than this (m) would make a degenerate segment.
 MIN_WIRE_SEGMENT_M = 1e-6
 ROLES = ('glass', 'target', 'environment', 'movable', 'ring', 'tower')
+#: What completes a step (see :class:`Step`).
+STEP_KINDS = ('touch', 'grasp', 'place', 'scope', 'centre')
+#: Simulation events (``/sim/events`` types) a scenario may declare as failing at once.
+FAILURE_EVENTS = ('tower_detached', 'glass_broken', 'object_fell')
+#: The penalty metrics of the da Vinci Skills Simulator, each scored per scenario file
+#: (``scoring.penalties.<name>``) from a measured value in its unit.
+PENALTY_METRICS = {
+    'instrument_collisions': 'count',     # instrument against instrument
+    'excessive_force': 'count',           # instrument contacts over the prop's force limit
+    'instruments_out_of_view': 's',       # time an instrument is outside the endoscope view
+    'master_workspace_range': 'm',        # the largest master's motion-box diagonal
+    'drops': 'count',                     # objects released away from a goal
+    'missed_targets': 'count',            # targets touched out of turn or with the wrong energy
+    'misapplied_energy': 's',             # energy pedal down while not touching a target
+}
 
 
 @dataclass(frozen=True)
@@ -73,15 +91,43 @@ class Prop:
 
 @dataclass(frozen=True)
 class Step:
+    """One step of a repetition, completed by (``kind``):
+
+    - ``touch``: the instrument touches a prop of ``role`` or the prop ``body``; with
+      ``energy_pedal`` the touch counts only while that pedal is down (and with a
+      different energy pedal down it is a missed target);
+    - ``grasp``: the instrument grasps ``body``;
+    - ``place``: ``body`` is released onto (placed near) the prop ``onto``;
+    - ``scope``: the camera uses the ``scope_deg`` scope;
+    - ``centre``: the camera's view axis points within ``within_deg`` of ``body``.
+
+    ``clutch_required``: the step counts only once the clutch was pressed during it."""
     instruction: str
-    touch_role: str
+    kind: str = 'touch'
+    role: str | None = None
+    body: str | None = None
+    onto: str | None = None
+    scope_deg: int | None = None
+    within_deg: float | None = None
+    energy_pedal: str | None = None
+    clutch_required: bool = False
 
 
 @dataclass(frozen=True)
 class Penalty:
+    """Each instrument contact with a prop of ``contact_role`` costs ``points``."""
     name: str
     contact_role: str
     points: float
+
+
+@dataclass(frozen=True)
+class MetricRule:
+    """A penalty metric (:data:`PENALTY_METRICS`): ``points_per_unit`` for every unit of
+    its measured value above ``threshold`` (in the metric's unit)."""
+    name: str
+    threshold: float
+    points_per_unit: float
 
 
 @dataclass(frozen=True)
@@ -112,6 +158,9 @@ class ScenarioDefinition:
     penalties: tuple[Penalty, ...]
     time_scoring: TimeScoring
     economy_scoring: EconomyScoring
+    metrics: tuple[MetricRule, ...] = ()
+    failure_events: tuple[str, ...] = ()
+    scope_deg: int = 0
 
     @property
     def repetitions(self) -> int:
@@ -211,6 +260,87 @@ def _prop(raw: Any, index: int, source: str, directory: Path) -> Prop:
                 rgba, mesh_path, scale, points)
 
 
+def _scope(raw: Any, source: str, prefix: str) -> int | None:
+    if raw.get('scope_deg') is None:
+        return None
+    scope = field(raw, 'scope_deg', int, source=source, prefix=prefix)
+    if scope not in (0, 30):
+        raise ConfigError(f"{source}: field '{prefix + '.' if prefix else ''}scope_deg': must be "
+                          f'0 or 30, got {scope}')
+    return scope
+
+
+def _step(raw: Any, index: int, source: str, props: tuple[Prop, ...]) -> Step:
+    """One step: its ``success`` mapping names exactly one way to complete it
+    (``touch_role``, ``touch``, ``grasp``, ``place`` + ``onto``, ``scope_deg``, ``centre`` +
+    ``within_deg``); see :class:`Step`."""
+    prefix = f'steps[{index}]'
+    instruction = field(raw, 'instruction', str, source=source, prefix=prefix)
+    success = field(raw, 'success', dict, source=source, prefix=prefix)
+    where = f'{prefix}.success'
+    keys = [k for k in ('touch_role', 'touch', 'grasp', 'place', 'scope_deg', 'centre')
+            if k in success]
+    if len(keys) != 1:
+        raise ConfigError(f"{source}: field '{where}': needs exactly one of touch_role, touch, "
+                          f'grasp, place, scope_deg, centre; got {sorted(success) or "none"}')
+    names = {p.name: p for p in props}
+
+    def prop_named(key):
+        name = field(success, key, str, source=source, prefix=where)
+        if name not in names:
+            raise ConfigError(f"{source}: field '{where}.{key}': no prop named {name!r}")
+        return name
+    key = keys[0]
+    kind, extra = {'touch_role': 'touch', 'scope_deg': 'scope'}.get(key, key), {}
+    if key == 'touch_role':
+        role = field(success, key, str, source=source, prefix=where)
+        if role not in {p.role for p in props}:
+            raise ConfigError(f"{source}: field '{where}.touch_role': no prop has role {role!r}")
+        extra['role'] = role
+    elif key == 'scope_deg':
+        extra['scope_deg'] = _scope(success, source, where)
+    else:
+        extra['body'] = prop_named(key)
+    if key in ('grasp', 'place') and names[extra['body']].mass_kg <= 0.0:
+        raise ConfigError(f"{source}: field '{where}.{key}': prop {extra['body']!r} is static "
+                          f'(mass 0) and cannot be picked up')
+    if key == 'place':
+        extra['onto'] = prop_named('onto')
+    if key == 'centre':
+        extra['within_deg'] = number(success, 'within_deg', source=source, prefix=where,
+                                     minimum=0.1, maximum=90.0)
+    pedal = field(raw, 'energy_pedal', str, source=source, prefix=prefix, default=None) \
+        if raw.get('energy_pedal') is not None else None
+    if pedal is not None and (kind != 'touch' or pedal not in ENERGY_PEDALS):
+        raise ConfigError(f"{source}: field '{prefix}.energy_pedal': only a touch step takes "
+                          f'one of {ENERGY_PEDALS}, got {pedal!r}')
+    clutch = field(raw, 'clutch_required', bool, source=source, prefix=prefix, default=False)
+    return Step(instruction, kind, energy_pedal=pedal, clutch_required=clutch, **extra)
+
+
+def _metric_rules(raw: dict, source: str) -> tuple[MetricRule, ...]:
+    """Every metric of :data:`PENALTY_METRICS`, each with ``threshold`` and
+    ``points_per_unit``; a drop must weigh more than an excessive force."""
+    unknown = sorted(set(raw) - set(PENALTY_METRICS))
+    if unknown:
+        raise ConfigError(f"{source}: field 'scoring.penalties.{unknown[0]}': not a penalty "
+                          f'metric (known: {", ".join(PENALTY_METRICS)})')
+    rules = {}
+    for name in PENALTY_METRICS:
+        prefix = f'scoring.penalties.{name}'
+        entry = field(raw, name, dict, source=source, prefix='scoring.penalties')
+        rules[name] = MetricRule(name, number(entry, 'threshold', source=source, prefix=prefix,
+                                              minimum=0.0),
+                                 number(entry, 'points_per_unit', source=source, prefix=prefix,
+                                        minimum=0.0))
+    if rules['drops'].points_per_unit <= rules['excessive_force'].points_per_unit:
+        raise ConfigError(f"{source}: field 'scoring.penalties.drops.points_per_unit': a drop "
+                          f'must weigh more than an excessive force '
+                          f"({rules['excessive_force'].points_per_unit}), "
+                          f"got {rules['drops'].points_per_unit}")
+    return tuple(rules.values())
+
+
 def _parse(raw: Any, source: str) -> ScenarioDefinition:
     if not isinstance(raw, dict):
         raise ConfigError(f"{source}: field '<root>': expected a mapping, got "
@@ -236,21 +366,21 @@ def _parse(raw: Any, source: str) -> ScenarioDefinition:
     raw_steps = field(raw, 'steps', list, source=source)
     if not raw_steps:
         raise ConfigError(f"{source}: field 'steps': needs at least one step")
-    steps = []
-    for i, s in enumerate(raw_steps):
-        prefix = f'steps[{i}]'
-        success = field(s, 'success', dict, source=source, prefix=prefix)
-        role = field(success, 'touch_role', str, source=source, prefix=f'{prefix}.success')
-        if role not in {p.role for p in props}:
-            raise ConfigError(f"{source}: field '{prefix}.success.touch_role': no prop has "
-                              f'role {role!r}')
-        steps.append(Step(field(s, 'instruction', str, source=source, prefix=prefix), role))
+    steps = tuple(_step(st, i, source, props) for i, st in enumerate(raw_steps))
     penalties = tuple(
         Penalty(name,
                 field(p, 'contact_role', str, source=source, prefix=f'penalties.{name}'),
                 number(p, 'points', source=source, prefix=f'penalties.{name}', minimum=0.0))
         for name, p in field(raw, 'penalties', dict, source=source, default={}).items())
     scoring = field(raw, 'scoring', dict, source=source)
+    metrics = _metric_rules(field(scoring, 'penalties', dict, source=source,
+                                  prefix='scoring'), source)
+    failure = field(raw, 'failure', list, source=source, default=[])
+    for i, kind in enumerate(failure):
+        if kind not in FAILURE_EVENTS:
+            raise ConfigError(f"{source}: field 'failure[{i}]': must be one of "
+                              f'{FAILURE_EVENTS}, got {kind!r}')
+    scope = _scope(raw, source, '')
     t = field(scoring, 'time', dict, source=source, prefix='scoring')
     e = field(scoring, 'economy_of_motion', dict, source=source, prefix='scoring')
 
@@ -276,6 +406,9 @@ def _parse(raw: Any, source: str) -> ScenarioDefinition:
             pos(e, 'threshold', 'scoring.economy_of_motion'),
             pos(e, 'points_per_unit', 'scoring.economy_of_motion'),
             pos(e, 'rotation_weight_m_per_rad', 'scoring.economy_of_motion')),
+        metrics=metrics,
+        failure_events=tuple(failure),
+        scope_deg=scope if scope is not None else 0,
     )
 
 
@@ -294,6 +427,23 @@ def scenario_path(name: str, directory: str | Path) -> Path:
 
 def list_scenarios(directory: str | Path) -> list[str]:
     return sorted(p.stem for p in Path(directory).glob('*.yaml'))
+
+
+def scenario_menu(directory: str | Path) -> list[dict]:
+    """One entry per scenario file, for a front end's menu: ``name``, ``title``,
+    ``repetitions``, ``steps``, ``time_limit_s``, ``scope_deg``; a file that does not load
+    is listed with its ``error`` (file, field, problem) instead."""
+    menu = []
+    for name in list_scenarios(directory):
+        try:
+            d = load_scenario(Path(directory) / f'{name}.yaml')
+        except ConfigError as err:
+            menu.append({'name': name, 'error': str(err)})
+            continue
+        menu.append({'name': name, 'title': d.title, 'repetitions': d.repetitions,
+                     'steps': len(d.steps), 'time_limit_s': d.time_limit_s,
+                     'scope_deg': d.scope_deg})
+    return menu
 
 
 def _pose_matrix(pose) -> np.ndarray:
@@ -336,8 +486,8 @@ def definition_to_json(definition: ScenarioDefinition) -> dict:
 
 
 def definition_from_json(data: dict) -> ScenarioDefinition:
-    """Inverse of :func:`definition_to_json` (also of older JSON without the mesh and
-    wire fields)."""
+    """Inverse of :func:`definition_to_json` (also of older JSON: without the mesh and
+    wire fields, the step kinds, the penalty metrics)."""
     def pose(p):
         return tuple(tuple(v) for v in p)
 
@@ -353,7 +503,16 @@ def definition_from_json(data: dict) -> ScenarioDefinition:
                     for p in data['props']),
         approach_xyz=tuple(data['approach_xyz']),
         fixture_poses=tuple(pose(p) for p in data['fixture_poses']),
-        steps=tuple(Step(**s) for s in data['steps']),
+        steps=tuple(_step_from_json(s) for s in data['steps']),
         penalties=tuple(Penalty(**p) for p in data['penalties']),
         time_scoring=TimeScoring(**data['time_scoring']),
-        economy_scoring=EconomyScoring(**data['economy_scoring']))
+        economy_scoring=EconomyScoring(**data['economy_scoring']),
+        metrics=tuple(MetricRule(**m) for m in data.get('metrics', ())),
+        failure_events=tuple(data.get('failure_events', ())),
+        scope_deg=data.get('scope_deg', 0))
+
+
+def _step_from_json(data: dict) -> Step:
+    if 'touch_role' in data:  # recorded before steps had kinds
+        return Step(data['instruction'], 'touch', role=data['touch_role'])
+    return Step(**data)

@@ -1,29 +1,35 @@
 """scenario_manager: runs a scenario from its YAML and judges it from simulated contacts.
 
-Publishes (latched unless noted): ``/scenario/list`` (names), ``/scenario/definition``
+Publishes (latched unless noted): ``/scenario/list`` (the menu: every scenario file with
+its title, or the error that keeps it from loading), ``/scenario/definition``
 (the whole scenario as JSON, so a bag alone can be re-scored), ``/scenario/scene`` (props
 in ``world`` for arm_sim), ``/scenario/status`` (JSON, also at ``status_rate_hz``),
 ``/scenario/instruction`` (text), ``/scenario/events`` (JSON, the run's event log: kept
 for late subscribers).
-Subscribes ``/scenario/command`` (``start [name]`` | ``abort``), ``/sim/events`` and,
+Subscribes ``/scenario/command`` (``start [name]`` | ``abort``), ``/sim/events``, the
+clutch and energy pedals (``/footpedals/<name>``), the scope in use (``/ECM/scope``) and,
 only between repetitions (when the next one waits for the tip to clear it), the
 instrument's tip pose (``/<PSM>/measured_cp`` in ECM_tip with ``/ECM/measured_cp``): two
-250 Hz streams the rest of the run has no use for.
+250 Hz streams the rest of the run has no use for. While a step asks to centre the
+camera on a prop, ``/ECM/measured_cp`` is sampled at ``camera_check_rate_hz``.
 """
 import json
 import sys
 
 from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import Joy
 from std_msgs.msg import String
 
 from isle_academy_ros.config import ConfigError, share_path
-from isle_academy_ros.scenarios.definition import definition_to_json, list_scenarios, \
-    load_scenario, scenario_path
+from isle_academy_ros.pedals.layout import ENERGY_PEDALS, pedal_topic
+from isle_academy_ros.scenarios.definition import definition_to_json, load_scenario, \
+    scenario_menu, scenario_path
 from isle_academy_ros.scenarios.session import RESETTING, TERMINAL_STATES, WAITING, \
     ScenarioSession
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import pose_to_matrix
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.polled import Polled, never_called, take_latest
 from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED, STREAM
 
 
@@ -42,8 +48,17 @@ class ScenarioManager(GraphNode):
         self.events_pub = self.create_publisher(String, '/scenario/events', EVENT_LOG)
         self.create_subscription(String, '/scenario/command', self.on_command, EVENTS)
         self.create_subscription(String, '/sim/events', self.on_sim_event, EVENTS)
+        for pedal in ('clutch', *ENERGY_PEDALS):
+            self.create_subscription(Joy, pedal_topic(pedal),
+                                     lambda m, name=pedal: self.on_pedal(name, m), EVENTS)
+        self.create_subscription(String, '/ECM/scope', self.on_scope, LATCHED)
+        self.camera_sub = self.create_subscription(
+            PoseStamped, '/ECM/measured_cp', never_called, STREAM, callback_group=Polled())
+        self.create_timer(1.0 / self.declare_parameter('camera_check_rate_hz', 20.0).value,
+                          self.check_camera)
         self.ecm_tip, self.tip_subs = None, []
-        self.pubs['list'].publish(String(data=json.dumps(list_scenarios(directory))))
+        self.published = {}
+        self.pubs['list'].publish(String(data=json.dumps(scenario_menu(directory))))
         self.publish_all()
         self.create_timer(1.0 / rate, self.on_timer)
         self.started_by_autostart = False
@@ -77,10 +92,15 @@ class ScenarioManager(GraphNode):
             self.tip_subs, self.ecm_tip = [], None
 
     def publish_all(self):
-        definition = definition_to_json(self.session.definition)
-        self.pubs['definition'].publish(String(data=json.dumps(definition)))
-        self.pubs['scene'].publish(String(data=json.dumps(self.session.scene())))
-        self.pubs['instruction'].publish(String(data=self.session.instruction()))
+        """The latched topics, each only when it changed: arm_sim rebuilds the props on
+        every scene it receives, so an unchanged scene must not be sent again."""
+        for topic, text in (
+                ('definition', json.dumps(definition_to_json(self.session.definition))),
+                ('scene', json.dumps(self.session.scene())),
+                ('instruction', self.session.instruction())):
+            if self.published.get(topic) != text:
+                self.published[topic] = text
+                self.pubs[topic].publish(String(data=text))
         self.publish_status()
 
     def publish_status(self):
@@ -115,6 +135,29 @@ class ScenarioManager(GraphNode):
             self.get_logger().warn('malformed /sim/events message dropped')
             return
         self.emit(self.session.on_contact(event, self.now_ns()))
+
+    def on_pedal(self, name, msg):
+        if msg.buttons:
+            self.emit(self.session.on_pedal(name, msg.buttons[0] == 1, self.now_ns()))
+
+    def on_scope(self, msg):
+        try:
+            degrees = int(msg.data.removesuffix('deg'))
+        except ValueError:
+            self.get_logger().warn(f'unreadable /ECM/scope {msg.data!r} ignored')
+            return
+        self.emit(self.session.on_scope(degrees, self.now_ns()))
+
+    def check_camera(self):
+        msg = take_latest(self.camera_sub)
+        step = self.session.step
+        if msg is None or step is None or step.kind != 'centre':
+            return
+        try:
+            camera = pose_to_matrix(msg.pose)
+        except ValueError:
+            return
+        self.emit(self.session.on_camera_pose(camera, self.now_ns()))
 
     def on_ecm(self, msg):
         try:

@@ -1,15 +1,23 @@
 """Judging one run of a scenario: the state machine behind the scenario manager.
 
-Pure: time is passed in as integer nanoseconds; inputs are simulated contact events
-(dicts as published on ``/sim/events``) and the instrument-tip position in ``world`` (m).
-Every transition returns the scenario events it produced (dicts for
-``/scenario/events``).
+Pure: time is passed in as integer nanoseconds; inputs are simulated events (dicts as
+published on ``/sim/events``: contacts, grasps, placements, failures), pedal states,
+the scope in use, the endoscope pose and the instrument-tip position, all in ``world``
+(m). Every transition returns the scenario events it produced (dicts for
+``/scenario/events``): besides the run's progress, ``missed_target`` when a target is
+touched out of turn or with the wrong energy pedal.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-from isle_academy_ros.scenarios.definition import ScenarioDefinition, scene_for_repetition
+import numpy as np
+
+from isle_academy_ros.control.kinematics import ECM_SCOPE_TIPS
+from isle_academy_ros.pedals.layout import ENERGY_PEDALS
+from isle_academy_ros.scenarios.definition import ScenarioDefinition, Step, \
+    scene_for_repetition
 
 __all__ = ['ScenarioSession', 'WAITING', 'RUNNING', 'RESETTING', 'PASSED', 'FAILED', 'ABORTED',
            'TERMINAL_STATES']
@@ -17,6 +25,11 @@ __all__ = ['ScenarioSession', 'WAITING', 'RUNNING', 'RESETTING', 'PASSED', 'FAIL
 WAITING, RUNNING, RESETTING = 'waiting', 'running', 'resetting'
 PASSED, FAILED, ABORTED = 'passed', 'failed', 'aborted'
 TERMINAL_STATES = (PASSED, FAILED, ABORTED)
+
+#: One touch of a prop often begins several contacts (jaws, shaft) within moments: a prop
+#: touched counts as a missed target at most once in this long (ns), and not at all this
+#: long after it completed a step.
+TOUCH_QUIET_NS = 1_000_000_000
 
 #: The tip must rise this far (m) above the next repetition's approach point before the
 #: next scene appears, so a new fixture never spawns around the instrument.
@@ -27,6 +40,7 @@ CLEARANCE_MARGIN_M = 0.0
 class _Progress:
     repetition: int = 0
     step: int = 0
+    clutched: bool = False     # the clutch was pressed during this step
 
 
 class ScenarioSession:
@@ -39,6 +53,9 @@ class ScenarioSession:
         self.end_ns: int | None = None
         self._progress = _Progress()
         self._scene: dict | None = None
+        self.pedals_down: set[str] = set()
+        self.scope_deg = 0
+        self._quiet_until: dict[str, int] = {}   # prop → no missed target before (ns)
 
     # -- transitions -------------------------------------------------------------------
     def start(self, now_ns: int) -> list[dict]:
@@ -47,35 +64,140 @@ class ScenarioSession:
         self.state = RUNNING
         self.start_ns = now_ns
         self._scene = scene_for_repetition(self.definition, 0)
-        return [self._event('started', now_ns), self._event('repetition_started', now_ns)]
+        return [self._event('started', now_ns), self._event('repetition_started', now_ns)] + \
+            self._check_state_steps(now_ns)
 
     def abort(self, now_ns: int, reason: str = 'aborted by command') -> list[dict]:
         if self.state in TERMINAL_STATES:
             return []
         return self._finish(ABORTED, now_ns, reason)
 
+    @property
+    def step(self) -> Step | None:
+        """The step awaited now (None unless running)."""
+        if self.state != RUNNING:
+            return None
+        return self.definition.steps[self._progress.step]
+
     def on_contact(self, event: dict, now_ns: int) -> list[dict]:
-        """A ``contact_begin`` of the scenario's instrument with a prop of the awaited role
-        completes the current step."""
-        if self.state != RUNNING or event.get('type') != 'contact_begin':
-            return []
-        if event.get('instrument') != self.definition.instrument:
+        """A ``/sim/events`` entry: a failure event the scenario names ends the run; a
+        ``contact_begin`` / ``grasp`` / ``placed`` of the scenario's instrument with the
+        awaited prop completes the current step (a touch of another target is a missed
+        target); a ``drop`` of the object a ``place`` step carries goes back to its grasp."""
+        if self.state not in (RUNNING, RESETTING):
             return []
         if event.get('repetition') not in (None, self._progress.repetition):
-            return []  # a contact with the previous repetition's props, still in flight
-        step = self.definition.steps[self._progress.step]
-        if event.get('role') != step.touch_role:
+            return []  # an event of the previous repetition's props, still in flight
+        kind = event.get('type')
+        if kind in self.definition.failure_events:
+            return self._finish(FAILED, now_ns, f"{kind}: {event.get('body')}")
+        step = self.step
+        if step is None or event.get('instrument') not in (None, self.definition.instrument):
             return []
-        events = [self._event('step_completed', now_ns, body=event.get('body'))]
+        if kind == 'drop' and step.kind == 'place' and event.get('body') == step.body:
+            return self._back_to_grasp(step, now_ns)
+        if event.get('instrument') is None:
+            return []
+        if kind == 'contact_begin' and step.kind == 'touch':
+            return self._on_touch(step, event, now_ns)
+        if (kind == 'grasp' and step.kind == 'grasp' and event.get('body') == step.body) or \
+                (kind == 'placed' and step.kind == 'place' and event.get('body') == step.body
+                 and event.get('onto') == step.onto):
+            return self._complete(now_ns, body=event.get('body'))
+        return []
+
+    def _on_touch(self, step: Step, event: dict, now_ns: int) -> list[dict]:
+        wanted = event.get('body') == step.body if step.body else event.get('role') == step.role
+        if not wanted:
+            return self._missed(event, now_ns, 'another target') \
+                if event.get('role') == 'target' else []
+        if step.energy_pedal is not None:
+            energy = self.pedals_down & set(ENERGY_PEDALS)
+            if energy and step.energy_pedal not in energy:
+                return self._missed(event, now_ns, f"energy {', '.join(sorted(energy))} "
+                                                   f'instead of {step.energy_pedal}')
+            if step.energy_pedal not in energy:
+                return []
+        return self._complete(now_ns, body=event.get('body'))
+
+    def _missed(self, event: dict, now_ns: int, reason: str) -> list[dict]:
+        body = event.get('body')
+        if now_ns < self._quiet_until.get(body, -1):
+            return []
+        self._quiet_until[body] = now_ns + TOUCH_QUIET_NS
+        return [self._event('missed_target', now_ns, body=body, reason=reason)]
+
+    def _back_to_grasp(self, step: Step, now_ns: int) -> list[dict]:
+        steps = self.definition.steps
+        for k in range(self._progress.step - 1, -1, -1):
+            if steps[k].kind == 'grasp' and steps[k].body == step.body:
+                self._progress.step, self._progress.clutched = k, False
+                return [self._event('step_reverted', now_ns, body=step.body,
+                                    reason='dropped')]
+        return []
+
+    def _complete(self, now_ns: int, **extra) -> list[dict]:
+        """The awaited step is done (once its clutch requirement is met)."""
+        if self.step.clutch_required and not self._progress.clutched:
+            return []
+        if extra.get('body') is not None:
+            self._quiet_until[extra['body']] = now_ns + TOUCH_QUIET_NS
+        events = [self._event('step_completed', now_ns, **extra)]
         self._progress.step += 1
+        self._progress.clutched = False
         if self._progress.step < len(self.definition.steps):
-            return events
+            return events + self._check_state_steps(now_ns)
         events.append(self._event('repetition_completed', now_ns))
         if self._progress.repetition + 1 >= self.definition.repetitions:
             return events + self._finish(PASSED, now_ns, 'all repetitions completed')
         self.state = RESETTING
         self._scene = None
         return events
+
+    def on_pedal(self, name: str, pressed: bool, now_ns: int) -> list[dict]:
+        """A pedal's state (``/footpedals/<name>``)."""
+        if pressed:
+            self.pedals_down.add(name)
+        else:
+            self.pedals_down.discard(name)
+        if name == 'clutch' and pressed and self.state == RUNNING:
+            self._progress.clutched = True
+            step = self.step
+            if step.clutch_required and step.kind in ('scope', 'centre'):
+                return self._check_state_steps(now_ns)
+        return []
+
+    def on_scope(self, scope_deg: int, now_ns: int) -> list[dict]:
+        """The scope the camera uses now (deg)."""
+        self.scope_deg = int(scope_deg)
+        return self._check_state_steps(now_ns)
+
+    def _check_state_steps(self, now_ns: int) -> list[dict]:
+        step = self.step
+        if step is not None and step.kind == 'scope' and self.scope_deg == step.scope_deg:
+            return self._complete(now_ns)
+        return []
+
+    def on_camera_pose(self, T_world_ecm_tip: np.ndarray, now_ns: int) -> list[dict]:
+        """The endoscope tip pose (``ECM_tip`` in ``world``): a ``centre`` step completes
+        when the view axis of the scope in use points within its angle of the body."""
+        step = self.step
+        if step is None or step.kind != 'centre':
+            return []
+        angle = self.view_angle_deg(T_world_ecm_tip, step.body)
+        if angle is not None and angle <= step.within_deg:
+            return self._complete(now_ns, body=step.body, angle_deg=round(angle, 3))
+        return []
+
+    def view_angle_deg(self, T_world_ecm_tip: np.ndarray, body: str) -> float | None:
+        """The angle (deg) between the view axis and the direction to ``body``."""
+        prop = next((p for p in self.scene()['props'] if p['name'] == body), None)
+        if prop is None:
+            return None
+        camera = np.asarray(T_world_ecm_tip) @ ECM_SCOPE_TIPS[self.scope_deg]
+        direction = np.asarray(prop['position_m']) - camera[:3, 3]
+        cos = float(camera[:3, 2] @ direction) / max(float(np.linalg.norm(direction)), 1e-12)
+        return math.degrees(math.acos(max(-1.0, min(1.0, cos))))
 
     def on_tip_position(self, tip_world_m, now_ns: int) -> list[dict]:
         """While resetting, the next repetition begins once the tip is clear of it."""
@@ -84,11 +206,10 @@ class ScenarioSession:
         upcoming = scene_for_repetition(self.definition, self._progress.repetition + 1)
         if tip_world_m[2] < upcoming['approach_position_m'][2] + CLEARANCE_MARGIN_M:
             return []
-        self._progress.repetition += 1
-        self._progress.step = 0
+        self._progress = _Progress(self._progress.repetition + 1)
         self.state = RUNNING
         self._scene = upcoming
-        return [self._event('repetition_started', now_ns)]
+        return [self._event('repetition_started', now_ns)] + self._check_state_steps(now_ns)
 
     def tick(self, now_ns: int) -> list[dict]:
         """Fail the run when its time limit has passed."""
@@ -115,16 +236,34 @@ class ScenarioSession:
         if self.state == WAITING:
             return f'{self.definition.title}: waiting to start.'
         if self.state == RESETTING:
-            return 'Well done. Withdraw the instrument above the cube for the next one.'
+            return 'Well done. Withdraw the instrument for the next repetition.'
         if self.state in TERMINAL_STATES:
             return f'{self.definition.title}: {self.state}.'
         return self.definition.steps[self._progress.step].instruction
 
+    def label(self) -> str:
+        """The state as a front end shows it: waiting, repetition k of X, passed..."""
+        if self.state in (RUNNING, RESETTING):
+            return f'repetition {self._progress.repetition + 1} of {self.definition.repetitions}'
+        return self.state
+
     def status(self, now_ns: int) -> dict:
+        """The run now; ``current_step`` (the awaited :class:`Step` as a dict, None unless
+        running) and ``active_targets`` (the props it concerns) let a front end or the
+        trainee act on it."""
+        step = self.step
+        active = []
+        if step is not None:
+            active = [p['name'] for p in self.scene()['props']
+                      if p['name'] in (step.body, step.onto) or
+                      (step.role is not None and p['role'] == step.role)]
         return {'scenario': self.definition.name, 'title': self.definition.title,
-                'state': self.state, 'repetition': self._progress.repetition + 1,
+                'state': self.state, 'label': self.label(),
+                'repetition': self._progress.repetition + 1,
                 'repetitions': self.definition.repetitions, 'step': self._progress.step + 1,
                 'steps': len(self.definition.steps), 'instruction': self.instruction(),
+                'current_step': None if step is None else dict(vars(step)),
+                'active_targets': active, 'scope_deg': self.definition.scope_deg,
                 'elapsed_s': round(self.elapsed_s(now_ns), 3)}
 
     # -- helpers -----------------------------------------------------------------------

@@ -578,11 +578,17 @@ class World:
         if body is None:
             return []
         events = [self._body_event('release', body, pull, instrument=name, reason=reason)]
-        kind = 'placed' if self._near_goal(body) else 'drop'
-        events.append(self._body_event(kind, body, pull, instrument=name, reason=reason))
+        goal = self._goal_near(body)
+        if goal is None:
+            events.append(self._body_event('drop', body, pull, instrument=name, reason=reason))
+        else:
+            events.append(self._body_event('placed', body, pull, instrument=name,
+                                           reason=reason, onto=goal))
         return events
 
-    def _near_goal(self, body: _Body) -> bool:
+    def _goal_near(self, body: _Body) -> str | None:
+        """The target or tower ``body`` is within ``place_tolerance_m`` of (bounding
+        boxes), if any: where it was placed."""
         c = self.client
         tol = self.config.place_tolerance_m
         lo, hi = (np.array(v) for v in c.getAABB(body.uid))
@@ -591,8 +597,8 @@ class World:
                 continue
             olo, ohi = (np.array(v) for v in c.getAABB(other.uid))
             if np.all(lo <= ohi + tol) and np.all(olo <= hi + tol):
-                return True
-        return False
+                return other.name
+        return None
 
     def _update_falls(self) -> list[dict]:
         events = []

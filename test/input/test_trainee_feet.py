@@ -17,7 +17,7 @@ from isle_academy_ros.pedals import (PedalDetector, PedalValue, TrackerMonitor, 
 
 LAYOUT = load_pedal_layout(Path(__file__).resolve().parents[2] / 'config' / 'pedals.yaml')
 DT = 1.0 / 90.0
-WAITING = Observation('waiting', None, None, None, None, False)
+WAITING = Observation('waiting')
 
 
 def test_a_foot_move_starts_and_stops_at_rest_and_keeps_its_mean_speed():

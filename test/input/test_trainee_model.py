@@ -1,54 +1,114 @@
-"""The scripted trainee: drives the tip to its goals and re-centres with the clutch pedal."""
+"""The scripted trainee: drives the tip through each step's via points with its hands,
+re-centres with the clutch, works the energy pedals, and its skill model and practice."""
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from isle_academy_ros.geometry import transform
-from isle_academy_ros.input.trainee import FootMotion, Observation, Skill, Trainee
+from isle_academy_ros.input.skill import TRAITS, Skill, practised_level, skill_for_level
+from isle_academy_ros.input.trainee import FootMotion, Observation, Trainee
 from isle_academy_ros.pedals.layout import load_pedal_layout
 
 LAYOUT = load_pedal_layout(Path(__file__).resolve().parents[2] / 'config' / 'pedals.yaml')
 DT = 1.0 / 90.0
+QUIET = Skill(tremor_m=0.0, tracker_noise_m=0.0)
 
 
-def make(skill=Skill(tremor_m=0.0, tracker_noise_m=0.0)):
+def make(skill=QUIET):
     return Trainee(skill, LAYOUT, transform(None, [0.35, -0.12, -0.25]),
                    transform(None, [0.35, 0.12, -0.25]))
 
 
-def simulate(trainee, target, approach, seconds, scale=0.2):
-    """A perfect teleop loop: the tip moves by scale × the hand's motion unless clutched."""
-    tip = np.zeros(3)
-    clutch_pressed = False
-    hand = trainee.right[:3, 3].copy()
-    pressed_seen = False
-    for _ in range(int(seconds / DT)):
-        obs = Observation('running', tip.copy(), approach, target, None, clutch_pressed)
-        devices = trainee.step(DT, obs)
-        new_hand = devices.right_hand[:3, 3]
-        if not clutch_pressed:
-            tip = tip + scale * (new_hand - hand)
-        hand = new_hand.copy()
-        sole = devices.left_sole[:3, 3]
-        pedal = LAYOUT.pedal('clutch')
-        clutch_pressed = pedal.contains(sole[0], sole[1]) and sole[2] < pedal.press_height_m
-        pressed_seen |= clutch_pressed
-    return tip, pressed_seen
+class PerfectConsole:
+    """A perfect teleop loop with the camera view axes equal to world's: the tip moves by
+    scale × the hand's motion unless clutched; a pedal is down while a sole is below its
+    press height over it; a touch step completes when the tip is within ``reach_m`` of
+    its target with the energy pedal it names (if any) down."""
+
+    def __init__(self, trainee, props, steps, scale=0.2, reach_m=0.007):
+        self.trainee, self.props, self.steps = trainee, props, steps
+        self.scale, self.reach = scale, reach_m
+        self.tip = np.zeros(3)
+        self.hand = trainee.right[:3, 3].copy()
+        self.pressed, self.history, self.index = frozenset(), [], 0
+
+    def observation(self):
+        if self.index >= len(self.steps):
+            return Observation('passed', pedals=self.pressed)
+        return Observation('running', self.steps[self.index], (1, self.index + 1),
+                           transform(None, self.tip), np.eye(4), self.props,
+                           np.array([0.0, 0.0, 0.03]), pedals=self.pressed)
+
+    def run(self, seconds):
+        for _ in range(int(seconds / DT)):
+            devices = self.trainee.step(DT, self.observation())
+            new_hand = devices.right_hand[:3, 3]
+            if 'clutch' not in self.pressed:
+                self.tip = self.tip + self.scale * (new_hand - self.hand)
+            self.hand = new_hand.copy()
+            down = set()
+            for sole in (devices.left_sole, devices.right_sole):
+                x, y, z = sole[:3, 3]
+                pedal = LAYOUT.pedal_containing(x, y)
+                if pedal is not None and z < pedal.press_height_m:
+                    down.add(pedal.name)
+            self.pressed = frozenset(down)
+            self.history.append((self.index, self.tip.copy(), self.pressed))
+            if self.index < len(self.steps):
+                step = self.steps[self.index]
+                goal = np.asarray(self.props[step['body']]['position_m'])
+                energy = step.get('energy_pedal')
+                if np.linalg.norm(self.tip - goal) < self.reach and \
+                        (energy is None or energy in self.pressed):
+                    self.index += 1
+        return self
 
 
-def test_the_trainee_reaches_the_target_through_the_approach_point_using_the_clutch():
-    trainee = make()
-    approach, target = np.array([0.05, 0.03, 0.02]), np.array([0.08, 0.03, 0.0])
-    tip, pressed = simulate(trainee, target, approach, 20.0)
-    assert np.linalg.norm(tip - target) < 0.002
-    assert pressed and trainee.clutch_presses >= 1
-    assert trainee.goal == 'target'
+def ball(x, y, z):
+    return {'role': 'target', 'shape': 'sphere', 'radius_m': 0.006, 'position_m': [x, y, z]}
+
+
+def touch(body, **extra):
+    return {'kind': 'touch', 'body': body, 'role': None, **extra}
+
+
+def test_the_trainee_touches_each_target_in_turn_and_clutches_when_the_hand_strays():
+    props = {'a': ball(0.02, 0.0, 0.0), 'b': ball(0.06, 0.03, 0.0)}
+    console = PerfectConsole(make(Skill(tremor_m=0.0, tracker_noise_m=0.0,
+                                        hand_radius_m=0.08)),
+                             props, [touch('a'), touch('b')]).run(40.0)
+    assert console.index == 2, 'both targets touched'
+    assert console.trainee.clutch_presses >= 1
+    first = [tip for index, tip, _ in console.history if index == 0]
+    assert max(np.linalg.norm(tip - [0.0, 0.0, 0.03]) for tip in first[:1]) < 0.04
+    assert any(np.linalg.norm(tip - [0.0, 0.0, 0.03]) < 0.004 for tip in first), \
+        'the first step goes through the approach point'
+
+
+def test_an_energy_touch_waits_for_its_pedal_and_the_pedal_is_let_go_afterwards():
+    props = {'a': ball(0.02, 0.0, 0.0)}
+    console = PerfectConsole(make(), props, [touch('a', energy_pedal='bicoag')]).run(20.0)
+    assert console.index == 1
+    near = [pressed for _, tip, pressed in console.history
+            if np.linalg.norm(tip - [0.02, 0.0, 0.0]) < 0.007]
+    assert near and 'bicoag' in near[0], 'the pedal is down before the tip reaches the target'
+    assert 'bicoag' not in console.history[-1][2], 'released after the step'
+
+
+def test_a_trainee_who_mistakes_the_pedal_corrects_it_on_the_retry():
+    props = {'a': ball(0.02, 0.0, 0.0)}
+    skill = Skill(tremor_m=0.0, tracker_noise_m=0.0, pedal_mistake_rate=1.0)
+    console = PerfectConsole(make(skill), props, [touch('a', energy_pedal='coag')]).run(30.0)
+    pressed = [p for _, _, p in console.history if p]
+    assert pressed[0] and 'coag' not in pressed[0], 'the wrong energy pedal first'
+    assert console.index == 1, 'then the right one, and the touch counts'
 
 
 def test_the_trainee_keeps_still_while_nothing_runs():
     trainee = make()
     before = trainee.right.copy()
-    devices = trainee.step(DT, Observation('waiting', np.zeros(3), None, None, None, False))
+    devices = trainee.step(DT, Observation('waiting'))
     np.testing.assert_allclose(devices.right_hand, before)
 
 
@@ -59,3 +119,37 @@ def test_a_foot_moves_through_its_waypoints_at_its_speed():
     np.testing.assert_allclose(foot.position, [0.1, 0.05, 0.0], atol=1e-12)
     foot.step(1.0)
     assert foot.arrived
+
+
+def test_the_skill_level_moves_every_trait_from_novice_to_expert():
+    novice, expert = skill_for_level(0.0), skill_for_level(1.0)
+    for name, (at_novice, at_expert) in TRAITS.items():
+        assert getattr(novice, name) == pytest.approx(at_novice)
+        assert getattr(expert, name) == pytest.approx(at_expert)
+    assert expert.tremor_m < novice.tremor_m and expert.tip_speed_m_s > novice.tip_speed_m_s
+    assert expert.hesitation_s == 0.0 and expert.pedal_mistake_rate == 0.0
+    with pytest.raises(ValueError, match='skill level'):
+        skill_for_level(1.5)
+
+
+def test_practice_closes_the_gap_to_expert_run_by_run():
+    levels = [practised_level(0.2, run, 0.35) for run in (1, 2, 3, 4)]
+    assert levels[0] == pytest.approx(0.2)
+    assert all(a < b for a, b in zip(levels, levels[1:]))
+    assert 1.0 - levels[2] == pytest.approx(0.8 * np.exp(-0.7))
+    assert practised_level(1.0, 5, 0.35) == 1.0
+    with pytest.raises(ValueError, match='practice run'):
+        practised_level(0.5, 0, 0.35)
+
+
+def test_a_novice_takes_longer_and_wanders_more_than_an_expert():
+    props = {'a': ball(0.03, 0.02, 0.0)}
+    steps = {}
+    for level in (0.0, 1.0):
+        skill = skill_for_level(level, Skill(tracker_noise_m=0.0, seed=3))
+        console = PerfectConsole(make(skill), props, [touch('a')]).run(40.0)
+        done = next(i for i, (index, _, _) in enumerate(console.history) if index == 1)
+        path = sum(np.linalg.norm(b[1] - a[1]) for a, b in zip(console.history[:done],
+                                                              console.history[1:done + 1]))
+        steps[level] = (done * DT, path)
+    assert steps[0.0][0] > steps[1.0][0] and steps[0.0][1] > steps[1.0][1]

@@ -73,3 +73,36 @@ def test_a_run_is_judged_from_contacts_and_scored_for_late_joiners(launcher, obs
     economy = next(m for m in final['metrics'] if m['name'] == 'economy_of_motion')
     assert economy['value'] > 0
     assert final['total'] == pytest.approx(final['efficiency_points'] - final['penalty_points'])
+
+
+def test_the_menu_lists_every_scenario_and_a_broken_file_with_its_error(launcher, observer,
+                                                                      tmp_path):
+    import shutil
+    from ros_harness import REPO
+    shipped = REPO / 'config' / 'scenarios'
+    shutil.copytree(shipped, tmp_path / 'scenarios')
+    (tmp_path / 'scenarios' / 'broken_one.yaml').write_text(
+        (shipped / 'clutch_1.yaml').read_text().replace('time_limit_s: 240.0',
+                                                        'time_limit_s: soon'))
+    launcher.start('scenario_manager', params=['autostart:=false',
+                                               f"scenario_dir:={tmp_path / 'scenarios'}"])
+    menu = observer.collect(String, '/scenario/list', LATCHED)
+    status = observer.collect(String, '/scenario/status', LATCHED)
+    command = observer.publisher(String, '/scenario/command', EVENTS)
+    assert observer.wait_for(lambda: menu and command.get_subscription_count() > 0, 20.0)
+    entries = {e['name']: e for e in latest(menu)}
+    assert len(entries) == 13
+    assert entries['camera_targeting_1']['title'] == 'Camera Targeting 1'
+    assert entries['camera_targeting_1']['scope_deg'] == 30
+    assert "broken_one.yaml: field 'time_limit_s': expected float" in \
+        entries['broken_one']['error']
+    command.publish(String(data='start broken_one'))
+    command.publish(String(data='start clutch_1'))
+    assert observer.wait_for(lambda: latest(status).get('scenario') == 'clutch_1' and
+                             latest(status).get('label') == 'repetition 1 of 2', 10.0), \
+        'the broken file is refused and the next start works'
+    assert latest(status)['current_step'] == {
+        'instruction': 'Touch the first target.', 'kind': 'touch', 'role': None,
+        'body': 'target_1', 'onto': None, 'scope_deg': None, 'within_deg': None,
+        'energy_pedal': None, 'clutch_required': False}
+    assert latest(status)['active_targets'] == ['target_1']

@@ -79,3 +79,126 @@ def test_abort_ends_a_running_session_once(session):
     session.start(0)
     assert session.abort(S)[0]['type'] == 'aborted'
     assert session.abort(2 * S) == []
+
+
+# -- the step kinds of the other scenarios -------------------------------------------------
+SCENARIOS = SCENARIO.parent
+
+
+def load(name):
+    return ScenarioSession(load_scenario(SCENARIOS / f'{name}.yaml'))
+
+
+def sim(kind, body, repetition=0, instrument='PSM1', role='target', **extra):
+    return {'type': kind, 'instrument': instrument, 'role': role, 'body': body,
+            'repetition': repetition, **extra}
+
+
+def types(events):
+    return [e['type'] for e in events]
+
+
+def test_the_status_names_the_awaited_step_its_targets_and_repetition_k_of_x():
+    session = load('energy_switching_1')
+    assert session.status(0)['label'] == 'waiting' and session.status(0)['current_step'] is None
+    session.start(0)
+    status = session.status(S)
+    assert status['label'] == 'repetition 1 of 2'
+    assert status['current_step']['kind'] == 'touch'
+    assert status['current_step']['energy_pedal'] == 'coag'
+    assert status['active_targets'] == ['mono_a']
+
+
+def test_an_energy_touch_counts_only_with_its_pedal_and_the_wrong_pedal_is_a_missed_target():
+    session = load('energy_switching_1')
+    session.start(0)
+    assert session.on_contact(sim('contact_begin', 'mono_a'), S) == []       # no energy
+    session.on_pedal('bicoag', True, S)
+    missed = session.on_contact(sim('contact_begin', 'mono_a'), 2 * S)
+    assert types(missed) == ['missed_target'] and 'bicoag' in missed[0]['reason']
+    session.on_pedal('bicoag', False, 3 * S)
+    session.on_pedal('coag', True, 3 * S)
+    assert types(session.on_contact(sim('contact_begin', 'bi_b'), 4 * S)) == ['missed_target']
+    assert types(session.on_contact(sim('contact_begin', 'mono_a'), 5 * S)) == ['step_completed']
+    assert session.status(5 * S)['current_step']['body'] == 'bi_b'
+
+
+def test_a_clutch_step_needs_the_clutch_pressed_during_it():
+    session = load('clutch_1')
+    session.start(0)
+    assert types(session.on_contact(sim('contact_begin', 'target_1'), S)) == ['step_completed']
+    assert session.on_contact(sim('contact_begin', 'target_2'), 2 * S) == []
+    session.on_pedal('clutch', True, 3 * S)
+    session.on_pedal('clutch', False, 3 * S)
+    assert types(session.on_contact(sim('contact_begin', 'target_2'), 4 * S)) == \
+        ['step_completed']
+    assert session.on_contact(sim('contact_begin', 'target_3'), 5 * S) == [], \
+        'the clutch press of the previous step does not count for this one'
+
+
+def test_grasp_then_place_onto_the_named_prop_and_a_drop_goes_back_to_the_grasp():
+    session = load('sea_spikes_1')
+    session.start(0)
+    assert session.on_contact(sim('placed', 'ring', role='ring', onto='spike'), S) == []
+    assert types(session.on_contact(sim('grasp', 'ring', role='ring'), S)) == ['step_completed']
+    assert types(session.on_contact(sim('drop', 'ring', role='ring'), 2 * S)) == \
+        ['step_reverted']
+    assert session.status(2 * S)['current_step']['kind'] == 'grasp'
+    session.on_contact(sim('grasp', 'ring', role='ring'), 3 * S)
+    assert session.on_contact(sim('placed', 'ring', role='ring', onto='pin_a'), 4 * S) == []
+    events = session.on_contact(sim('placed', 'ring', role='ring', onto='spike'), 5 * S)
+    assert types(events) == ['step_completed', 'repetition_completed']
+    assert session.state == RESETTING
+
+
+def test_a_tower_detach_fails_the_exercise_at_once():
+    session = load('ring_tower_transfer_1')
+    session.start(0)
+    session.on_contact(sim('grasp', 'ring', role='ring'), S)
+    events = session.on_contact(sim('tower_detached', 'start_tower', role='tower',
+                                    instrument=None), 2 * S)
+    assert types(events) == [FAILED] and events[0]['reason'] == 'tower_detached: start_tower'
+    assert session.state == FAILED
+    assert session.on_contact(sim('placed', 'ring', role='ring', onto='goal_tower'), 3 * S) == []
+
+
+def test_a_scope_step_completes_on_the_scope_and_a_centre_step_on_the_view_angle():
+    import numpy as np
+    from isle_academy_ros.control.kinematics import ECM_SCOPE_TIPS
+    session = load('camera_targeting_1')
+    session.start(0)
+    assert session.status(0)['current_step']['kind'] == 'scope'
+    assert session.on_scope(0, S) == []
+    assert types(session.on_scope(30, S)) == ['step_completed']
+    marker = np.array(next(p for p in session.scene()['props']
+                           if p['name'] == 'marker')['position_m'])
+
+    def camera_looking_at(point, off_deg):
+        """An ECM tip 20 cm from ``point`` whose 30° scope's view axis is ``off_deg`` off
+        the direction to it."""
+        view = np.eye(4)
+        a = np.radians(off_deg)
+        axis = np.array([np.sin(a), 0.0, -np.cos(a)])     # view axis, tilted about y
+        x = np.array([0.0, 1.0, 0.0])
+        view[:3, :3] = np.column_stack([x, np.cross(axis, x), axis])
+        view[:3, 3] = point + np.array([0.0, 0.0, 0.2])
+        return view @ np.linalg.inv(ECM_SCOPE_TIPS[30])
+    assert session.on_camera_pose(camera_looking_at(marker, 20.0), 2 * S) == []
+    assert session.view_angle_deg(camera_looking_at(marker, 20.0), 'marker') == \
+        pytest.approx(20.0, abs=0.01)
+    done = session.on_camera_pose(camera_looking_at(marker, 1.0), 3 * S)
+    assert types(done) == ['step_completed'] and done[0]['angle_deg'] < 5.0
+
+
+def test_one_touch_that_begins_several_contacts_is_one_step_and_no_missed_target():
+    session = load('clutch_1')
+    session.start(0)
+    first = sim('contact_begin', 'target_1', part='jaw_1')
+    assert types(session.on_contact(first, S)) == ['step_completed']
+    assert session.on_contact({**first, 'part': 'shaft'}, S + 1000) == [], \
+        'the other parts touching the target just completed are no missed target'
+    assert types(session.on_contact(sim('contact_begin', 'target_3'), 3 * S)) == \
+        ['missed_target']
+    assert session.on_contact(sim('contact_begin', 'target_3', part='jaw_2'), 3 * S + 10) == []
+    assert types(session.on_contact(sim('contact_begin', 'target_3'), 5 * S)) == \
+        ['missed_target'], 'a second touch later is another miss'

@@ -1,0 +1,47 @@
+# Roller Coaster 1 — the ring is threaded on a wire that climbs over a hill: take the
+# ring, ride it along the wire without pulling it against the wire, and let go at the
+# post at the far end. The wire climbs and falls at 25°, so the flat ring never meets it.
+# Frames and units as in wrist_articulation_1.yaml. As in sea_spikes_1.yaml, the fixture
+# yaw (2.783 rad) turns its x axis across the jaws of the instrument at its home roll:
+# each ring rests flat on three pins and is taken by its rim on the +y side.
+# The ring is wider (20 mm) than the others, for room around the wire; its pins stand
+# clear of the wire (fixture y = 0).
+name: roller_coaster_1
+title: Roller Coaster 1
+instrument: PSM1
+time_limit_s: 240.0
+
+props:
+  - {name: pin_a, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.0173, 0.010, 0.006]}}
+  - {name: pin_b, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [-0.0173, 0.010, 0.006]}}
+  - {name: pin_c, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.0, -0.020, 0.006]}}
+  - {name: ring, role: ring, shape: ring, radius: 0.020, thickness: 0.002, mass: 0.004, pose: {xyz: [0.0, 0.0, 0.0135]}}
+  - {name: track, role: environment, shape: wire, radius: 0.0015, pose: {xyz: [0.0, 0.0, 0.0]}, points: [[-0.02, 0.0, 0.0042], [0.03, 0.0, 0.0275], [0.07, 0.0, 0.0089]]}
+  - {name: end_post, role: target, shape: cylinder, radius: 0.003, length: 0.020, pose: {xyz: [0.080, 0.0, 0.010]}}
+
+approach: {name: above_ring, pose: {xyz: [0.0, 0.020, 0.05]}}
+
+repetitions:
+  - fixture_pose: {xyz: [0.02, -0.01, 0.0], rpy: [0.0, 0.0, 2.783]}
+  - fixture_pose: {xyz: [0.035, -0.025, 0.0], rpy: [0.0, 0.0, 2.783]}
+
+steps:
+  - instruction: Take the ring threaded on the wire.
+    success: {grasp: ring}
+  - instruction: Ride the ring along the wire over the hill and let go at the end post.
+    success: {place: ring, onto: end_post}
+
+penalties:
+  environment_collision: {contact_role: environment, points: 2.0}
+
+scoring:
+  time: {start_points: 50.0, threshold_s: 50.0, points_per_s: 0.5}
+  economy_of_motion: {start_points: 50.0, threshold: 3.5, points_per_unit: 10.0, rotation_weight_m_per_rad: 0.01}
+  penalties:
+    instrument_collisions:   {threshold: 0.0, points_per_unit: 3.0}
+    excessive_force:         {threshold: 0.0, points_per_unit: 3.0}
+    instruments_out_of_view: {threshold: 1.0, points_per_unit: 1.0}
+    master_workspace_range:  {threshold: 0.50, points_per_unit: 40.0}
+    drops:                   {threshold: 0.0, points_per_unit: 6.0}
+    missed_targets:          {threshold: 0.0, points_per_unit: 4.0}
+    misapplied_energy:       {threshold: 1.5, points_per_unit: 2.0}

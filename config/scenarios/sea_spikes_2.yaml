@@ -1,0 +1,51 @@
+# Sea Spikes 2 — two rings, two sea spikes: drop each ring over its own spike.
+# Frames and units as in wrist_articulation_1.yaml. As in sea_spikes_1.yaml, the fixture
+# yaw (2.783 rad) turns its x axis across the jaws of the instrument at its home roll:
+# each ring rests flat on three pins and is taken by its rim on the +y side.
+name: sea_spikes_2
+title: Sea Spikes 2
+instrument: PSM1
+time_limit_s: 360.0
+
+props:
+  - {name: first_pin_a, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.015, 0.0, 0.006]}}
+  - {name: first_pin_b, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [-0.015, 0.0, 0.006]}}
+  - {name: first_pin_c, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.0, -0.015, 0.006]}}
+  - {name: first_ring, role: ring, shape: ring, radius: 0.015, thickness: 0.002, mass: 0.003, pose: {xyz: [0.0, 0.0, 0.0135]}}
+  - {name: second_pin_a, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.015, -0.045, 0.006]}}
+  - {name: second_pin_b, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [-0.015, -0.045, 0.006]}}
+  - {name: second_pin_c, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.0, -0.06, 0.006]}}
+  - {name: second_ring, role: ring, shape: ring, radius: 0.015, thickness: 0.002, mass: 0.003, pose: {xyz: [0.0, -0.045, 0.0135]}}
+  - {name: first_spike, role: target, shape: mesh, mesh: sea_spike.obj, pose: {xyz: [0.055, 0.0, 0.0]}}
+  - {name: second_spike, role: target, shape: mesh, mesh: sea_spike.obj, pose: {xyz: [0.055, -0.045, 0.0]}}
+
+approach: {name: above_first_ring, pose: {xyz: [0.0, 0.015, 0.05]}}
+
+repetitions:
+  - fixture_pose: {xyz: [0.0, 0.01, 0.0], rpy: [0.0, 0.0, 2.783]}
+  - fixture_pose: {xyz: [0.015, -0.01, 0.0], rpy: [0.0, 0.0, 2.783]}
+
+steps:
+  - instruction: Take the first ring off its stand.
+    success: {grasp: first_ring}
+  - instruction: Drop it over the first sea spike.
+    success: {place: first_ring, onto: first_spike}
+  - instruction: Take the second ring off its stand.
+    success: {grasp: second_ring}
+  - instruction: Drop it over the second sea spike.
+    success: {place: second_ring, onto: second_spike}
+
+penalties:
+  environment_collision: {contact_role: environment, points: 2.0}
+
+scoring:
+  time: {start_points: 50.0, threshold_s: 90.0, points_per_s: 0.5}
+  economy_of_motion: {start_points: 50.0, threshold: 6.0, points_per_unit: 10.0, rotation_weight_m_per_rad: 0.01}
+  penalties:
+    instrument_collisions:   {threshold: 0.0, points_per_unit: 3.0}
+    excessive_force:         {threshold: 0.0, points_per_unit: 3.0}
+    instruments_out_of_view: {threshold: 1.0, points_per_unit: 1.0}
+    master_workspace_range:  {threshold: 0.50, points_per_unit: 40.0}
+    drops:                   {threshold: 0.0, points_per_unit: 6.0}
+    missed_targets:          {threshold: 0.0, points_per_unit: 4.0}
+    misapplied_energy:       {threshold: 1.5, points_per_unit: 2.0}

@@ -1,0 +1,48 @@
+# Wrist Articulation 2 — inside a deeper, more tilted glass cube, touch the low ball, then
+# the high one, without touching the glass. Frames and units as in wrist_articulation_1.yaml.
+name: wrist_articulation_2
+title: Wrist Articulation 2
+instrument: PSM1
+time_limit_s: 300.0
+
+props:
+  - {name: glass_bottom, role: glass, shape: box, size: [0.075, 0.075, 0.004], pose: {xyz: [0.0, 0.0, 0.002]}, contact_stiffness_n_m: 5000.0, break_force_n: 10.0}
+  - {name: glass_front,  role: glass, shape: box, size: [0.004, 0.075, 0.070], pose: {xyz: [0.0375, 0.0, 0.035]}, contact_stiffness_n_m: 5000.0, break_force_n: 10.0}
+  - {name: glass_back,   role: glass, shape: box, size: [0.004, 0.075, 0.070], pose: {xyz: [-0.0375, 0.0, 0.035]}, contact_stiffness_n_m: 5000.0, break_force_n: 10.0}
+  - {name: glass_left,   role: glass, shape: box, size: [0.075, 0.004, 0.070], pose: {xyz: [0.0, 0.0375, 0.035]}, contact_stiffness_n_m: 5000.0, break_force_n: 10.0}
+  - {name: glass_right,  role: glass, shape: box, size: [0.075, 0.004, 0.070], pose: {xyz: [0.0, -0.0375, 0.035]}, contact_stiffness_n_m: 5000.0, break_force_n: 10.0}
+  - {name: low_stand,    role: environment, shape: cylinder, radius: 0.003, length: 0.012, pose: {xyz: [-0.012, -0.008, 0.010]}}
+  - {name: low_ball,     role: target, shape: sphere, radius: 0.007, pose: {xyz: [-0.012, -0.008, 0.022]}, contact_stiffness_n_m: 500.0, excessive_force_n: 3.0}
+  - {name: high_stand,   role: environment, shape: cylinder, radius: 0.003, length: 0.026, pose: {xyz: [0.012, 0.010, 0.017]}}
+  - {name: high_ball,    role: target, shape: sphere, radius: 0.007, pose: {xyz: [0.012, 0.010, 0.037]}, contact_stiffness_n_m: 500.0, excessive_force_n: 3.0}
+
+approach: {name: opening, pose: {xyz: [0.0, 0.0, 0.100]}}
+
+repetitions:
+  - fixture_pose: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.3]}
+  - fixture_pose: {xyz: [0.01, 0.015, 0.0], rpy: [0.25, 0.0, 0.9]}
+  - fixture_pose: {xyz: [-0.01, -0.01, 0.0], rpy: [0.0, -0.25, -0.7]}
+
+steps:
+  - instruction: Touch the low ball inside the glass cube without touching the glass.
+    success: {touch: low_ball}
+  - instruction: Now touch the high ball.
+    success: {touch: high_ball}
+
+failure: [glass_broken]
+
+penalties:
+  glass_contact: {contact_role: glass, points: 5.0}
+  environment_collision: {contact_role: environment, points: 2.0}
+
+scoring:
+  time: {start_points: 50.0, threshold_s: 70.0, points_per_s: 0.5}
+  economy_of_motion: {start_points: 50.0, threshold: 4.5, points_per_unit: 10.0, rotation_weight_m_per_rad: 0.01}
+  penalties:
+    instrument_collisions:   {threshold: 0.0, points_per_unit: 3.0}
+    excessive_force:         {threshold: 0.0, points_per_unit: 3.0}
+    instruments_out_of_view: {threshold: 1.0, points_per_unit: 1.0}
+    master_workspace_range:  {threshold: 0.50, points_per_unit: 40.0}
+    drops:                   {threshold: 0.0, points_per_unit: 6.0}
+    missed_targets:          {threshold: 0.0, points_per_unit: 4.0}
+    misapplied_energy:       {threshold: 1.5, points_per_unit: 2.0}

@@ -1,0 +1,71 @@
+"""What the scripted trainee sees, assembled from the scenario's and the arms' state.
+
+Pure: the trainee node feeds it from topics, a headless session from the cores directly.
+Frames: props, the camera and the tip end up in ``world`` (m); the PSM tip comes in
+``ECM_tip`` (as on ``/<PSM>/measured_cp``), the camera tip in ``world``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from isle_academy_ros.control.kinematics import ECM_SCOPE_TIPS
+from isle_academy_ros.geometry import quaternion_to_rotation, transform
+from isle_academy_ros.geometry.frames import T_TIP_VIEW
+from isle_academy_ros.input.trainee import Observation
+
+__all__ = ['SceneView', 'WITHDRAW_HEIGHT_M']
+
+#: How far (m) above the last approach point the trainee withdraws between repetitions.
+WITHDRAW_HEIGHT_M = 0.03
+
+
+class SceneView:
+    """The scene as the person knows it: the props of the latest ``/scenario/scene``
+    (wires with their centre line in world, ``points_world_m``), movable props where
+    they were last seen, and the last approach point (to withdraw above it)."""
+
+    def __init__(self) -> None:
+        self.scene: dict = {}
+        self.props: dict[str, dict] = {}
+        self.last_approach: np.ndarray | None = None
+
+    def set_scene(self, scene: dict) -> list[str]:
+        """A new scene; returns the names of its movable props (to follow)."""
+        self.scene = scene
+        self.props = {}
+        for prop in scene.get('props', []):
+            prop = dict(prop)
+            if prop['shape'] == 'wire':
+                T = transform(quaternion_to_rotation(prop['orientation_xyzw']),
+                              prop['position_m'])
+                prop['points_world_m'] = [(T @ np.append(p, 1.0))[:3].tolist()
+                                          for p in prop['points_m']]
+            self.props[prop['name']] = prop
+        if scene.get('approach_position_m') is not None:
+            self.last_approach = np.array(scene['approach_position_m'], dtype=float)
+        return [p['name'] for p in self.props.values() if (p.get('mass_kg') or 0.0) > 0.0]
+
+    def move_prop(self, name: str, position_m) -> None:
+        """Where a movable prop is seen now (world, m)."""
+        if name in self.props:
+            self.props[name]['position_m'] = [float(v) for v in position_m]
+
+    def observe(self, status: dict, ecm_tip: np.ndarray | None, tip_in_ecm: np.ndarray | None,
+                scope_deg: int, pedals_down) -> Observation:
+        """The observation for scenario ``status`` (as on ``/scenario/status``), the
+        camera tip in world, the instrument tip in ``ECM_tip``, the scope in use (deg)
+        and the pedals shown pressed."""
+        state = status.get('state', 'waiting')
+        step_id = (status.get('repetition'), status.get('step'))
+        pedals = frozenset(pedals_down)
+        if ecm_tip is None or tip_in_ecm is None:
+            return Observation(state, status.get('current_step'), step_id, pedals=pedals,
+                               scope_deg=scope_deg)
+        scope_tip = ECM_SCOPE_TIPS.get(scope_deg, ECM_SCOPE_TIPS[0])
+        withdraw = None if self.last_approach is None else \
+            self.last_approach + [0.0, 0.0, WITHDRAW_HEIGHT_M]
+        approach = self.scene.get('approach_position_m')
+        return Observation(state, status.get('current_step'), step_id, ecm_tip @ tip_in_ecm,
+                           ecm_tip @ scope_tip @ T_TIP_VIEW, self.props,
+                           None if approach is None else np.asarray(approach, dtype=float),
+                           withdraw, pedals, scope_deg)

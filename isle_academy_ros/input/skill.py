@@ -1,0 +1,93 @@
+"""How well the scripted trainee operates, and how practice changes it.
+
+Pure. A skill *level* runs from 0 (a first-time novice) to 1 (an expert); each
+behavioural trait of :class:`Skill` is interpolated between its novice and expert value,
+so one number places a virtual trainee. Practice raises the level with every run of the
+same scenario: the gap to expert shrinks by ``exp(-learning_rate)`` per run, the
+power-law-like learning curve novices show over their first sessions.
+
+Units: m, s, m/s; probabilities in [0, 1].
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+__all__ = ['Skill', 'TRAITS', 'skill_for_level', 'practised_level']
+
+
+@dataclass(frozen=True)
+class Skill:
+    """How the person moves.
+
+    Hands: ``tip_speed_m_s``: instrument-tip speed aimed for; ``approach_gain_per_s``:
+    slows the tip near a goal; ``approach_tolerance_m``: how close a via point must be
+    before the next; ``tremor_m``: hand tremor (standard deviation); ``overshoot``: the
+    fraction of a move's length by which the tip passes a via point before correcting;
+    ``path_inefficiency``: the sideways bow of a move, as a fraction of its length;
+    ``hesitation_s``: the pause before each step; ``push_m``: how far past a target's
+    centre the trainee aims, and ``push_hold_s`` how long they keep pressing after the
+    touch (too much of either is excessive force); ``grasp_tolerance_m``: how precisely
+    the jaws are placed before closing.
+
+    Clutch habits: ``hand_radius_m``: how far the hand strays from its comfortable home
+    before the trainee clutches to re-centre (large: a wide master workspace);
+    ``recentre_speed_m_s``. Feet: ``pedal_mistake_rate``: the chance of pressing the wrong
+    energy pedal first; ``energy_early_m``: how far from the target the energy pedal
+    goes down (early: energy applied to nothing). ``perceived_scale``: the
+    master-to-instrument scale the person has learnt; ``foot_speed_m_s``;
+    ``tracker_noise_m``: the jitter of a real foot tracker. ``seed``: the person's
+    randomness."""
+    tip_speed_m_s: float = 0.025
+    approach_gain_per_s: float = 3.0
+    approach_tolerance_m: float = 0.003
+    hand_radius_m: float = 0.15
+    recentre_speed_m_s: float = 0.3
+    tremor_m: float = 0.0002
+    overshoot: float = 0.0
+    path_inefficiency: float = 0.0
+    hesitation_s: float = 0.0
+    push_m: float = 0.0
+    push_hold_s: float = 0.0
+    grasp_tolerance_m: float = 0.0006
+    pedal_mistake_rate: float = 0.0
+    energy_early_m: float = 0.012
+    perceived_scale: float = 0.2
+    foot_speed_m_s: float = 0.6
+    tracker_noise_m: float = 0.0004
+    seed: int = 7
+
+
+#: Trait → (novice value, expert value); the level interpolates linearly between them.
+TRAITS = {
+    'tip_speed_m_s': (0.014, 0.025),
+    'tremor_m': (0.0012, 0.0002),
+    'overshoot': (0.30, 0.0),
+    'path_inefficiency': (0.30, 0.0),
+    'hesitation_s': (2.0, 0.0),
+    'push_m': (0.008, 0.0),
+    'push_hold_s': (0.8, 0.0),
+    'hand_radius_m': (0.22, 0.15),
+    'pedal_mistake_rate': (0.6, 0.0),
+    'energy_early_m': (0.05, 0.012),
+}
+
+
+def practised_level(level: float, run: int, learning_rate: float) -> float:
+    """The level after ``run - 1`` earlier runs of the same scenario: the gap to expert
+    (1 - level) shrinks by ``exp(-learning_rate)`` per run."""
+    if not (0.0 <= level <= 1.0 and math.isfinite(level)):
+        raise ValueError(f'skill level must be in [0, 1], got {level}')
+    if run < 1:
+        raise ValueError(f'practice run must be >= 1, got {run}')
+    if not (learning_rate >= 0.0 and math.isfinite(learning_rate)):
+        raise ValueError(f'learning rate must be >= 0, got {learning_rate}')
+    return 1.0 - (1.0 - level) * math.exp(-learning_rate * (run - 1))
+
+
+def skill_for_level(level: float, base: Skill = Skill()) -> Skill:
+    """``base`` with every trait of :data:`TRAITS` set for ``level`` (0 novice, 1 expert)."""
+    if not (0.0 <= level <= 1.0 and math.isfinite(level)):
+        raise ValueError(f'skill level must be in [0, 1], got {level}')
+    return replace(base, **{name: novice + (expert - novice) * level
+                            for name, (novice, expert) in TRAITS.items()})

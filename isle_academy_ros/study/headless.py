@@ -1,0 +1,231 @@
+"""One training session run headless and in lockstep: the graph's cores in one process.
+
+The same pure modules the nodes wrap — the trainee (:mod:`isle_academy_ros.input`), the
+pedal detector, the console control law, the PyBullet world, the scenario session and
+the score keeper — are stepped on one simulated clock, so a session takes as long as
+its computation, not as long as its simulated time: a cohort study (many trainees ×
+runs × scenarios) runs several times faster than real time on a laptop.
+
+What the graph does over topics is done here by direct calls, at the graph's rates:
+physics and console at ``physics_rate_hz`` (1 kHz), arm state to the console and the
+score every ``state_period_s`` (10 ms, the ``--sim-time`` batch profile of bringup),
+the trainee and its devices at 90 Hz, the scene-rate checks (instruments in view) at
+10 Hz and the scenario's camera check at 20 Hz. Two shortcuts, both exact inverses in
+the graph: the hands go to the console in ``HRSV`` (the graph maps them to ``vr_world``
+and back), and the soles go to the pedal detector in the ``console`` frame (the graph
+maps them through the foot trackers and back). Parameters are the cores' defaults, the
+values the shipped ``config/*.yaml`` files repeat.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+from isle_academy_ros.analytics.score_keeper import ScoreKeeper
+from isle_academy_ros.config import share_path
+from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
+from isle_academy_ros.control.console import PEDALS, Console, ConsoleConfig
+from isle_academy_ros.control.kinematics import ECM_SCOPE_TIPS
+from isle_academy_ros.geometry import inverse, transform
+from isle_academy_ros.input.observation import SceneView
+from isle_academy_ros.input.skill import Skill, practised_level, skill_for_level
+from isle_academy_ros.input.trainee import Trainee
+from isle_academy_ros.input.vr_mapping import gripper_from_trigger
+from isle_academy_ros.pedals.detection import PedalDetector
+from isle_academy_ros.pedals.layout import load_pedal_layout
+from isle_academy_ros.scenarios.definition import definition_to_json, load_scenario, \
+    scenario_path
+from isle_academy_ros.scenarios.session import RESETTING, TERMINAL_STATES, ScenarioSession
+from isle_academy_ros.simulation.camera import CameraModel
+from isle_academy_ros.simulation.world import PSM_ARMS, World, WorldConfig
+
+__all__ = ['SessionSetup', 'run_session']
+
+HAND_HOMES_M = {'right': (0.35, -0.12, -0.25), 'left': (0.35, 0.12, -0.25)}
+PSM_HOME = (0.0, 0.0, 0.12, 0.0, 0.0, 0.0)
+#: The scenario starts after the arms have settled on their home poses (s).
+START_AFTER_S = 0.5
+
+
+@dataclass(frozen=True)
+class SessionSetup:
+    """One session: ``scenario`` (a file name under ``scenario_dir``), the trainee's
+    ``level`` (0 novice .. 1 expert), ``run`` (1-based, of this scenario), the
+    ``learning_rate`` of the practice model and the person's ``seed``."""
+    scenario: str
+    level: float = 1.0
+    run: int = 1
+    learning_rate: float = 0.35
+    seed: int = 7
+    scenario_dir: str = ''
+    physics_rate_hz: float = 1000.0
+    state_period_s: float = 0.01
+    trainee_rate_hz: float = 90.0
+
+
+class _Every:
+    """True once every ``period_ns`` of simulated time."""
+
+    def __init__(self, period_s: float) -> None:
+        self.period_ns, self.next_ns = int(round(period_s * 1e9)), 0
+
+    def due(self, now_ns: int) -> bool:
+        if now_ns < self.next_ns:
+            return False
+        self.next_ns = max(self.next_ns + self.period_ns, now_ns)
+        return True
+
+
+def run_session(setup: SessionSetup) -> dict:
+    """Run ``setup`` to its end; the final breakdown (as on ``/score/final``), with the
+    session's simulated length in ``session_s``."""
+    directory = setup.scenario_dir or str(share_path('config', 'scenarios'))
+    definition = load_scenario(scenario_path(setup.scenario, directory))
+    cart = cart_from_parameters(CART_PARAMETER_DEFAULTS.__getitem__)
+    world = World(WorldConfig(psm_urdf=share_path('urdf', 'psm.urdf'),
+                              ecm_urdf=share_path('urdf', 'ecm.urdf'), bases=cart.bases,
+                              psm_home=PSM_HOME, ecm_joint_positions=cart.ecm_joint_positions,
+                              physics_rate_hz=setup.physics_rate_hz))
+    try:
+        return _Lockstep(setup, definition, world, cart.bases).run()
+    finally:
+        world.close()
+
+
+class _Lockstep:
+    def __init__(self, setup: SessionSetup, definition, world: World, bases: dict) -> None:
+        self.setup, self.world = setup, world
+        self.session = ScenarioSession(definition)
+        self.console = Console(ConsoleConfig(bases=bases))
+        self.keeper = ScoreKeeper()
+        self.keeper.on_definition(json.dumps(definition_to_json(definition)))
+        layout = load_pedal_layout(share_path('config', 'pedals.yaml'))
+        self.detector = PedalDetector(layout)
+        level = practised_level(setup.level, setup.run, setup.learning_rate)
+        self.trainee = Trainee(skill_for_level(level, Skill(seed=setup.seed)), layout,
+                               transform(None, HAND_HOMES_M['right']),
+                               transform(None, HAND_HOMES_M['left']))
+        self.view = SceneView()
+        self.camera = CameraModel()
+        self.pedals_shown: set[str] = set()
+        self.scope_deg = self.console.scope_deg
+        self.scene_text = None
+        self.ended_ns = None
+
+    # -- the graph's edges, as calls --------------------------------------------------
+    def _scenario_events(self, events: list[dict]) -> None:
+        for event in events:
+            self.keeper.on_scenario_event(json.dumps(event))
+        scene = self.session.scene()
+        text = json.dumps(scene)
+        if events and text != self.scene_text:        # as scenario_manager: on change only
+            self.scene_text = text
+            self.world.set_scene(scene)
+            self.view.set_scene(scene)
+        if self.session.state in TERMINAL_STATES and self.ended_ns is None:
+            self.ended_ns = self.world.time_ns
+
+    def _console_outputs(self, outputs) -> None:
+        now = self.world.time_ns
+        for out in outputs:
+            if out.kind == 'servo_jp':
+                self.world.set_joint_setpoint(out.arm, out.value)
+            elif out.kind == 'jaw':
+                self.world.set_jaw_setpoint(out.arm, out.value)
+            elif out.kind == 'ecm_servo_jp':
+                self.world.set_joint_setpoint('ECM', out.value)
+            elif out.kind == 'scope':
+                self.scope_deg = int(out.value)
+                self._scenario_events(self.session.on_scope(self.scope_deg, now))
+
+    def _pedal_events(self, events) -> None:
+        now = self.world.time_ns
+        for event in events:
+            value = int(event.value)
+            if event.pedal in PEDALS:             # the ones ik_controller subscribes to
+                self._console_outputs(self.console.pedal(event.pedal, value))
+            if value == 1:
+                self.pedals_shown.add(event.pedal)
+            else:
+                self.pedals_shown.discard(event.pedal)
+            self._scenario_events(self.session.on_pedal(event.pedal, value == 1, now))
+            self.keeper.on_pedal(event.pedal, [value], now)
+
+    def _trainee_tick(self, dt: float) -> None:
+        now, t_s = self.world.time_ns, self.world.time_ns / 1e9
+        for name, T in self.world.prop_poses().items():
+            self.view.move_prop(name, T[:3, 3])
+        ecm = self.world.arm_state('ECM').tip_world
+        tip = self.world.arm_state(self.session.definition.instrument).tip_world
+        obs = self.view.observe(self.session.status(now), ecm, inverse(ecm) @ tip,
+                                self.scope_deg, self.pedals_shown)
+        devices = self.trainee.step(dt, obs)
+        for mtm, hand, trigger in (('MTMR', devices.right_hand, devices.right_trigger),
+                                   ('MTML', devices.left_hand, devices.left_trigger)):
+            self._console_outputs(self.console.master(mtm, hand, now, now))
+            self.console.gripper(mtm, gripper_from_trigger(trigger), now)
+            self.keeper.on_master(mtm, hand[:3, 3], now)
+        for foot, sole in (('left', devices.left_sole), ('right', devices.right_sole)):
+            self._pedal_events(self.detector.update_foot(foot, t_s, *sole[:3, 3]))
+        self._pedal_events(self.detector.tick(t_s))
+
+    def _state_tick(self) -> None:
+        now = self.world.time_ns
+        for arm in (*PSM_ARMS, 'ECM'):
+            q = self.world.arm_state(arm).position
+            if arm == 'ECM' or self.console.needs_measured(arm):
+                self.console.measured_joints(arm, q, now)
+            if arm in PSM_ARMS:
+                self.keeper.on_joints(arm, q, now)
+        if self.session.state == RESETTING:
+            tip = self.world.arm_state(self.session.definition.instrument).tip_world
+            self._scenario_events(self.session.on_tip_position(tip[:3, 3], now))
+
+    def _scene_tick(self) -> None:
+        now = self.world.time_ns
+        ecm = self.world.arm_state('ECM').tip_world
+        for arm in PSM_ARMS:
+            tip = self.world.arm_state(arm).tip_world
+            seen = self.camera.in_view(ecm @ ECM_SCOPE_TIPS[self.scope_deg], tip[:3, 3])
+            self.keeper.on_in_view(arm, seen, now)
+
+    # -- the clock ------------------------------------------------------------------------
+    def run(self) -> dict:
+        setup, world = self.setup, self.world
+        state, trainee, scene = _Every(setup.state_period_s), \
+            _Every(1.0 / setup.trainee_rate_hz), _Every(0.1)
+        camera, judge = _Every(0.05), _Every(0.5)
+        limit_ns = int((START_AFTER_S + self.session.definition.time_limit_s + 5.0) * 1e9)
+        started = False
+        for out in self.console.announcements():
+            self._console_outputs([out])
+        while world.time_ns < limit_ns:
+            now = world.time_ns
+            if not started and now >= START_AFTER_S * 1e9:
+                started = True
+                self._scenario_events(self.session.start(now))
+            if state.due(now):
+                self._state_tick()
+            if trainee.due(now):
+                self._trainee_tick(1.0 / setup.trainee_rate_hz)
+            if scene.due(now):
+                self._scene_tick()
+            if camera.due(now) and self.session.step is not None:
+                self._scenario_events(self.session.on_camera_pose(
+                    world.arm_state('ECM').tip_world, now))
+            if judge.due(now):
+                self._scenario_events(self.session.tick(now))
+            self._console_outputs(self.console.cycle(now))
+            for event in world.step():
+                self.keeper.on_sim_event(json.dumps(event))
+                self._scenario_events(self.session.on_contact(event, world.time_ns))
+            if self.ended_ns is not None and world.time_ns > self.ended_ns + \
+                    2 * state.period_ns:
+                break
+        self._state_tick()                   # samples stamped at/after the end
+        final = self.keeper.finish() or self.keeper.final
+        if final is None:                    # never started or never ended
+            self._scenario_events(self.session.abort(world.time_ns, 'session time cap'))
+            self._state_tick()
+            final = self.keeper.finish() or self.keeper.final
+        return {**final, 'session_s': round(self.session.elapsed_s(world.time_ns), 3)}

@@ -1,0 +1,55 @@
+"""Every shipped scenario, performed by the expert trainee through the full graph.
+
+Each test runs bringup on simulated time (every node a process, the trainee driving the
+arms through its devices only) and reads the final breakdown bringup received on
+``/score/final``: the run passes, every repetition completed, and it scores well.
+"""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from isle_academy_ros.scenarios.definition import list_scenarios, load_scenario
+from ros_harness import REPO, ros_environment
+
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
+BRINGUP = Path(sys.prefix) / 'bin' / 'bringup'
+SCENARIOS = REPO / 'config' / 'scenarios'
+#: An expert loses only a few points: penalties they happen to take and little time.
+EXPERT_MINIMUM_TOTAL = 70.0
+
+
+def run_graph_session(scenario, domain, tmp_path, *extra):
+    """bringup for ``scenario`` on simulated time; (exit code, final breakdown, output)."""
+    definition = load_scenario(SCENARIOS / f'{scenario}.yaml')
+    summary = tmp_path / 'final.json'
+    out = tmp_path / 'bringup.out'
+    with open(out, 'w') as log:
+        code = subprocess.run(
+            [str(BRINGUP), '--scenario', scenario, '--sim-time', '--no-record',
+             '--domain-id', str(domain), '--log-dir', str(tmp_path / 'logs'),
+             '--session-name', scenario, '--linger-s', '0', '--summary-json', str(summary),
+             '--timeout-s', str(definition.time_limit_s + 60.0), *extra],
+            cwd=REPO, env=ros_environment(domain), stdout=log, stderr=subprocess.STDOUT,
+            timeout=definition.time_limit_s + 180.0).returncode
+    final = json.loads(summary.read_text()) if summary.exists() else None
+    return code, final, out.read_text()
+
+
+def test_there_are_twelve_scenarios():
+    assert len(list_scenarios(SCENARIOS)) == 12
+
+
+@pytest.mark.timeout(600)
+@pytest.mark.parametrize('scenario', list_scenarios(SCENARIOS))
+def test_the_expert_trainee_passes_the_scenario_through_the_graph(scenario, ros_domain,
+                                                                  tmp_path):
+    code, final, output = run_graph_session(scenario, ros_domain, tmp_path)
+    assert code == 0 and final is not None, output[-3000:]
+    print(f"{scenario}: {final['state']} total {final['total']:.2f}")
+    assert final['state'] == 'passed', output[-3000:]
+    assert final['repetitions_completed'] == final['repetitions']
+    assert final['total'] >= EXPERT_MINIMUM_TOTAL, json.dumps(final, indent=1)
