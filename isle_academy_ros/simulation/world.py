@@ -587,18 +587,22 @@ class World:
         return events
 
     def _goal_near(self, body: _Body) -> str | None:
-        """The target or tower ``body`` is within ``place_tolerance_m`` of (bounding
-        boxes), if any: where it was placed."""
+        """The target or tower ``body`` was placed on: of those whose bounding box comes
+        within ``place_tolerance_m`` of its own, the one whose centre is nearest; None if
+        there is none."""
         c = self.client
         tol = self.config.place_tolerance_m
         lo, hi = (np.array(v) for v in c.getAABB(body.uid))
+        nearest, best = None, math.inf
         for other in self.bodies.values():
             if other.uid == body.uid or other.role not in ('target', 'tower'):
                 continue
             olo, ohi = (np.array(v) for v in c.getAABB(other.uid))
             if np.all(lo <= ohi + tol) and np.all(olo <= hi + tol):
-                return other.name
-        return None
+                distance = float(np.linalg.norm((lo + hi)[:2] - (olo + ohi)[:2]))
+                if distance < best:
+                    nearest, best = other.name, distance
+        return nearest
 
     def _update_falls(self) -> list[dict]:
         events = []

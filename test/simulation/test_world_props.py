@@ -159,3 +159,20 @@ def test_meshes_and_wires_become_a_mesh_resource_and_a_line_strip_marker(world):
     assert wire.type == Marker.LINE_STRIP and wire.scale.x == 2 * WIRE_RADIUS_M
     assert [[p.x, p.y, p.z] for p in wire.points] == points
     assert wire.pose.position.z == pytest.approx(0.1)
+
+
+def test_an_object_let_go_between_two_close_goals_is_placed_on_the_nearer_one():
+    world = make_world()
+    try:
+        def post(name, y):
+            return {'name': name, 'role': 'target', 'shape': 'box', 'size_m': [0.04, 0.04, 0.03],
+                    'position_m': [0.0, y, 0.015], 'orientation_xyzw': [0, 0, 0, 1]}
+        cube = {'name': 'cube', 'role': 'movable', 'shape': 'box', 'size_m': [0.01] * 3,
+                'mass_kg': 0.01, 'position_m': [0.0, -0.036, 0.035],
+                'orientation_xyzw': [0, 0, 0, 1]}
+        world.set_scene({'repetition': 0, 'props': [post('first', 0.0), post('second', -0.045),
+                                                    cube]})
+        body = world.bodies[world.props['cube']]
+        assert world._goal_near(body) == 'second', 'both are within 1 cm: the nearer wins'
+    finally:
+        world.close()
