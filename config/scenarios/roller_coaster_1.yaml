@@ -1,6 +1,7 @@
-# Roller Coaster 1 — the ring is threaded on a wire that climbs over a hill: take the
-# ring, ride it along the wire without pulling it against the wire, and let go at the
-# post at the far end. The wire climbs and falls at 25°, so the flat ring never meets it.
+# Roller Coaster 1 — the ring is threaded on a wire that climbs at 35°: take the ring, ride
+# it up the wire without pulling it against the wire, and let go at the marker at the top.
+# The wire only climbs (steep enough to still run through the ring once the jaws have
+# tilted it as they close; a wire that fell again would meet a flat ring).
 # Frames and units as in wrist_articulation_1.yaml. As in sea_spikes_1.yaml, the fixture
 # yaw (2.783 rad) turns its x axis across the jaws of the instrument at its home roll:
 # each ring rests flat on three pins and is taken by its rim on the +y side.
@@ -16,8 +17,8 @@ props:
   - {name: pin_b, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [-0.0173, 0.010, 0.006]}}
   - {name: pin_c, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.0, -0.020, 0.006]}}
   - {name: ring, role: ring, shape: ring, radius: 0.020, thickness: 0.002, mass: 0.004, pose: {xyz: [0.0, 0.0, 0.0135]}}
-  - {name: track, role: environment, shape: wire, radius: 0.0015, pose: {xyz: [0.0, 0.0, 0.0]}, points: [[-0.02, 0.0, 0.0042], [0.03, 0.0, 0.0275], [0.07, 0.0, 0.0089]]}
-  - {name: end_post, role: target, shape: cylinder, radius: 0.003, length: 0.020, pose: {xyz: [0.080, 0.0, 0.010]}}
+  - {name: track, role: environment, shape: wire, radius: 0.0015, pose: {xyz: [0.0, 0.0, 0.0]}, points: [[-0.02, 0.0, 0.0065], [0.045, 0.0, 0.052]]}
+  - {name: end_marker, role: target, shape: sphere, radius: 0.005, pose: {xyz: [0.045, 0.0, 0.052]}}
 
 approach: {name: above_ring, pose: {xyz: [0.0, 0.020, 0.05]}}
 
@@ -28,8 +29,8 @@ repetitions:
 steps:
   - instruction: Take the ring threaded on the wire.
     success: {grasp: ring}
-  - instruction: Ride the ring along the wire over the hill and let go at the end post.
-    success: {place: ring, onto: end_post}
+  - instruction: Ride the ring up the wire and let go at the marker at the top.
+    success: {place: ring, onto: end_marker}
 
 penalties:
   environment_collision: {contact_role: environment, points: 2.0}

@@ -1,5 +1,5 @@
-# Roller Coaster 2 — a longer wire over two hills: ride the ring along it to the end post.
-# The wire climbs and falls at 25°, so the flat ring never meets it.
+# Roller Coaster 2 — a longer, higher climb at 35° from a farther stand: ride the ring up
+# the wire to the marker at the top. The wire only climbs (see roller_coaster_1.yaml).
 # Frames and units as in wrist_articulation_1.yaml. As in sea_spikes_1.yaml, the fixture
 # yaw (2.783 rad) turns its x axis across the jaws of the instrument at its home roll:
 # each ring rests flat on three pins and is taken by its rim on the +y side.
@@ -15,8 +15,8 @@ props:
   - {name: pin_b, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [-0.0173, 0.010, 0.006]}}
   - {name: pin_c, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.0, -0.020, 0.006]}}
   - {name: ring, role: ring, shape: ring, radius: 0.020, thickness: 0.002, mass: 0.004, pose: {xyz: [0.0, 0.0, 0.0135]}}
-  - {name: track, role: environment, shape: wire, radius: 0.0015, pose: {xyz: [0.0, 0.0, 0.0]}, points: [[-0.02, 0.0, 0.0042], [0.025, 0.0, 0.0252], [0.05, 0.0, 0.0136], [0.075, 0.0, 0.0252], [0.10, 0.0, 0.0136]]}
-  - {name: end_post, role: target, shape: cylinder, radius: 0.003, length: 0.020, pose: {xyz: [0.110, 0.0, 0.010]}}
+  - {name: track, role: environment, shape: wire, radius: 0.0015, pose: {xyz: [0.0, 0.0, 0.0]}, points: [[-0.02, 0.0, 0.0065], [0.065, 0.0, 0.066]]}
+  - {name: end_marker, role: target, shape: sphere, radius: 0.005, pose: {xyz: [0.065, 0.0, 0.066]}}
 
 approach: {name: above_ring, pose: {xyz: [0.0, 0.020, 0.05]}}
 
@@ -27,8 +27,8 @@ repetitions:
 steps:
   - instruction: Take the ring threaded on the wire.
     success: {grasp: ring}
-  - instruction: Ride the ring along the wire over both hills and let go at the end post.
-    success: {place: ring, onto: end_post}
+  - instruction: Ride the ring all the way up the wire and let go at the marker at the top.
+    success: {place: ring, onto: end_marker}
 
 penalties:
   environment_collision: {contact_role: environment, points: 2.0}

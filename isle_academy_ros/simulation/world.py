@@ -66,6 +66,7 @@ class WorldConfig:
     grasp_release_force_n: float = 8.0
     jaw_open_margin_rad: float = 0.05
     jaw_closing_margin_rad: float = 0.01
+    jaw_hold_ease_rad: float = 0.02
     place_tolerance_m: float = 0.01
     fell_below_z_m: float = -0.01
     solver_iterations: int = 50
@@ -248,8 +249,10 @@ class World:
                                     positionGain=self.config.position_gain,
                                     velocityGain=self.config.velocity_gain)
         jaw = arm.jaw_setpoint
-        if arm.grasp is not None:  # a held object stops the jaws where they closed on it
-            jaw = max(jaw, arm.grasp.jaw_rad - self.config.jaw_closing_margin_rad)
+        if arm.grasp is not None:
+            # A held object stops the jaws where they closed on it: the weld holds it, so
+            # squeezing further would only load the weld (and count as pulling it out).
+            jaw = max(jaw, arm.grasp.jaw_rad + self.config.jaw_hold_ease_rad)
         for j in arm.jaw_joints:  # the URDF mirrors jaw_2's axis: each opens by half
             info = c.getJointInfo(arm.uid, j)
             c.setJointMotorControl2(arm.uid, j, pybullet.POSITION_CONTROL,
