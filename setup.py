@@ -21,6 +21,7 @@ EXECUTABLES = {
     'repair': 'recording.repair',
     'score': 'analytics.rescore',
     'report': 'reports.report_cli',
+    'cohort': 'study.cohort_cli',
 }
 
 setup(

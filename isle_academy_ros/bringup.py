@@ -1,7 +1,8 @@
 """bringup: start the whole graph as separate processes, run one session, shut down.
 
 Works like ``ros2 launch``: every node is its own process with its YAML parameters;
-progress (repetitions, the final score) is printed; on Ctrl-C or when the session has
+progress (repetitions, the final score) is printed, and with ``--summary-json`` the final
+breakdown is also written as received on ``/score/final``; on Ctrl-C or when the session has
 ended and been recorded, the nodes are stopped in reverse start order with SIGINT, then
 SIGTERM, then SIGKILL, each after a timeout. Children die with bringup even if it is
 killed, so nothing is left running.
@@ -27,9 +28,22 @@ from isle_academy_ros.processes import ManagedProcess, StopTimeouts, start_proce
 from isle_academy_ros.shell.background import BackgroundNode
 from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED
 
-__all__ = ['main', 'parse_args', 'format_breakdown']
+__all__ = ['main', 'parse_args', 'format_breakdown', 'EXIT_SESSION_TIMEOUT']
 
 DEFAULT_SCENARIO = 'wrist_articulation_1'
+
+#: Exit code when the session started but no final breakdown came within ``--timeout-s``
+#: (so a caller such as ``cohort`` can tell a time-out from a crash).
+EXIT_SESSION_TIMEOUT = 3
+
+
+def _parameter_override(text: str) -> str:
+    """``NAME:=VALUE`` as ``--ros-args -p`` takes it, unchanged; anything else is a usage
+    error."""
+    name, sep, _ = text.partition(':=')
+    if not sep or not name or any(c.isspace() for c in name):
+        raise argparse.ArgumentTypeError(f'expected NAME:=VALUE, got {text!r}')
+    return text
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
@@ -55,6 +69,14 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                         help='run on simulated time: arm_sim publishes /clock, every node '
                              'uses it; FACTOR paces the physics at FACTOR × wall time '
                              '(default: as fast as possible)')
+    parser.add_argument('--trainee-param', type=_parameter_override, action='append',
+                        default=[], metavar='NAME:=VALUE',
+                        help='a parameter for the trainee node, passed on as `-p NAME:=VALUE` '
+                             'after its parameter files (so it wins); repeatable, e.g. '
+                             '--trainee-param skill.level:=0.2')
+    parser.add_argument('--summary-json', type=Path, default=None, metavar='PATH',
+                        help='write the final breakdown to PATH exactly as received on '
+                             '/score/final (JSON), also with --no-record')
     parser.add_argument('--sim-state-rate', type=float, default=100.0, metavar='HZ',
                         help='with --sim-time: arm_sim state topics at HZ of simulated time '
                              '(default 100; 250 is the wall-time rate). Every state message '
@@ -67,6 +89,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     unknown = sorted(set(args.without) - set(node_names()))
     if unknown:
         parser.error(f'--without: unknown node(s) {unknown}; known: {node_names()}')
+    if args.trainee_param and 'trainee' in args.without:
+        parser.error('--trainee-param: the trainee is not started (--without trainee)')
     if args.domain_id is not None and not 0 <= args.domain_id <= 101:
         parser.error('--domain-id must be in 0..101')
     return args
@@ -96,6 +120,7 @@ class SessionMonitor:
         self.background = BackgroundNode('bringup')
         self.node = self.background.node
         self.final: dict | None = None
+        self.final_text: str | None = None   # the /score/final message as received
         self.status: dict = {}
         self.recorder_topics: dict = {}
         self._lock = threading.Lock()
@@ -124,6 +149,8 @@ class SessionMonitor:
 
     def _on_final(self, msg) -> None:
         with self._lock:
+            # The text first: the main thread polls ``final`` without the lock.
+            self.final_text = msg.data
             self.final = json.loads(msg.data)
 
     def _on_recorder(self, msg) -> None:
@@ -177,6 +204,9 @@ class Bringup:
         if node.executable == 'analytics' and not self.args.no_record:
             summary = Path(self.args.bag_root) / self.session / 'score.json'
             argv += ['-p', f'summary_path:={summary}']
+        if node.executable == 'trainee':
+            for override in self.args.trainee_param:
+                argv += ['-p', override]
         return argv
 
     def start_all(self, env: dict) -> None:
@@ -216,7 +246,8 @@ class Bringup:
 
     def run(self) -> int:
         """Run the session; the exit code: 0 when it ended and was recorded, 130 after
-        Ctrl-C or SIGTERM, 2 on a configuration error, 1 otherwise."""
+        Ctrl-C or SIGTERM, 2 on a configuration error, 3 (``EXIT_SESSION_TIMEOUT``) when
+        it did not end within ``--timeout-s``, 1 otherwise."""
         code = self._run_session()
         return 130 if self.stopping.is_set() else code
 
@@ -247,7 +278,12 @@ class Bringup:
             self.say(f'sent start {self.args.scenario}')
             if not self.wait(lambda: monitor.final is not None, self.args.timeout_s,
                              'the end of the session'):
-                return 1
+                # wait() gave up with every node alive: the session itself ran too long.
+                return 1 if self.dead_processes() else EXIT_SESSION_TIMEOUT
+            if self.args.summary_json is not None:
+                self.args.summary_json.parent.mkdir(parents=True, exist_ok=True)
+                self.args.summary_json.write_text(monitor.final_text, encoding='utf-8')
+                self.say(f'final breakdown written to {self.args.summary_json}')
             print(format_breakdown(monitor.final), flush=True)
             if recording:
                 if self.wait(lambda: monitor.recorder_topics.get('/score/final', 0) > 0, 15.0,
@@ -262,6 +298,9 @@ class Bringup:
         except ConfigError as err:
             print(f'error: {err}', file=sys.stderr)
             code = 2
+        except OSError as err:   # e.g. --summary-json or a log cannot be written
+            print(f'error: {err}', file=sys.stderr)
+            code = 1
         finally:
             self.stop_all()
             monitor.close()
@@ -278,3 +317,7 @@ def main(argv: list[str] | None = None) -> None:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     sys.exit(bringup.run())
+
+
+if __name__ == '__main__':
+    main()

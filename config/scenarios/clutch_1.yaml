@@ -34,8 +34,8 @@ penalties:
   environment_collision: {contact_role: environment, points: 2.0}
 
 scoring:
-  time: {start_points: 50.0, threshold_s: 60.0, points_per_s: 0.5}
-  economy_of_motion: {start_points: 50.0, threshold: 4.0, points_per_unit: 10.0, rotation_weight_m_per_rad: 0.01}
+  time: {start_points: 50.0, threshold_s: 48.0, points_per_s: 1.0}
+  economy_of_motion: {start_points: 50.0, threshold: 5.8, points_per_unit: 2.5, rotation_weight_m_per_rad: 0.01}
   penalties:
     instrument_collisions:   {threshold: 0.0, points_per_unit: 3.0}
     excessive_force:         {threshold: 0.0, points_per_unit: 3.0}

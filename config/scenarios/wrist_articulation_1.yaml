@@ -39,11 +39,11 @@ penalties:
 failure: [glass_broken]
 
 scoring:
-  time: {start_points: 50.0, threshold_s: 60.0, points_per_s: 0.5}
+  time: {start_points: 50.0, threshold_s: 45.0, points_per_s: 1.0}   # generous: the demo's scenario
   economy_of_motion:
     start_points: 50.0
-    threshold: 3.0            # summed link motion, m (+ rotation weighted below)
-    points_per_unit: 10.0
+    threshold: 4.4            # summed link motion, m (+ rotation weighted below)
+    points_per_unit: 2.5
     rotation_weight_m_per_rad: 0.01
   # The da Vinci Skills Simulator penalty metrics: points_per_unit for every unit of the
   # measured value (count, s or m) above threshold.

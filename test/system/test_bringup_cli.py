@@ -36,6 +36,36 @@ def test_each_node_gets_its_parameter_files_and_the_session_settings(tmp_path):
     assert f'summary_path:={tmp_path}/s1/score.json' in by_name['analytics']
 
 
+def test_trainee_params_reach_the_trainee_after_its_parameter_files_and_no_other_node():
+    bringup = Bringup(parse_args(['--trainee-param', 'skill.level:=0.2',
+                                  '--trainee-param', 'practice.run:=3']))
+    by_name = {node.executable: bringup.node_argv(node) for node in GRAPH}
+    trainee = by_name['trainee']
+    last_file = max(i for i, a in enumerate(trainee) if a == '--params-file')
+    assert trainee[last_file + 2:] == ['-p', 'skill.level:=0.2', '-p', 'practice.run:=3']
+    others = [a for name, argv in by_name.items() if name != 'trainee' for a in argv]
+    assert 'skill.level:=0.2' not in others and 'practice.run:=3' not in others
+
+
+def test_a_trainee_param_without_name_and_value_or_without_a_trainee_is_refused(capsys):
+    for bad in ('skill.level=0.2', ':=0.2', 'skill level:=0.2'):
+        with pytest.raises(SystemExit):
+            parse_args(['--trainee-param', bad])
+        assert 'expected NAME:=VALUE' in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        parse_args(['--without', 'trainee', '--trainee-param', 'skill.level:=0.2'])
+    assert 'the trainee is not started' in capsys.readouterr().err
+
+
+def test_without_recording_analytics_writes_no_summary_and_summary_json_is_bringups_own(
+        tmp_path):
+    args = parse_args(['--no-record', '--summary-json', str(tmp_path / 'final.json')])
+    analytics = next(node for node in GRAPH if node.executable == 'analytics')
+    assert not any(a.startswith('summary_path:=') for a in Bringup(args).node_argv(analytics))
+    assert args.summary_json == tmp_path / 'final.json'
+    assert parse_args([]).summary_json is None
+
+
 def test_the_final_breakdown_prints_every_metric_and_the_total():
     final = {'title': 'T', 'state': 'passed', 'repetitions_completed': 3, 'repetitions': 3,
              'metrics': [{'name': 'time', 'value': 12.5, 'unit': 's', 'points': 50.0,

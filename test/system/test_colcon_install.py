@@ -15,7 +15,7 @@ from ros_harness import REPO, Observer, ros_environment
 pytestmark = pytest.mark.graph
 
 PACKAGE = 'isle_academy_ros'
-EXECUTABLES = [node.executable for node in GRAPH] + ['replay', 'bringup']
+EXECUTABLES = [node.executable for node in GRAPH] + ['replay', 'bringup', 'cohort']
 
 
 @pytest.fixture(scope='module')
@@ -94,11 +94,14 @@ def test_every_installed_node_starts_and_joins_the_graph(install, ros_domain, tm
     assert all(how in ('SIGINT', 'exited') for _, how in results), results
 
 
-def test_installed_bringup_and_replay_answer_on_the_command_line(install):
+def test_installed_bringup_cohort_and_replay_answer_on_the_command_line(install):
     env = installed_environment(install, 0)
     result = subprocess.run([str(ros2_run_path(env, 'bringup')), '--help'], env=env,
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 0 and '--without' in result.stdout
+    result = subprocess.run([str(ros2_run_path(env, 'cohort')), '--help'], env=env,
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0 and '--trainees' in result.stdout
     result = subprocess.run([str(ros2_run_path(env, 'replay')), '--ros-args', '-p',
                              'bag:=/nonexistent/bag'], env=env, capture_output=True, text=True,
                             timeout=60)

@@ -1,0 +1,269 @@
+"""``cohort``: a cohort study — virtual trainees practising scenarios, run after run.
+
+    cohort --trainees N --runs R --scenarios A[,B...] [--skill novice|expert|mixed |
+           --levels L1,L2,...] [--out DIR] [--engine lockstep|graph] [--jobs J]
+           [--domain-id K] [--seed S] [--timeout-s T]
+
+Runs N trainees × R runs × the scenarios (run 1 of every trainee first), each with the
+trainee's skill level, practice run and seed. ``--engine lockstep`` (the default) runs
+each session headless in one process with the graph's cores stepped on one simulated
+clock (:mod:`isle_academy_ros.study.headless`), ``--jobs`` at a time: several times
+faster than real time. ``--engine graph`` runs each through ``bringup`` on simulated
+time (every node a process, the trainee's ``skill.level``, ``practice.run`` and
+``skill.seed`` passed as parameters), one after the other. After every session it rewrites
+``DIR/cohort.json`` (every session so far: plan, state, total, the whole final breakdown),
+``cohort.csv``, ``cohort.md`` (trainee × run by scenario, with per-run averages) and one
+``<scenario>.png`` (learning curves). A session that fails or times out is kept, with its
+state and total 0. Session output goes to ``DIR/logs/``. Exit 0 when every session ended
+with a final breakdown, 1 when one did not, 2 on a usage or configuration error, 130 after
+Ctrl-C (the files then hold the sessions that ended).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import sys
+import time
+from collections.abc import Sequence
+from datetime import datetime
+from pathlib import Path
+
+from isle_academy_ros.study.cohort import (SKILLS, CohortError, PlannedSession,
+                                             cohort_csv, cohort_markdown, cohort_table,
+                                             plan_sessions, scenario_plot_png, session_record,
+                                             skill_levels, trainee_parameters)
+
+__all__ = ['parse_args', 'run_study', 'write_outputs', 'main']
+
+#: bringup's own waits before and after the session (nodes up 60 s, recorder and
+#: scenario manager 30 s each, stopping nine nodes) on top of ``--timeout-s``: past that
+#: the cohort stops bringup itself.
+BRINGUP_OVERHEAD_S = 240.0
+#: How long bringup gets to stop its nodes after SIGINT before it is escalated.
+BRINGUP_STOP_S = 120.0
+ENGINES = ('lockstep', 'graph')
+
+
+def _comma_list(text: str) -> list[str]:
+    return [item.strip() for item in text.split(',') if item.strip()]
+
+
+def _levels(text: str) -> list[float]:
+    try:
+        return [float(item) for item in _comma_list(text)]
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f'expected numbers like 0.2,0.4: {err}') from None
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog='cohort', description=__doc__.split('\n')[0])
+    parser.add_argument('--trainees', type=int, required=True, metavar='N')
+    parser.add_argument('--runs', type=int, required=True, metavar='R',
+                        help='practice runs of each trainee on each scenario')
+    parser.add_argument('--scenarios', type=_comma_list, required=True, metavar='A[,B...]',
+                        help='scenario names under config/scenarios')
+    skill = parser.add_mutually_exclusive_group()
+    skill.add_argument('--skill', choices=SKILLS, default='novice',
+                       help='novice: levels drawn in 0.1..0.3 (default); expert: 1.0; '
+                            'mixed: spread over 0.1..1.0')
+    skill.add_argument('--levels', type=_levels, default=None, metavar='L1,L2,...',
+                       help='one skill level (0 novice .. 1 expert) per trainee')
+    parser.add_argument('--out', type=Path, default=None, metavar='DIR',
+                        help='output folder (default cohorts/<date_time>); must not hold a '
+                             'cohort.json yet')
+    parser.add_argument('--domain-id', type=int, default=None, metavar='K',
+                        help='ROS_DOMAIN_ID of every session (default: $ROS_DOMAIN_ID or 0)')
+    parser.add_argument('--seed', type=int, default=0, metavar='S',
+                        help='seeds the novice levels and every session\'s skill.seed')
+    parser.add_argument('--timeout-s', type=float, default=300.0, metavar='T',
+                        help='graph engine: a session that has not ended after T s (wall '
+                             'time) is recorded as timed out (default 300); a lockstep '
+                             'session ends at its scenario\'s time limit')
+    parser.add_argument('--engine', choices=ENGINES, default='lockstep',
+                        help='lockstep: headless, the cores in one process (default); '
+                             'graph: every session through bringup')
+    parser.add_argument('--jobs', type=int, default=os.cpu_count() or 1, metavar='J',
+                        help='lockstep sessions run at once (default: the CPU count)')
+    args = parser.parse_args(argv)
+    if args.domain_id is None:
+        args.domain_id = int(os.environ.get('ROS_DOMAIN_ID') or 0)
+    if not 0 <= args.domain_id <= 101:
+        parser.error('--domain-id must be in 0..101')
+    if not args.timeout_s > 0:
+        parser.error('--timeout-s must be > 0')
+    if args.jobs < 1:
+        parser.error('--jobs must be >= 1')
+    if args.levels is not None and len(args.levels) != args.trainees:
+        parser.error(f'--levels gives {len(args.levels)} level(s) for {args.trainees} trainees')
+    if args.out is None:
+        args.out = Path('cohorts') / datetime.now().strftime('%Y%m%d_%H%M%S')
+    return args
+
+
+def _write_atomically(path: Path, data: bytes) -> None:
+    """Replace ``path`` in one step, so a study killed mid-write keeps the previous file."""
+    partial = path.with_name(path.name + '.partial')
+    partial.write_bytes(data)
+    os.replace(partial, path)
+
+
+def write_outputs(out: Path, study: dict, records: list[dict]) -> list[Path]:
+    """Write cohort.json, cohort.csv, cohort.md and a PNG per scenario into ``out`` from
+    the sessions so far; returns the files (cohort.json first)."""
+    table = cohort_table(records, study['scenarios'], study['levels'], study['runs'])
+    files = {'cohort.json': json.dumps({'study': study, 'sessions': records}, indent=2) + '\n',
+             'cohort.csv': cohort_csv(table),
+             'cohort.md': cohort_markdown(table, study['titles'])}
+    written = []
+    for name, text in files.items():
+        _write_atomically(out / name, text.encode('utf-8'))
+        written.append(out / name)
+    for scenario in study['scenarios']:
+        path = out / f'{scenario}.png'
+        _write_atomically(path, scenario_plot_png(table, scenario, study['titles'][scenario]))
+        written.append(path)
+    return written
+
+
+def _bringup_argv(command: Sequence[str], session: PlannedSession, name: str,
+                  args: argparse.Namespace, summary: Path) -> list[str]:
+    argv = [*command, '--scenario', session.scenario, '--sim-time',
+            '--no-record', '--session-name', name, '--domain-id', str(args.domain_id),
+            '--timeout-s', f'{args.timeout_s:g}', '--linger-s', '0',
+            '--log-dir', str(args.out / 'logs'), '--summary-json', str(summary)]
+    for override in trainee_parameters(session):
+        argv += ['--trainee-param', override]
+    return argv
+
+
+def run_session(session: PlannedSession, name: str, args: argparse.Namespace,
+                command: Sequence[str]) -> dict:
+    """One session through ``command`` (bringup); its :func:`session_record`. Raises
+    KeyboardInterrupt after stopping bringup when the user presses Ctrl-C."""
+    import subprocess
+
+    from isle_academy_ros.bringup import EXIT_SESSION_TIMEOUT
+    from isle_academy_ros.processes import StopTimeouts, start_process
+    summary = args.out / 'logs' / f'{name}.score.json'
+    started = time.monotonic()
+    process = start_process('bringup', _bringup_argv(command, session, name, args, summary),
+                            log_path=args.out / 'logs' / f'{name}.out')
+    stop = StopTimeouts(sigint_s=BRINGUP_STOP_S)
+    try:
+        code = process.popen.wait(timeout=args.timeout_s + BRINGUP_OVERHEAD_S)
+    except subprocess.TimeoutExpired:   # bringup itself is stuck
+        process.stop(stop)
+        code = EXIT_SESSION_TIMEOUT
+    except KeyboardInterrupt:
+        process.stop(stop)
+        raise
+    wall_s = time.monotonic() - started
+    final = json.loads(summary.read_text(encoding='utf-8')) if summary.is_file() else None
+    return session_record(session, name=name, final=final, exit_code=code, wall_s=wall_s,
+                          outcome='timeout' if code == EXIT_SESSION_TIMEOUT else 'error')
+
+
+def run_lockstep_session(session: PlannedSession, name: str) -> dict:
+    """One session headless (in a worker process); its :func:`session_record`. A session
+    that raises is kept as ``error`` with the message, so the study goes on."""
+    from isle_academy_ros.environment import prepare_ros_environment
+    from isle_academy_ros.study.headless import SessionSetup, run_session as run_headless
+    prepare_ros_environment()
+    started = time.monotonic()
+    try:
+        final = run_headless(SessionSetup(session.scenario, level=session.level,
+                                          run=session.run, seed=session.seed))
+    except Exception as err:  # noqa: BLE001 - one broken session must not end the study
+        record = session_record(session, name=name, final=None, outcome='error',
+                                wall_s=time.monotonic() - started)
+        record['error'] = f'{type(err).__name__}: {err}'
+        return record
+    return session_record(session, name=name, final=final, outcome='error',
+                          wall_s=time.monotonic() - started)
+
+
+def _lockstep_records(plan, names, jobs):
+    """The records of ``plan`` run headless, ``jobs`` at a time, yielded in plan order."""
+    from concurrent.futures import ProcessPoolExecutor
+    if jobs == 1:
+        for session, name in zip(plan, names):
+            yield run_lockstep_session(session, name)
+        return
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        yield from pool.map(run_lockstep_session, plan, names)
+
+
+def run_study(args: argparse.Namespace, titles: dict[str, str], levels: list[float],
+              plan: list[PlannedSession], *, bringup: Sequence[str] | None = None) -> int:
+    """Run every planned session, rewriting the outputs after each; the exit code.
+    ``bringup``: the command that runs one session (default: the installed ``bringup``,
+    resolved as ``ros2 run`` would; tests pass a fake)."""
+    if bringup is None and getattr(args, 'engine', 'graph') == 'graph':
+        from isle_academy_ros.graph import resolve_executable
+        bringup = [resolve_executable('bringup')]
+    stamp = datetime.now().strftime('%Y%m%d_%H%M%S')
+    study = {'trainees': args.trainees, 'runs': args.runs, 'scenarios': args.scenarios,
+             'titles': titles, 'skill': 'levels' if args.levels is not None else args.skill,
+             'levels': levels, 'seed': args.seed, 'domain_id': args.domain_id,
+             'timeout_s': args.timeout_s, 'started': datetime.now().isoformat(timespec='seconds')}
+    (args.out / 'logs').mkdir(parents=True, exist_ok=True)
+    study['engine'] = getattr(args, 'engine', 'graph')
+    records: list[dict] = []
+    write_outputs(args.out, study, records)
+    code = 0
+    names = [f'cohort_{stamp}_t{s.trainee:03d}_r{s.run:03d}_{s.scenario}' for s in plan]
+    if study['engine'] == 'lockstep':
+        results = _lockstep_records(plan, names, args.jobs)
+    else:
+        results = (run_session(session, name, args, bringup)
+                   for session, name in zip(plan, names))
+    try:
+        for k, (session, name) in enumerate(zip(plan, names), 1):
+            print(f'[cohort] {k}/{len(plan)} trainee {session.trainee} (level '
+                  f'{session.level:.3f}) run {session.run} {session.scenario} ...', flush=True)
+            record = next(results)
+            records.append(record)
+            write_outputs(args.out, study, records)
+            print(f"[cohort]   {record['state']}, total {record['total']:.2f} "
+                  f"({record['wall_s']:.1f} s)", flush=True)
+            if record['final'] is None:
+                code = 1
+                print(f'[cohort]   see {args.out / "logs" / (name + ".out")}', flush=True)
+    except KeyboardInterrupt:
+        print(f'[cohort] interrupted; {len(records)} of {len(plan)} sessions kept',
+              flush=True)
+        code = 130
+    for path in write_outputs(args.out, study, records):
+        print(f'[cohort] wrote {path}')
+    return code
+
+
+def main(argv: list[str] | None = None) -> None:
+    from isle_academy_ros.config import ConfigError, share_path
+    from isle_academy_ros.environment import prepare_ros_environment
+    from isle_academy_ros.scenarios.definition import load_scenario, scenario_path
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    prepare_ros_environment()
+    # SIGTERM like Ctrl-C: stop the running bringup and keep what has been done.
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    try:
+        if (args.out / 'cohort.json').exists():
+            raise FileExistsError(f'{args.out / "cohort.json"} exists: a study is there '
+                                  'already; choose another --out')
+        directory = share_path('config', 'scenarios')
+        titles = {name: load_scenario(scenario_path(name, directory)).title
+                  for name in args.scenarios}
+        levels = list(args.levels if args.levels is not None else
+                      skill_levels(args.trainees, args.skill, seed=args.seed))
+        plan = plan_sessions(levels, args.runs, args.scenarios, seed=args.seed)
+        code = run_study(args, titles, levels, plan)
+    except (ConfigError, CohortError, OSError) as err:
+        print(f'cohort: {err}', file=sys.stderr)
+        code = 2
+    sys.exit(code)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,40 @@
+"""The cohort study the VR Isle Academy paper reports, reproduced headless: four novice
+virtual trainees practise Wrist Articulation 1, Sea Spikes 1 and Roller Coaster 1 three
+times each, and the average score rises from the first run to the third on every one."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from matplotlib.image import imread
+
+from ros_harness import REPO, ros_environment
+
+pytestmark = pytest.mark.slow
+
+COHORT = Path(sys.prefix) / 'bin' / 'cohort'
+SCENARIOS = ('wrist_articulation_1', 'sea_spikes_1', 'roller_coaster_1')
+
+
+@pytest.mark.timeout(3600)
+def test_four_novices_improve_over_three_runs_on_each_scenario(tmp_path):
+    out = tmp_path / 'cohort'
+    result = subprocess.run(
+        [str(COHORT), '--trainees', '4', '--runs', '3', '--scenarios', ','.join(SCENARIOS),
+         '--skill', 'novice', '--seed', '1', '--out', str(out)],
+        cwd=REPO, env=ros_environment(0), capture_output=True, text=True, timeout=3500)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    document = json.loads((out / 'cohort.json').read_text())
+    sessions = document['sessions']
+    assert document['study']['engine'] == 'lockstep' and len(sessions) == 4 * 3 * 3
+    print()
+    for scenario in SCENARIOS:
+        average = {run: sum(s['total'] for s in sessions
+                            if s['scenario'] == scenario and s['run'] == run) / 4
+                   for run in (1, 2, 3)}
+        print(f'{scenario}: average by run ' +
+              ', '.join(f'{run}: {value:.1f}' for run, value in average.items()))
+        assert average[3] > average[1], scenario
+        assert imread(out / f'{scenario}.png').shape[:2] == (500, 800)
+    print((out / 'cohort.md').read_text())
