@@ -507,13 +507,53 @@ def simulated_time_demo():
     _write('simulated_time_demo', result)
     return result
 
+def headless_session(scenario='wrist_articulation_1'):
+    """One expert session of ``scenario`` headless (the cores in lockstep, as ``cohort``
+    runs it) against the same session through the whole graph on simulated time
+    (bringup --sim-time --no-record), in this run: wall seconds of each, the simulated
+    session lengths, and the ratios simulated/wall (> 1: faster than real time)."""
+    import subprocess
+    import tempfile
+    from isle_academy_ros.study.headless import SessionSetup, run_session
+    sys.path.insert(0, str(REPO / 'test'))
+    from ros_harness import DomainLease, ros_environment
+    started = time.monotonic()
+    headless = run_session(SessionSetup(scenario))
+    headless_wall = time.monotonic() - started
+    lease = DomainLease()
+    root = Path(tempfile.mkdtemp(prefix='bench_headless_'))
+    try:
+        started = time.monotonic()
+        subprocess.run([str(Path(sys.prefix) / 'bin' / 'bringup'), '--scenario', scenario,
+                        '--domain-id', str(lease.domain_id), '--sim-time', '--no-record',
+                        '--log-dir', str(root / 'logs'), '--linger-s', '0',
+                        '--summary-json', str(root / 'final.json')], cwd=REPO, check=True,
+                       timeout=900, env=ros_environment(lease.domain_id),
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        graph_wall = time.monotonic() - started
+        graph = json.loads((root / 'final.json').read_text())
+    finally:
+        lease.release()
+    result = {'headless wall s': headless_wall,
+              'headless simulated session s': headless['session_s'],
+              'headless ratio simulated/wall': headless['session_s'] / headless_wall,
+              'graph (bringup --sim-time) wall s': graph_wall,
+              'graph simulated session s': graph['metrics'][0]['value'],
+              'graph ratio simulated/wall': graph['metrics'][0]['value'] / graph_wall,
+              'headless speed-up over the graph (wall)': graph_wall / headless_wall,
+              'headless total': headless['total'], 'graph total': graph['total']}
+    _write('headless_session', result)
+    return result
+
+
 def main():
     for name, bench in (('physics', physics), ('inverse kinematics', inverse_kinematics),
                         ('IK vs pybullet and ikpy', ik_comparison),
                         ('teleop latency', teleop_latency),
                         ('scoring', scoring), ('offline score', offline_score),
                         ('replay timing', replay_timing),
-                        ('simulated-time demo', simulated_time_demo)):
+                        ('simulated-time demo', simulated_time_demo),
+                        ('headless session (cohort engine)', headless_session)):
         print(f'== {name}')
         for key, value in bench().items():
             print(f'  {key:<44} {value:12.3f}')

@@ -294,9 +294,10 @@ class Trainee:
         """Plan the awaited step (a new one, or a retry of the same)."""
         step, tip = obs.step, obs.tip[:3, 3]
         kind = step['kind']
+        retry = self.step_id == obs.step_id
         task = {'kind': kind, 'start_s': self.t_s + self.skill.hesitation_s, 'moves': [],
-                'aim': None, 'last_move_s': None, 'retries': self.task.get('retries', -1) + 1
-                if self.step_id == obs.step_id else 0, 'energy': None}
+                'aim': None, 'retries': self.task.get('retries', -1) + 1 if retry else 0,
+                'energy': None}
         first = obs.step_id[1] == 1 and task['retries'] == 0
         if kind == 'touch':
             goal = self._touch_goal(obs, step)
@@ -479,8 +480,8 @@ class Trainee:
         if CLUTCH_PEDAL in obs.pedals:
             return None
         self.recentring = None
-        if self.task.get('last_move_s') is not None:
-            self.task['last_move_s'] = self.t_s    # the pause was the clutch, not a miss
+        if self.task.get('final_s') is not None:
+            self.task['final_s'] = self.t_s        # the pause was the clutch, not a miss
         return None
 
     def step(self, dt: float, obs: Observation) -> Devices:

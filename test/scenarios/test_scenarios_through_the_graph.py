@@ -53,3 +53,28 @@ def test_the_expert_trainee_passes_the_scenario_through_the_graph(scenario, ros_
     assert final['state'] == 'passed', output[-3000:]
     assert final['repetitions_completed'] == final['repetitions']
     assert final['total'] >= EXPERT_MINIMUM_TOTAL, json.dumps(final, indent=1)
+
+
+def penalty(final, name):
+    return next(p for p in final['penalties'] if p['name'] == name)
+
+
+@pytest.mark.timeout(600)
+def test_a_novice_on_energy_switching_is_penalised_through_the_graph(ros_domain, tmp_path):
+    """A novice presses the wrong energy pedal (missed targets), presses it early (energy
+    on nothing), pushes into the targets and strays far from the hands' home: each metric
+    takes its points, from the real trainee through the whole graph."""
+    code, final, output = run_graph_session(
+        'energy_switching_1', ros_domain, tmp_path, '--trainee-param', 'skill.level:=0.0',
+        '--trainee-param', 'skill.seed:=5')
+    assert code == 0 and final is not None, output[-3000:]
+    summary = {p['name']: (p.get('value', p.get('count')), p['points'])
+               for p in final['penalties']}
+    print(f"novice: {final['state']} total {final['total']:.2f} penalties {summary}")
+    missed, energy = penalty(final, 'missed_targets'), penalty(final, 'misapplied_energy')
+    assert missed['value'] >= 1 and missed['points'] == pytest.approx(
+        (missed['value'] - missed['threshold']) * missed['points_per_unit'])
+    assert energy['value'] > energy['threshold'] and energy['points'] > 0.0
+    workspace = penalty(final, 'master_workspace_range')
+    assert workspace['value'] > workspace['threshold'] and workspace['points'] > 0.0
+    assert final['penalty_points'] >= missed['points'] + energy['points'] + workspace['points']
