@@ -77,7 +77,8 @@ def test_slow_runs_lose_time_points_and_failed_runs_score_zero(definition):
     scorer = SessionScorer(definition, frames)
     scorer.on_scenario_event(event('started', 0))
     final = scorer.on_scenario_event(event('passed', definition.time_scoring.threshold_s + 10))
-    assert final['metrics'][0]['points'] == pytest.approx(50 - 10 * 0.5)
+    assert final['metrics'][0]['points'] == pytest.approx(
+        50 - 10 * definition.time_scoring.points_per_s)
     failed = SessionScorer(definition, frames)
     failed.on_scenario_event(event('started', 0))
     assert failed.on_scenario_event(event('failed', 5))['total'] == 0.0

@@ -159,3 +159,53 @@ def test_malformed_meshes_and_wires_are_reported_by_dotted_name(tmp_path, mutate
     mutate(data['props'])
     with pytest.raises(ConfigError, match=r'broken\.yaml: .*' + message):
         load_scenario(write(tmp_path, data))
+
+
+def scenario_yaml(name):
+    return yaml.safe_load((SCENARIOS / f'{name}.yaml').read_text())
+
+
+@pytest.mark.parametrize('name, mutate, message', [
+    ('wrist_articulation_1', lambda d: d['steps'][0]['success'].update(touch='ball'),
+     r"field 'steps\[0\]\.success': needs exactly one of touch_role, touch, grasp, place"),
+    ('wrist_articulation_1', lambda d: d['steps'][0].update(success={'touch': 'nothing'}),
+     r"field 'steps\[0\]\.success\.touch': no prop named 'nothing'"),
+    ('wrist_articulation_1', lambda d: d['steps'][0].update(success={'grasp': 'ball'}),
+     r"field 'steps\[0\]\.success\.grasp': prop 'ball' is static"),
+    ('sea_spikes_1', lambda d: d['steps'][1]['success'].pop('onto'),
+     r"field 'steps\[1\]\.success\.onto': missing"),
+    ('energy_switching_1', lambda d: d['steps'][0].update(energy_pedal='clutch'),
+     r"field 'steps\[0\]\.energy_pedal': only a touch step takes one of"),
+    ('camera_0', lambda d: d['steps'][0]['success'].update(within_deg=120.0),
+     r"field 'steps\[0\]\.success\.within_deg': must be <= 90"),
+    ('camera_targeting_1', lambda d: d.update(scope_deg=45),
+     r"field 'scope_deg': must be 0 or 30, got 45"),
+    ('ring_tower_transfer_1', lambda d: d.update(failure=['tower_fell']),
+     r"field 'failure\[0\]': must be one of \('tower_detached'"),
+    ('clutch_1', lambda d: d['steps'][1].update(clutch_required='yes'),
+     r"field 'steps\[1\]\.clutch_required': expected bool"),
+    ('clutch_1', lambda d: d['scoring']['penalties'].pop('drops'),
+     r"field 'scoring\.penalties\.drops': missing"),
+    ('clutch_1', lambda d: d['scoring']['penalties'].update(collisions={}),
+     r"field 'scoring\.penalties\.collisions': not a penalty metric"),
+    ('clutch_1', lambda d: d['scoring']['penalties']['drops'].update(points_per_unit=2.0),
+     r"field 'scoring\.penalties\.drops\.points_per_unit': a drop must weigh more than an "
+     r"excessive force \(3\.0\), got 2\.0"),
+    ('clutch_1', lambda d: d['scoring']['penalties']['misapplied_energy'].update(threshold=-1),
+     r"field 'scoring\.penalties\.misapplied_energy\.threshold': must be >= 0"),
+])
+def test_a_malformed_step_failure_or_metric_names_the_file_and_field(tmp_path, name, mutate,
+                                                                    message):
+    data = scenario_yaml(name)
+    mutate(data)
+    (tmp_path / 'meshes').symlink_to(SCENARIOS / 'meshes')
+    with pytest.raises(ConfigError, match=r'broken\.yaml: .*' + message):
+        load_scenario(write(tmp_path, data))
+
+
+def test_every_shipped_scenario_weighs_a_drop_above_an_excessive_force_and_lists_all_metrics():
+    from isle_academy_ros.scenarios.definition import PENALTY_METRICS
+    for name in list_scenarios(SCENARIOS):
+        rules = {m.name: m for m in load_scenario(SCENARIOS / f'{name}.yaml').metrics}
+        assert set(rules) == set(PENALTY_METRICS), name
+        assert rules['drops'].points_per_unit > rules['excessive_force'].points_per_unit, name
