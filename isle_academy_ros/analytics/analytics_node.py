@@ -4,24 +4,33 @@ The rules live in :class:`~isle_academy_ros.analytics.score_keeper.ScoreKeeper` 
 with offline re-scoring). Publishes ``/score/total`` (Vector3Stamped: x = total,
 y = Σ efficiency points, z = Σ penalty points; plots in any tool without plugins) at
 ``live_rate_hz``, ``/score/breakdown`` (JointState: one name per metric or penalty,
-position = points, velocity = the measured value in the metric's SI unit) at
+position = points, velocity = the measured value in the metric's unit) at
 ``breakdown_rate_hz``, ``/score/penalty_events`` (String, JSON per penalty) and, once the
 run ends, ``/score/final`` (String, JSON breakdown, transient-local) and a JSON summary
 file. A run's end waits for the samples stamped before it (at most ``final_grace_s``).
+
+The stamped streams that need no prompt reaction, the two ~90 Hz master poses and the
+four energy pedals (10 Hz each), are taken in bulk at :data:`POLL_HZ` instead of
+dispatched one by one (see :mod:`isle_academy_ros.shell.polled`).
 """
 import json
 import sys
 from pathlib import Path
 
-from geometry_msgs.msg import Vector3Stamped
-from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
+from sensor_msgs.msg import JointState, Joy
+from std_msgs.msg import Bool, String
 
-from isle_academy_ros.analytics.score_keeper import INSTRUMENTS, ScoreKeeper
+from isle_academy_ros.analytics.score_keeper import IN_VIEW_TOPICS, INSTRUMENTS, \
+    MASTER_TOPICS, PEDAL_TOPICS, ScoreKeeper
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_state
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.polled import Polled, never_called, take_all
 from isle_academy_ros.shell.qos import EVENT_LOG, EVENTS, LATCHED, STREAM
+
+#: Polled streams are taken this often; the EVENTS depth (200) holds 2 s of a 90 Hz one.
+POLL_HZ = 20.0
 
 
 class Analytics(GraphNode):
@@ -39,37 +48,54 @@ class Analytics(GraphNode):
         self.final_pub = self.create_publisher(String, '/score/final', LATCHED)
         for topic, kind, qos in (('/scenario/definition', String, LATCHED),
                                  ('/scenario/events', String, EVENT_LOG),
+                                 ('/sim/events', String, EVENTS),
                                  *((f'/{arm}/measured_js', JointState, STREAM)
                                    for arm in INSTRUMENTS)):
             self.create_subscription(kind, topic,
                                      lambda m, t=topic: self.fed(self.keeper.feed, t, m), qos)
-        self.create_subscription(String, '/sim/events', self.on_sim_event, EVENTS)
+        for topic in IN_VIEW_TOPICS:
+            self.create_subscription(Bool, topic, lambda m, info, t=topic: self.fed(
+                self.keeper.feed, t, m, self.sent_ns(info)), EVENTS)
+        polled = Polled()
+        self.polled_subs = {topic: self.create_subscription(
+            kind, topic, never_called, EVENTS, callback_group=polled)
+            for topic, kind in (*((t, PoseStamped) for t in MASTER_TOPICS),
+                                *((t, Joy) for t in PEDAL_TOPICS))}
+        self.create_timer(1.0 / POLL_HZ, self.poll)
         self.create_timer(1.0 / live_hz, self.publish_total)
         self.create_timer(1.0 / breakdown_hz, self.publish_breakdown)
 
     def now_ns(self):
         return self.get_clock().now().nanoseconds
 
+    def sent_ns(self, info):
+        """When an unstamped message was sent, in ROS time: the publisher's source
+        timestamp (what a bag records as its publish time), or the clock now on
+        simulated time, where ROS time is not the system clock."""
+        source = int(info.get('source_timestamp') or 0) if isinstance(info, dict) else 0
+        return self.now_ns() if self.get_parameter('use_sim_time').value or not source \
+            else source
+
     def fed(self, handler, *args):
-        """Hand one input to the keeper, then publish a final breakdown it produced."""
+        """Hand one input to the keeper, then publish the penalties and the final
+        breakdown it produced."""
         finals = len(self.keeper.finals)
         try:
             handler(*args)
         except (ValueError, KeyError, TypeError) as err:  # malformed JSON or fields
             self.get_logger().warn(f'score input ignored: {err}', throttle_duration_sec=1.0)
             return
+        for penalty in self.keeper.take_penalty_events():
+            self.penalty_pub.publish(String(data=json.dumps(penalty)))
         if self.keeper.ending and self.ending_since_ns is None:
             self.ending_since_ns = self.now_ns()
         if len(self.keeper.finals) > finals:
             self.publish_final(self.keeper.finals[-1])
 
-    def on_sim_event(self, msg):
-        before = len(self.keeper.scorer.penalty_events) if self.keeper.scorer else 0
-        self.fed(self.keeper.feed, '/sim/events', msg)
-        scorer = self.keeper.scorer
-        if scorer is not None and scorer.running:
-            for penalty in scorer.penalty_events[before:]:
-                self.penalty_pub.publish(String(data=json.dumps(penalty)))
+    def poll(self):
+        for topic, sub in self.polled_subs.items():
+            for msg, _ in take_all(sub):
+                self.fed(self.keeper.feed, topic, msg)
 
     def publish_final(self, final):
         self.ending_since_ns = None
@@ -108,12 +134,13 @@ class Analytics(GraphNode):
         breakdown = self.current()
         if breakdown is None:
             return
+        penalties = breakdown['penalties']
         names = [m['name'] for m in breakdown['metrics']] + \
-            [f"penalty_{p['name']}" for p in breakdown['penalties']] + ['total']
+            [f"penalty_{p['name']}" for p in penalties] + ['total']
         points = [m['points'] for m in breakdown['metrics']] + \
-            [-p['points'] for p in breakdown['penalties']] + [breakdown['total']]
+            [-p['points'] for p in penalties] + [breakdown['total']]
         values = [m['value'] for m in breakdown['metrics']] + \
-            [float(p['count']) for p in breakdown['penalties']] + [breakdown['total']]
+            [float(p.get('value', p['count'])) for p in penalties] + [breakdown['total']]
         self.breakdown_pub.publish(joint_state(names, self.get_clock().now().to_msg(),
                                                points, values))
 

@@ -2,9 +2,10 @@
 
     score BAG [--json OUT] [--all] [--quiet]
 
-Reads ``/scenario/definition``, ``/scenario/events``, ``/sim/events`` and
-``/PSM1|2/measured_js`` from the bag (folder or bare ``.mcap``, also a bag cut short by a
-crash) in log-time order, applies the analytics node's rules
+Reads the scored topics (``/scenario/definition``, ``/scenario/events``, ``/sim/events``,
+``/PSM1|2/measured_js``, ``/PSM1|2/in_view``, ``/MTMR|L/measured_cp``, the energy pedals,
+``/clock``) from the bag (folder or bare ``.mcap``, also a bag cut short by a crash) in
+log-time order, applies the analytics node's rules
 (:class:`~isle_academy_ros.analytics.score_keeper.ScoreKeeper`) and prints the final
 breakdown of the last run (``--all``: every run). ``--json`` writes it (a list with
 ``--all``). Exit 0, 1 if no run ended in the bag, 2 if the bag cannot be read.
@@ -35,7 +36,8 @@ def score_bag(path: str | Path, progress: Progress | None = None) -> ScoreKeeper
         first = None
         for item in decoded_messages(reader, SCORED_TOPICS):
             first = item.log_time_ns if first is None else first
-            scorer.feed(item.topic, item.message)
+            # publish time = the publisher's source timestamp, as the live node sees it
+            scorer.feed(item.topic, item.message, item.publish_time_ns)
             if progress is not None:
                 progress.update(item.log_time_ns - first)
         scorer.finish()  # the bag is over: nothing later can arrive

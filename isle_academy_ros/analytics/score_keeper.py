@@ -2,19 +2,27 @@
 ``analytics`` node and for offline re-scoring of a bag (``score``, ``report``).
 
 :class:`ScoreKeeper` takes the inputs the analytics node subscribes to
-(``/scenario/definition``, ``/scenario/events``, ``/sim/events``, ``/PSM1|2/measured_js``)
+(:data:`SCORED_TOPICS`: ``/scenario/definition``, ``/scenario/events``, ``/sim/events``,
+``/PSM1|2/measured_js``, ``/PSM1|2/in_view``, ``/MTMR|L/measured_cp``, the energy pedals)
 in the order they arrive: a new
 :class:`~isle_academy_ros.analytics.scoring.SessionScorer` when a definition of another
 scenario arrives or the previous run is over; scenario events that come before their
-definition are held back; joint samples without a scorer or of the wrong length are
-dropped (counted).
+definition are held back; samples without a scorer are dropped, and malformed ones
+(joints of the wrong length, non-finite positions) are dropped and counted.
 
-A run's end (``passed``/``failed``/``aborted``) is not final at once: joint samples and
+``/<PSM>/in_view`` has no stamp: it is timed by when it was sent, in ROS time. Live that
+is the publisher's source timestamp (on wall time; the node's clock on simulated time);
+in a bag the same source timestamp is the message's publish time, so both agree exactly.
+A bag recorded on simulated time also holds ``/clock``: once the keeper has seen one, the
+latest ``/clock`` time stands for the send time instead.
+
+A run's end (``passed``/``failed``/``aborted``) is not final at once: samples and
 contacts stamped before the end may still be on their way on other topics. The keeper
-finishes the run when every arm that reported has sent a sample stamped at or after the
-end, or when :meth:`ScoreKeeper.finish` is called (at the end of a bag; by the node after
-a grace period). The final breakdown is recomputed from the stamped samples inside the
-run, so live and offline agree exactly given the same messages.
+finishes the run when every stamped stream that reported (arms, masters, pedals) has sent
+a sample stamped at or after the end, or when :meth:`ScoreKeeper.finish` is called (at the
+end of a bag; by the node after a grace period). The final breakdown is recomputed from
+the stamped inputs inside the run, so live and offline agree exactly given the same
+messages.
 
 ``live_tally`` keeps the scorer's live breakdown up to date as samples arrive (the node);
 without it only the final is computed (offline), from all samples at once
@@ -27,17 +35,29 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from isle_academy_ros.analytics.penalty_metrics import MASTERS
 from isle_academy_ros.analytics.scoring import SessionScorer
 from isle_academy_ros.control.kinematics import PSM_CHAIN, link_frames, link_frames_batch
+from isle_academy_ros.pedals.layout import ENERGY_PEDALS, pedal_topic
 from isle_academy_ros.scenarios.definition import definition_from_json
 from isle_academy_ros.shell.messages import stamp_to_ns
 
-__all__ = ['INSTRUMENTS', 'SCORED_TOPICS', 'ScoreKeeper', 'InstrumentFrames']
+__all__ = ['INSTRUMENTS', 'MASTER_TOPICS', 'IN_VIEW_TOPICS', 'PEDAL_TOPICS', 'SCORED_TOPICS',
+           'ScoreKeeper', 'InstrumentFrames']
 
 INSTRUMENTS = ('PSM1', 'PSM2')
-#: The recorded topics the score depends on (all std_msgs/String but the joint states).
+#: Topic → master (geometry_msgs/PoseStamped in HRSV).
+MASTER_TOPICS = {f'/{m}/measured_cp': m for m in MASTERS}
+#: Topic → instrument (std_msgs/Bool, unstamped).
+IN_VIEW_TOPICS = {f'/{arm}/in_view': arm for arm in INSTRUMENTS}
+#: Topic → energy pedal (sensor_msgs/Joy, ``buttons[0] == 1`` while pressed).
+PEDAL_TOPICS = {pedal_topic(p): p for p in ENERGY_PEDALS}
+#: The recorded topics the score depends on: std_msgs/String scenario and simulation
+#: events, the arms' joint states, the topics above, and ``/clock`` (in bags recorded on
+#: simulated time: the time of the unstamped ``in_view``).
 SCORED_TOPICS = ('/scenario/definition', '/scenario/events', '/sim/events',
-                 *(f'/{arm}/measured_js' for arm in INSTRUMENTS))
+                 *(f'/{arm}/measured_js' for arm in INSTRUMENTS), *IN_VIEW_TOPICS,
+                 *MASTER_TOPICS, *PEDAL_TOPICS, '/clock')
 
 
 class InstrumentFrames:
@@ -75,6 +95,7 @@ class ScoreKeeper:
         self.problems: list[str] = []
         self._pending: list[dict] = []
         self._ending: dict | None = None
+        self._clock_ns: int | None = None    # the latest /clock fed (simulated time)
 
     def on_definition(self, text: str) -> None:
         """A ``/scenario/definition`` payload (JSON of the scenario)."""
@@ -142,17 +163,70 @@ class ScoreKeeper:
             self.scorer.on_joint_positions(arm, q, int(stamp_ns))
         else:
             self.scorer.keep_joint_positions(arm, q, int(stamp_ns))
+        self._sample_arrived()
+
+    def on_master(self, master: str, xyz: Sequence[float], stamp_ns: int) -> None:
+        """The position (m, HRSV) of ``master`` stamped ``stamp_ns``; non-finite ones are
+        dropped (counted)."""
+        if self.scorer is None:
+            return
+        if not all(np.isfinite(xyz)):
+            self.dropped_samples += 1
+            return
+        self.scorer.on_master_position(master, xyz, int(stamp_ns), live=self._live_tally)
+        self._sample_arrived()
+
+    def on_pedal(self, pedal: str, buttons: Sequence[int], stamp_ns: int) -> None:
+        """An energy pedal's message (``buttons[0]``: 1 pressed; 0 released and 2, the
+        quick tap reported at the release, are up) stamped ``stamp_ns``."""
+        if self.scorer is None:
+            return
+        self.scorer.on_pedal(pedal, len(buttons) > 0 and buttons[0] == 1, int(stamp_ns))
+        self._sample_arrived()
+
+    def on_in_view(self, arm: str, seen: bool, sent_ns: int | None) -> None:
+        """Whether ``arm`` is in the endoscope view, sent at ``sent_ns`` (ROS time; the
+        latest ``/clock`` instead once one was fed). Without any time it is dropped
+        (counted): it cannot be placed in the run."""
+        if self.scorer is None:
+            return
+        when = self._clock_ns if self._clock_ns is not None else sent_ns
+        if when is None:
+            self.dropped_samples += 1
+            return
+        self.scorer.on_in_view(arm, bool(seen), int(when))
+
+    def on_clock(self, stamp_ns: int) -> None:
+        """A ``/clock`` message (simulated time, ns) of a bag recorded on simulated time."""
+        self._clock_ns = int(stamp_ns)
+
+    def _sample_arrived(self) -> None:
         if self._ending is not None:
             self._finish_when_complete()
 
-    def feed(self, topic: str, msg) -> None:
-        """One message of :data:`SCORED_TOPICS` (a decoded ROS message), routed by topic."""
+    def take_penalty_events(self) -> list[dict]:
+        """The penalty events the running scorer caused since the last call (live)."""
+        return [] if self.scorer is None else self.scorer.take_penalty_events()
+
+    def feed(self, topic: str, msg, sent_ns: int | None = None) -> None:
+        """One message of :data:`SCORED_TOPICS` (a decoded ROS message), routed by topic;
+        ``sent_ns``: when it was sent (ROS time, ns), used by the unstamped topics only
+        (see the module docstring)."""
         if topic == '/scenario/definition':
             self.on_definition(msg.data)
         elif topic == '/scenario/events':
             self.on_scenario_event(msg.data)
         elif topic == '/sim/events':
             self.on_sim_event(msg.data)
+        elif topic in MASTER_TOPICS:
+            p = msg.pose.position
+            self.on_master(MASTER_TOPICS[topic], (p.x, p.y, p.z), stamp_to_ns(msg.header.stamp))
+        elif topic in PEDAL_TOPICS:
+            self.on_pedal(PEDAL_TOPICS[topic], list(msg.buttons), stamp_to_ns(msg.header.stamp))
+        elif topic in IN_VIEW_TOPICS:
+            self.on_in_view(IN_VIEW_TOPICS[topic], msg.data, sent_ns)
+        elif topic == '/clock':
+            self.on_clock(stamp_to_ns(msg.clock))
         else:
             self.on_joints(topic.split('/')[1], msg.position, stamp_to_ns(msg.header.stamp))
 

@@ -1,11 +1,14 @@
 """The score of one session: Σ efficiency points − Σ weighted penalties.
 
 Efficiency metrics (time, economy of motion) start at their ``start_points`` and lose
-``points_per_*`` for every unit past their threshold, down to 0. Penalties count the
-contacts that the scenario names (e.g. glass) while the run is going, each weighing its
-``points``. A run that did not pass scores 0 in total; its breakdown still lists every
-metric. All inputs carry their own time stamps (int ns), so feeding the messages of a
-recording gives the same result as the live run.
+``points_per_*`` for every unit past their threshold, down to 0. Penalties are of two
+kinds: the contacts that the scenario names (e.g. glass) while the run is going, each
+weighing its ``points``; and the da Vinci Skills Simulator metrics
+(:mod:`isle_academy_ros.analytics.penalty_metrics`), each costing ``points_per_unit`` for
+every unit of its value above its threshold. A run that did not pass scores 0 in total;
+its breakdown still lists every metric. All inputs carry a time stamp (int ns of ROS
+time: their own, or for the unstamped ``in_view`` the time it was sent), so feeding the
+messages of a recording gives the same result as the live run.
 """
 from __future__ import annotations
 
@@ -14,8 +17,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from isle_academy_ros.analytics.penalty_metrics import COUNTED_SCENARIO_EVENTS, \
+    COUNTED_SIM_EVENTS, TimedMetrics, WorkspaceBox, metric_points, workspace_box
 from isle_academy_ros.geometry import rotation_angle
-from isle_academy_ros.scenarios.definition import ScenarioDefinition
+from isle_academy_ros.scenarios.definition import PENALTY_METRICS, ScenarioDefinition
 
 __all__ = ['MotionTally', 'SessionScorer', 'linear_points']
 
@@ -69,16 +74,17 @@ class MotionTally:
         self._previous = None
 
 
+
 class SessionScorer:
     """Accumulates the metrics of one run and produces its breakdown.
 
     ``frames_of`` maps joint positions of an instrument arm to its frames: every link
     frame, then the tool tip (see
     :class:`isle_academy_ros.analytics.score_keeper.InstrumentFrames`); if it also has a
-    ``batch`` method (N×n joint positions → N×L×4×4), the final recompute uses it. Every sample and event is
-    kept with its stamp: the live breakdown is tallied as samples arrive, and the final
-    one is recomputed from the samples stamped inside the run, in stamp order, so it
-    does not depend on the order in which the inputs were delivered.
+    ``batch`` method (N×n joint positions → N×L×4×4), the final recompute uses it. Every
+    sample and event is kept with its stamp: the live breakdown is tallied as inputs
+    arrive, and the final one is recomputed from the inputs stamped inside the run, in
+    stamp order, so it does not depend on the order in which they were delivered.
     """
 
     def __init__(self, definition: ScenarioDefinition,
@@ -96,6 +102,14 @@ class SessionScorer:
         self._latest_ns: dict[str, int] = {}
         self._contacts: list[dict] = []
         self._roles = {p.contact_role: p for p in definition.penalties}
+        self._rules = {m.name: m for m in definition.metrics}
+        self._scenario_counted: list[dict] = []      # missed_target events
+        self._counts: dict[str, int] = {}            # of penalty_events, by penalty
+        self._fresh: list[dict] = []                 # penalty events not taken yet
+        self._timed_inputs: list[tuple[int, str, object]] = []
+        self._timed: TimedMetrics | None = None
+        self._master_samples: dict[str, list[tuple[int, float, float, float]]] = {}
+        self._boxes: dict[str, WorkspaceBox] = {}
 
     @property
     def running(self) -> bool:
@@ -106,26 +120,126 @@ class SessionScorer:
             return False
         return self.end_ns is None or stamp_ns <= self.end_ns
 
+    def _live(self, stamp_ns: int) -> bool:
+        return self.running and self._inside(stamp_ns)
+
+    # -- scenario and simulation events ------------------------------------------------
     def on_scenario_event(self, event: dict) -> dict | None:
         """Feed a ``/scenario/events`` entry. Returns the final breakdown when it ends."""
         kind = event.get('type')
+        stamp = int(event.get('stamp_ns', 0))
         if kind == 'started' and self.start_ns is None:
-            self.start_ns = int(event['stamp_ns'])
+            self.start_ns = stamp
+            self._start_live()
         elif kind == 'repetition_completed':
             self.repetitions_done += 1
         elif kind in ('passed', 'failed', 'aborted') and self.running:
-            self.end_ns = int(event['stamp_ns'])
+            self.end_ns = stamp
             self.outcome = kind
             self._recompute()
             return self.breakdown(self.end_ns)
+        self._keep_timed('scenario', event, stamp)
+        if kind in COUNTED_SCENARIO_EVENTS:
+            self._scenario_counted.append(event)
+            if self._live(stamp):
+                self._add_live(self._penalties_of(event, COUNTED_SCENARIO_EVENTS, self._counts))
         return None
 
+    def on_sim_event(self, event: dict) -> dict | None:
+        """Feed a ``/sim/events`` entry; returns the penalty event it caused (a contact
+        with glass, an excessive force...), if any (an event is of one kind, so it
+        causes one at most)."""
+        self._contacts.append(event)
+        stamp = int(event.get('stamp_ns', 0))
+        self._keep_timed('sim', event, stamp)
+        if not self._live(stamp):
+            return None
+        caused = self._add_live(self._penalties_of(event, COUNTED_SIM_EVENTS, self._counts))
+        return caused[0] if caused else None
+
+    def take_penalty_events(self) -> list[dict]:
+        """The penalty events caused live since the last call (to publish them)."""
+        fresh, self._fresh = self._fresh, []
+        return fresh
+
+    def _add_live(self, penalties: list[dict]) -> list[dict]:
+        self.penalty_events += penalties
+        self._fresh += penalties
+        return penalties
+
+    def _penalties_of(self, event: dict, counted: dict[str, str],
+                      counts: dict[str, int]) -> list[dict]:
+        """The penalty events ``event`` causes (``counted``: which event types add to a
+        count metric), given ``counts`` of every penalty so far (updated); each carries
+        the points it adds (a count metric's first ``threshold`` events add none)."""
+        found = []
+        rule = self._roles.get(event.get('role')) if counted is COUNTED_SIM_EVENTS else None
+        if rule is not None and event.get('type') == 'contact_begin':
+            found.append((rule.name, rule.points))
+        metric = self._rules.get(counted.get(event.get('type')))
+        if metric is not None:
+            n = counts.get(metric.name, 0) + 1
+            found.append((metric.name, metric_points(metric, n) - metric_points(metric, n - 1)))
+        stamp = int(event.get('stamp_ns', 0))
+        penalties = []
+        for name, points in found:
+            counts[name] = counts.get(name, 0) + 1
+            penalties.append({'type': 'penalty', 'penalty': name, 'points': round(points, 6),
+                              'instrument': event.get('instrument'), 'body': event.get('body'),
+                              'stamp_ns': stamp,
+                              'elapsed_s': round((stamp - self.start_ns) / 1e9, 3)})
+        return penalties
+
+    # -- streamed inputs ---------------------------------------------------------------
     def on_joint_positions(self, arm: str, q: np.ndarray, stamp_ns: int) -> None:
         """Feed measured joint positions of ``arm`` (``PSM1``...) taken at ``stamp_ns``."""
         self.keep_joint_positions(arm, q, stamp_ns)
-        if self.running and self._inside(stamp_ns):
+        if self._live(stamp_ns):
             self._untallied.setdefault(arm, []).append(np.array(q, dtype=float))
 
+    def keep_joint_positions(self, arm: str, q: np.ndarray, stamp_ns: int) -> None:
+        """Keep a sample for the final recompute only, without the live tally (offline
+        scoring, where only the final breakdown is wanted, uses this)."""
+        self._samples.setdefault(arm, []).append((int(stamp_ns), np.array(q, dtype=float)))
+        self._seen(arm, stamp_ns)
+
+    def on_master_position(self, master: str, xyz: Sequence[float], stamp_ns: int,
+                           live: bool = True) -> None:
+        """Feed the position (m, HRSV) of ``master`` (``MTMR``, ``MTML``) at ``stamp_ns``;
+        ``live=False``: kept for the final only."""
+        x, y, z = (float(v) for v in xyz)
+        self._master_samples.setdefault(master, []).append((int(stamp_ns), x, y, z))
+        self._seen(master, stamp_ns)
+        if live and self._live(stamp_ns):
+            self._boxes.setdefault(master, WorkspaceBox()).add((x, y, z))
+
+    def on_pedal(self, pedal: str, pressed: bool, stamp_ns: int) -> None:
+        """Feed the state of pedal ``pedal`` (``coag``...) at ``stamp_ns``."""
+        self._seen(f'/footpedals/{pedal}', stamp_ns)
+        self._keep_timed('pedal', (pedal, bool(pressed)), stamp_ns)
+
+    def on_in_view(self, arm: str, seen: bool, stamp_ns: int) -> None:
+        """Feed whether ``arm``'s tool tip is in the endoscope view, as of ``stamp_ns``
+        (the message has no stamp: the time it was sent)."""
+        if arm == self.definition.instrument:
+            self._keep_timed('view', bool(seen), stamp_ns)
+
+    def _keep_timed(self, kind: str, payload, stamp_ns: int) -> None:
+        if not TimedMetrics.relevant(kind, payload, self.definition.instrument):
+            return
+        self._timed_inputs.append((int(stamp_ns), kind, payload))
+        if self._timed is not None and self.running:
+            self._timed.feed(kind, payload, int(stamp_ns))
+
+    def _seen(self, source: str, stamp_ns: int) -> None:
+        self._latest_ns[source] = max(int(stamp_ns), self._latest_ns.get(source, int(stamp_ns)))
+
+    def latest_sample_ns(self) -> dict[str, int]:
+        """The newest stamp (ns) of every stamped stream that has reported (the arms'
+        joints, the masters, the pedals)."""
+        return dict(self._latest_ns)
+
+    # -- tallies -----------------------------------------------------------------------
     def _tally_live(self) -> None:
         """Add the samples that arrived since the last look to the live tally, in one
         batch per arm (a 250 Hz stream costs far less that way than one at a time)."""
@@ -139,34 +253,20 @@ class SessionScorer:
                     tally.add(self._frames_of(q))
         self._untallied = {}
 
-    def latest_sample_ns(self) -> dict[str, int]:
-        """The newest joint-sample stamp (ns) of every arm that has reported."""
-        return dict(self._latest_ns)
+    def _replay_timed(self, until_ns: int | None) -> TimedMetrics:
+        """The timed metrics from the kept inputs stamped up to ``until_ns`` (None: all),
+        in stamp order."""
+        timed = TimedMetrics(self.definition.instrument, self.start_ns)
+        for stamp, kind, payload in sorted(self._timed_inputs, key=lambda r: (r[0], r[1])):
+            if until_ns is None or stamp <= until_ns:
+                timed.feed(kind, payload, stamp)
+        return timed
 
-    def keep_joint_positions(self, arm: str, q: np.ndarray, stamp_ns: int) -> None:
-        """Keep a sample for the final recompute only, without the live tally (offline
-        scoring, where only the final breakdown is wanted, uses this)."""
-        self._samples.setdefault(arm, []).append((int(stamp_ns), np.array(q, dtype=float)))
-        self._latest_ns[arm] = max(int(stamp_ns), self._latest_ns.get(arm, int(stamp_ns)))
-
-    def _penalty_for(self, event: dict) -> dict | None:
-        rule = self._roles.get(event.get('role'))
-        if rule is None or event.get('type') != 'contact_begin':
-            return None
-        stamp = int(event.get('stamp_ns', 0))
-        return {'type': 'penalty', 'penalty': rule.name, 'points': rule.points,
-                'instrument': event.get('instrument'), 'body': event.get('body'),
-                'stamp_ns': stamp, 'elapsed_s': round((stamp - self.start_ns) / 1e9, 3)}
-
-    def on_sim_event(self, event: dict) -> dict | None:
-        """Feed a ``/sim/events`` entry; returns the penalty event it caused, if any."""
-        self._contacts.append(event)
-        if not self.running or not self._inside(int(event.get('stamp_ns', 0))):
-            return None
-        penalty = self._penalty_for(event)
-        if penalty is not None:
-            self.penalty_events.append(penalty)
-        return penalty
+    def _start_live(self) -> None:
+        """The run started: the live tallies begin from what was kept before."""
+        self._timed = self._replay_timed(None)
+        self._boxes = {m: workspace_box(s, self.start_ns, None)
+                       for m, s in self._master_samples.items()}
 
     def _recompute(self) -> None:
         self.motion, self._untallied = {}, {}
@@ -180,9 +280,45 @@ class SessionScorer:
                 for q in inside:
                     tally.add(self._frames_of(q))
             self.motion[arm] = tally
-        inside = sorted((e for e in self._contacts if self._inside(int(e.get('stamp_ns', 0)))),
-                        key=lambda e: int(e['stamp_ns']))
-        self.penalty_events = [p for p in map(self._penalty_for, inside) if p is not None]
+        events = [(int(e.get('stamp_ns', 0)), 0, e, COUNTED_SIM_EVENTS) for e in self._contacts] + \
+            [(int(e['stamp_ns']), 1, e, COUNTED_SCENARIO_EVENTS) for e in self._scenario_counted]
+        self._counts, self.penalty_events = {}, []
+        for stamp, _, event, counted in sorted(events, key=lambda r: r[:2]):
+            if self._inside(stamp):
+                self.penalty_events += self._penalties_of(event, counted, self._counts)
+        self._timed = self._replay_timed(self.end_ns)
+        self._boxes = {m: workspace_box(s, self.start_ns, self.end_ns)
+                       for m, s in self._master_samples.items()}
+
+    # -- the breakdown -----------------------------------------------------------------
+    def _metric_penalties(self, until_ns: int) -> list[dict]:
+        """One entry per penalty metric of the scenario: value in its unit, its rule and
+        points. ``count`` and ``points_each`` (= ``points_per_unit``) are there for readers
+        of the contact penalties' fields: events for the count metrics, episodes for the
+        timed ones, masters over the threshold for the workspace range."""
+        timed = self._timed
+        boxes = {m: b.reported_m() for m, b in sorted(self._boxes.items())}
+        entries = []
+        for rule in self.definition.metrics:
+            unit = PENALTY_METRICS.get(rule.name, '')
+            extra = {}
+            if unit == 'count':
+                value = count = self._counts.get(rule.name, 0)
+            elif rule.name == 'master_workspace_range':
+                value = max(boxes.values(), default=0.0)
+                count = sum(1 for v in boxes.values() if v > rule.threshold)
+                extra = {'masters_m': boxes}
+            else:
+                clock = None if timed is None else \
+                    timed.out_of_view if rule.name == 'instruments_out_of_view' else \
+                    timed.misapplied
+                value = 0.0 if clock is None else round(clock.seconds(until_ns), 6)
+                count = 0 if clock is None else clock.episodes_until(until_ns)
+            entries.append({'name': rule.name, 'unit': unit, 'value': value,
+                            'threshold': rule.threshold, 'points_per_unit': rule.points_per_unit,
+                            'points': round(metric_points(rule, value), 6), 'count': count,
+                            'points_each': rule.points_per_unit, **extra})
+        return entries
 
     def breakdown(self, now_ns: int) -> dict:
         """Every metric with its value, unit and points, the penalties and the total."""
@@ -212,9 +348,10 @@ class SessionScorer:
         ]
         penalties = []
         for rule in d.penalties:
-            count = sum(1 for e in self.penalty_events if e['penalty'] == rule.name)
+            count = self._counts.get(rule.name, 0)
             penalties.append({'name': rule.name, 'count': count, 'points_each': rule.points,
                               'points': round(count * rule.points, 6)})
+        penalties += self._metric_penalties(end)
         efficiency = sum(m['points'] for m in metrics)
         penalty_points = sum(p['points'] for p in penalties)
         state = self.outcome or ('running' if self.running else 'waiting')

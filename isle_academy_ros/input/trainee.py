@@ -53,6 +53,9 @@ SETTLE_S = 0.1
 #: A step that has not completed this long (s) after the trainee's last move is retried.
 RETRY_AFTER_S = 1.5
 
+#: How far (m) past a round target's surface the tip aims to touch it.
+TOUCH_DEPTH_M = 0.002
+
 #: How close (m) a carried ring must pass each via point along a wire it is threaded on.
 WIRE_TOLERANCE_M = 0.0012
 
@@ -300,12 +303,14 @@ class Trainee:
                 'energy': None}
         first = obs.step_id[1] == 1 and task['retries'] == 0
         if kind == 'touch':
-            goal = self._touch_goal(obs, step)
+            goal, radius = self._touch_goal(obs, step)
             if goal is not None:
                 task['moves'] = touch_path(obs.tip, goal, obs.approach, first)
                 direction = goal - (task['moves'][-1] if task['moves'] else tip)
                 direction /= max(np.linalg.norm(direction), 1e-9)
-                task['aim'] = goal + self.skill.push_m * direction
+                # Aim just under the surface (a touch, not a push), plus the skill's push.
+                depth = min(radius, TOUCH_DEPTH_M) - radius + self.skill.push_m
+                task['aim'] = goal + depth * direction
                 task['goal'] = goal
             if step.get('energy_pedal'):
                 wrong = [p for p in ENERGY_PEDALS if p != step['energy_pedal']]
@@ -331,11 +336,16 @@ class Trainee:
         if step.get('clutch_required') and task['retries'] == 0:
             self.recentring = 'press'
 
-    def _touch_goal(self, obs: Observation, step: dict) -> np.ndarray | None:
+    def _touch_goal(self, obs: Observation, step: dict) -> tuple[np.ndarray | None, float]:
+        """The centre (world) of the prop the touch step wants, and its radius (m; 0 when
+        not round)."""
         names = [step['body']] if step.get('body') else \
             [n for n, p in obs.props.items() if p['role'] == step.get('role')]
-        return np.asarray(obs.props[names[0]]['position_m'], float) if names and \
-            names[0] in obs.props else None
+        if not names or names[0] not in obs.props:
+            return None, 0.0
+        prop = obs.props[names[0]]
+        radius = prop['radius_m'] if prop['shape'] == 'sphere' else 0.0
+        return np.asarray(prop['position_m'], float), float(radius or 0.0)
 
     def _work(self, obs: Observation) -> tuple[str | None, str | None]:
         """Advance the task; the pedals wanted (left foot, right foot)."""

@@ -81,11 +81,11 @@ def load_session(bag: str | Path, progress: Progress | None = None,
             first = item.log_time_ns if first is None else first
             if progress is not None:
                 progress.update(item.log_time_ns - first)
-            if topic in SCORED_TOPICS:
-                scorer.feed(topic, msg)
+            if topic in SCORED_TOPICS:     # some are also drawn below (the energy pedals)
+                scorer.feed(topic, msg, item.publish_time_ns)
                 if topic == '/scenario/events':
                     events.append(json.loads(msg.data))
-            elif topic in _TIP_TOPICS:
+            if topic in _TIP_TOPICS:
                 p = msg.pose.position
                 tips_raw.setdefault(_TIP_TOPICS[topic], []).append(
                     (item.log_time_ns, p.x, p.y, p.z))
