@@ -24,6 +24,9 @@ def _die_with_parent() -> None:
     libc = ctypes.CDLL(None, use_errno=True)
     libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
     os.setpgid(0, 0)
+    # A shell without job control starts background jobs with SIGINT ignored, and an
+    # ignored signal is inherited: the child must hear the SIGINT that stops it politely.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 @dataclass(frozen=True)

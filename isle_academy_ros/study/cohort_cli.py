@@ -246,8 +246,10 @@ def main(argv: list[str] | None = None) -> None:
     from isle_academy_ros.scenarios.definition import load_scenario, scenario_path
     args = parse_args(sys.argv[1:] if argv is None else argv)
     prepare_ros_environment()
-    # SIGTERM like Ctrl-C: stop the running bringup and keep what has been done.
+    # SIGTERM like Ctrl-C: stop the running bringup and keep what has been done (and
+    # Ctrl-C itself, even when started with SIGINT ignored, as a background job is).
     signal.signal(signal.SIGTERM, signal.default_int_handler)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         if (args.out / 'cohort.json').exists():
             raise FileExistsError(f'{args.out / "cohort.json"} exists: a study is there '

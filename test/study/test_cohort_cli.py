@@ -93,7 +93,13 @@ def test_sessions_that_time_out_or_crash_are_kept_with_their_state_and_total_zer
 
 def test_ctrl_c_stops_the_running_session_and_keeps_the_sessions_that_ended(
         tmp_path, monkeypatch):
-    code, document, argvs = fake_study(tmp_path, monkeypatch, runs=4)
+    import signal
+    # As cohort's main() does, so Ctrl-C works even where SIGINT started ignored.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        code, document, argvs = fake_study(tmp_path, monkeypatch, runs=4)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert code == 130
     assert len(document['sessions']) == 6 and len(argvs) == 7   # the 7th was stopped
     assert 'average,,3,0.00' in (tmp_path / 'study' / 'cohort.csv').read_text()
