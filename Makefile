@@ -15,7 +15,7 @@ export AMENT_PREFIX_PATH := $(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PAT
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export PYTHONUNBUFFERED := 1
 
-.PHONY: venv demo test bench clean
+.PHONY: venv demo check test bench clean
 
 venv: $(STAMP)
 
@@ -32,6 +32,11 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 demo: venv
 	$(VENV)/bin/bringup
 
+# The fast inner loop: the cores' unit tests, no node process, no DDS (under a minute).
+check: venv
+	$(VPY) -m pytest -m "not graph and not slow"
+
+# The whole suite (what .ci/run calls): unit, graph, browser and system tests.
 test: venv
 	$(VPY) -m pytest
 

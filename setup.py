@@ -17,11 +17,11 @@ EXECUTABLES = {
     'analytics': 'analytics.analytics_node',
     'recorder': 'recording.recorder_node',
     'replay': 'recording.replay_node',
-    'bringup': 'bringup',
+    'bringup': 'bringup.cli',
     'repair': 'recording.repair',
     'score': 'analytics.rescore',
     'report': 'reports.report_cli',
-    'cohort': 'study.cohort_cli',
+    'cohort': 'bringup.cohort_engines',
 }
 
 setup(

@@ -38,9 +38,9 @@ sys.path.insert(0, str(REPO))
 os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
 
 from isle_academy_ros.analytics.scoring import SessionScorer  # noqa: E402
-from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters  # noqa: E402
+from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters  # noqa: E402
 from isle_academy_ros.control.ik import IKSolver  # noqa: E402
-from isle_academy_ros.control.kinematics import PSM_CHAIN, forward_kinematics, \
+from isle_academy_ros.robot.kinematics import PSM_CHAIN, forward_kinematics, \
     forward_kinematics_and_body_jacobian, link_frames  # noqa: E402
 from isle_academy_ros.geometry.se3 import rotation_angle, rotation_to_quaternion  # noqa: E402
 from isle_academy_ros.scenarios.definition import load_scenario, scene_for_repetition  # noqa: E402
@@ -263,7 +263,7 @@ def teleop_latency(steps=60):
     from std_msgs.msg import String
 
     from isle_academy_ros.geometry import transform
-    from isle_academy_ros.processes import start_process
+    from isle_academy_ros.shell.processes import start_process
     from isle_academy_ros.shell.messages import pose_stamped
     lease = DomainLease()
     launcher = NodeLauncher(lease.domain_id, Path(tempfile.mkdtemp(prefix='bench_teleop_')))
@@ -514,7 +514,7 @@ def headless_session(scenario='wrist_articulation_1'):
     session lengths, and the ratios simulated/wall (> 1: faster than real time)."""
     import subprocess
     import tempfile
-    from isle_academy_ros.study.headless import SessionSetup, run_session
+    from isle_academy_ros.bringup.lockstep import SessionSetup, run_session
     sys.path.insert(0, str(REPO / 'test'))
     from ros_harness import DomainLease, ros_environment
     started = time.monotonic()

@@ -2,7 +2,7 @@
 
     ros2 launch isle_academy_ros isle_academy.launch.py scenario:=wrist_articulation_1
 
-The node list and parameter files come from isle_academy_ros.graph, the same table the
+The node list and parameter files come from isle_academy_ros.bringup.graph, the same table the
 `bringup` executable uses where `ros2 launch` is not available. This launch file does
 not end the session by itself; `bringup` does (and prints the final breakdown).
 """
@@ -14,7 +14,7 @@ from launch.actions import DeclareLaunchArgument
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from isle_academy_ros.graph import GRAPH
+from isle_academy_ros.bringup.graph import GRAPH
 
 
 def generate_launch_description():

@@ -42,3 +42,18 @@ def pytest_runtest_makereport(item, call):
     outcome = yield
     report = outcome.get_result()
     setattr(item, f'rep_{report.when}', report)
+
+
+#: Fixtures that mean a test talks over DDS or starts node processes.
+GRAPH_FIXTURES = {'ros_domain', 'launcher', 'observer'}
+
+
+def pytest_collection_modifyitems(config, items):
+    """A test that takes a DDS fixture must be marked ``graph`` (so ``make check``, the
+    fast loop, leaves it out); an unmarked one is a collection error, not a slow surprise."""
+    unmarked = [item.nodeid for item in items
+                if GRAPH_FIXTURES & set(getattr(item, 'fixturenames', ()))
+                and item.get_closest_marker('graph') is None]
+    if unmarked:
+        raise pytest.UsageError('tests using DDS fixtures without @pytest.mark.graph: '
+                                + ', '.join(unmarked))

@@ -14,7 +14,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from isle_academy_ros.environment import prepare_ros_environment
-from isle_academy_ros.processes import ManagedProcess, StopTimeouts, start_process, wait_until
+from isle_academy_ros.shell.processes import ManagedProcess, StopTimeouts, start_process, wait_until
 from isle_academy_ros.shell.background import BackgroundNode
 
 REPO = Path(__file__).resolve().parents[1]

@@ -46,7 +46,7 @@ def score_bag(path: str | Path, progress: Progress | None = None) -> ScoreKeeper
 
 
 def main(argv: list[str] | None = None) -> None:
-    from isle_academy_ros.bringup import format_breakdown
+    from isle_academy_ros.analytics.breakdown import format_breakdown
     from isle_academy_ros.environment import prepare_ros_environment
     parser = argparse.ArgumentParser(prog='score', description=__doc__.split('\n')[0])
     parser.add_argument('bag', type=Path, help='bag folder or .mcap file')

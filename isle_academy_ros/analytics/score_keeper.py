@@ -37,10 +37,10 @@ import numpy as np
 
 from isle_academy_ros.analytics.penalty_metrics import MASTERS
 from isle_academy_ros.analytics.scoring import SessionScorer
-from isle_academy_ros.control.kinematics import PSM_CHAIN, link_frames, link_frames_batch
+from isle_academy_ros.robot.kinematics import PSM_CHAIN, link_frames, link_frames_batch
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS, pedal_topic
 from isle_academy_ros.scenarios.definition import definition_from_json
-from isle_academy_ros.shell.messages import stamp_to_ns
+from isle_academy_ros.shell.stamps import stamp_to_ns
 
 __all__ = ['INSTRUMENTS', 'MASTER_TOPICS', 'IN_VIEW_TOPICS', 'PEDAL_TOPICS', 'SCORED_TOPICS',
            'ScoreKeeper', 'InstrumentFrames']

@@ -94,6 +94,7 @@ class SessionScorer:
         self.start_ns: int | None = None
         self.end_ns: int | None = None
         self.outcome: str | None = None
+        self.reason = ''   # why the run ended as it did (the end event's reason)
         self.repetitions_done = 0
         self.motion: dict[str, MotionTally] = {}
         self.penalty_events: list[dict] = []
@@ -136,6 +137,7 @@ class SessionScorer:
         elif kind in ('passed', 'failed', 'aborted') and self.running:
             self.end_ns = stamp
             self.outcome = kind
+            self.reason = str(event.get('reason') or '')
             self._recompute()
             return self.breakdown(self.end_ns)
         self._keep_timed('scenario', event, stamp)
@@ -356,7 +358,7 @@ class SessionScorer:
         penalty_points = sum(p['points'] for p in penalties)
         state = self.outcome or ('running' if self.running else 'waiting')
         total = max(0.0, efficiency - penalty_points) if state in ('passed', 'running') else 0.0
-        return {'scenario': d.name, 'title': d.title, 'state': state,
+        return {'scenario': d.name, 'title': d.title, 'state': state, 'reason': self.reason,
                 'repetitions_completed': self.repetitions_done,
                 'repetitions': d.repetitions, 'metrics': metrics, 'penalties': penalties,
                 'efficiency_points': round(efficiency, 6),

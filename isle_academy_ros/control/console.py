@@ -26,18 +26,19 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from isle_academy_ros.control.ik import IKSolver
-from isle_academy_ros.control.kinematics import ECM_CHAIN, ECM_SCOPE_TIPS, PSM_CHAIN, \
+from isle_academy_ros.robot.kinematics import ECM_CHAIN, ECM_SCOPE_TIPS, PSM_CHAIN, \
     forward_kinematics
 from isle_academy_ros.control.teleop import CLUTCHED, DISABLED, FOLLOWING, CameraControl, \
     TeleopConfig, TeleopPair, WorkspaceLimits
 from isle_academy_ros.geometry import inverse
 from isle_academy_ros.geometry.frames import ECM_TIP, T_TIP_VIEW, WORLD, base_frame
+from isle_academy_ros.robot.arms import PSM_ARMS
 
 __all__ = ['MASTERS', 'PSMS', 'PEDALS', 'ConsoleConfig', 'Console', 'Output',
            'latest_commands']
 
 MASTERS = ('MTMR', 'MTML')
-PSMS = ('PSM1', 'PSM2')
+PSMS = PSM_ARMS
 PEDALS = ('clutch', 'camera', 'cam_minus', 'arm_switch')
 
 #: Output kinds that command an arm: only the newest of each per arm needs sending.

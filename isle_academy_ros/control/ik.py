@@ -3,7 +3,7 @@
 The VR Isle Academy iteration ``θ ← θ + J⁻¹(θ) (x_d − x(θ))``, with the pose error
 taken on SE(3) rather than in Euler angles: the body twist ``e = log(T(θ)⁻¹ T_d)`` =
 ``(ω, v)`` (rad, m, in the current tool-tip frame {t}) and the body Jacobian ``J_b(θ)`` of
-:mod:`isle_academy_ros.control.kinematics`. Made robust for a streaming controller:
+:mod:`isle_academy_ros.robot.kinematics`. Made robust for a streaming controller:
 
 * weighted least squares: ``W = diag(w_ω I₃, w_v I₃)`` sets how many metres of position
   error count as one radian of orientation error when the target cannot be met exactly;
@@ -30,7 +30,7 @@ An unreachable target gives the best iterate (least weighted error) with
 joint space, ``success=False, reachable=True``: call again next cycle.
 
 >>> import numpy as np
->>> from isle_academy_ros.control.kinematics import PSM_CHAIN, forward_kinematics
+>>> from isle_academy_ros.robot.kinematics import PSM_CHAIN, forward_kinematics
 >>> q_true = np.array([0.1, -0.2, 0.12, 0.3, 0.2, -0.1])
 >>> result = solve_ik(PSM_CHAIN, forward_kinematics(PSM_CHAIN, q_true), q_true + 0.02)
 >>> result.success, bool(np.allclose(result.q, q_true, atol=1e-6))
@@ -43,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from isle_academy_ros.control.kinematics import (
+from isle_academy_ros.robot.kinematics import (
     Chain, check_joint_vector, forward_kinematics, forward_kinematics_and_body_jacobian,
     insertion_for_depth, insertion_index,
 )

@@ -21,10 +21,10 @@ from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Bool, Float64, String
 
 from isle_academy_ros.config import ConfigError
-from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
+from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
 from isle_academy_ros.control.console import MASTERS, PEDALS, PSMS, Console, ConsoleConfig, \
     latest_commands
-from isle_academy_ros.control.kinematics import ECM_CHAIN, PSM_CHAIN
+from isle_academy_ros.robot.kinematics import ECM_CHAIN, PSM_CHAIN
 from isle_academy_ros.control.teleop import FOLLOWING, WorkspaceLimits, resolve_scale
 from isle_academy_ros.geometry.frames import ECM_TIP
 from isle_academy_ros.shell.fixed_rate import FixedRateLoop

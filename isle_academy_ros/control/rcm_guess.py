@@ -1,7 +1,7 @@
 """Closed-form joint solutions of the dVRK-style RCM arms, used to seed the Newton IK.
 
 Geometry (base frame {b} at the RCM, metres, radians; DH frames as in
-:mod:`isle_academy_ros.control.kinematics`):
+:mod:`isle_academy_ros.robot.kinematics`):
 
 * Yaw, pitch and insertion place the shaft end (the origin of the roll frame {4}) at
   ``depth · z3`` where ``z3 = (c1 s2, −c2, s1 s2)`` with ``θ1 = q1 + off1``,
@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from isle_academy_ros.control.kinematics import Chain, _link_stack
+from isle_academy_ros.robot.kinematics import Chain, _link_stack
 
 __all__ = ['supports_closed_form', 'closed_form_candidates', 'yaw_pitch_insertion']
 

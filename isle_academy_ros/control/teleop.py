@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from isle_academy_ros.control.kinematics import forward_kinematics
+from isle_academy_ros.robot.kinematics import forward_kinematics
 from isle_academy_ros.control.rcm_guess import yaw_pitch_insertion
 from isle_academy_ros.geometry import transform
 

@@ -14,6 +14,7 @@ from std_msgs.msg import Bool
 from isle_academy_ros.geometry.frames import HRSV
 from isle_academy_ros.input.vr_mapping import ViewerPlacement, gripper_from_trigger, \
     master_from_controller
+from isle_academy_ros.robot.arms import MTM_GRIPPER_CLOSED_RAD, MTM_GRIPPER_OPEN_RAD
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_state, pose_stamped, pose_to_matrix
 from isle_academy_ros.shell.node_main import run_node
@@ -23,7 +24,6 @@ from isle_academy_ros.shell.qos import STREAM
 MASTERS = {'right': 'MTMR', 'left': 'MTML'}
 
 #: Below this opening (rad) the master gripper counts as closed.
-GRIPPER_CLOSED_RAD = 0.1
 
 
 class MasterInput(GraphNode):
@@ -32,7 +32,7 @@ class MasterInput(GraphNode):
         default = ViewerPlacement()
         position = self.declare_parameter('viewer_position_m', list(default.position_m)).value
         yaw = self.declare_parameter('viewer_yaw_rad', default.yaw_rad).value
-        self.gripper_open_rad = self.declare_parameter('gripper_open_rad', 1.0472).value
+        self.gripper_open_rad = self.declare_parameter('gripper_open_rad', MTM_GRIPPER_OPEN_RAD).value
         self.viewer = ViewerPlacement(tuple(position), yaw)
         self.pose_pubs, self.gripper_pubs, self.closed_pubs = {}, {}, {}
         for side, arm in MASTERS.items():
@@ -66,7 +66,7 @@ class MasterInput(GraphNode):
             self.get_logger().warn(f'{side} trigger dropped: {err}', throttle_duration_sec=1.0)
             return
         self.gripper_pubs[side].publish(joint_state(['gripper'], msg.header.stamp, [opening]))
-        self.closed_pubs[side].publish(Bool(data=opening < GRIPPER_CLOSED_RAD))
+        self.closed_pubs[side].publish(Bool(data=opening < MTM_GRIPPER_CLOSED_RAD))
 
 
 def main(args=None):

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from isle_academy_ros.control.kinematics import ECM_SCOPE_TIPS
+from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.geometry import quaternion_to_rotation, transform
 from isle_academy_ros.geometry.frames import T_TIP_VIEW
 from isle_academy_ros.input.trainee import Observation

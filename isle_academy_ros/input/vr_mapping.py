@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from isle_academy_ros.geometry import inverse, rot_z, transform
+from isle_academy_ros.robot.arms import MTM_GRIPPER_OPEN_RAD
 
 __all__ = ['ViewerPlacement', 'master_from_controller', 'controller_from_master',
            'gripper_from_trigger']
@@ -39,7 +40,7 @@ def controller_from_master(T_hrsv_master: np.ndarray, viewer: ViewerPlacement) -
     return viewer.matrix() @ T_hrsv_master
 
 
-def gripper_from_trigger(trigger: float, gripper_open_rad: float = math.radians(60.0)) -> float:
+def gripper_from_trigger(trigger: float, gripper_open_rad: float = MTM_GRIPPER_OPEN_RAD) -> float:
     """Master gripper opening (rad) for a trigger value in [0, 1]; ``ValueError`` if the
     value is not finite; values outside [0, 1] are clipped (VR triggers overshoot)."""
     if not math.isfinite(trigger):

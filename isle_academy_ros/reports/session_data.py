@@ -14,10 +14,11 @@ from isle_academy_ros.analytics.score_keeper import SCORED_TOPICS, ScoreKeeper
 from isle_academy_ros.recording.bag_reader import BagReader
 from isle_academy_ros.recording.decoding import decoded_messages
 from isle_academy_ros.recording.progress import Progress
+from isle_academy_ros.robot.arms import PSM_ARMS
 
 __all__ = ['ARMS', 'PEDALS', 'SessionData', 'load_session']
 
-ARMS = ('PSM1', 'PSM2')
+ARMS = PSM_ARMS
 PEDALS = ('clutch', 'camera', 'cam_minus', 'cam_plus', 'coag', 'bicoag')
 _TIP_TOPICS = {f'/{arm}/measured_cp': arm for arm in ARMS}
 _PEDAL_TOPICS = {f'/footpedals/{name}': name for name in PEDALS}

@@ -15,6 +15,7 @@ camera on a prop, ``/ECM/measured_cp`` is sampled at ``camera_check_rate_hz``.
 """
 import json
 import sys
+from dataclasses import replace
 
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import Joy
@@ -42,6 +43,8 @@ class ScenarioManager(GraphNode):
         self.autostart = self.declare_parameter('autostart', True).value
         rate = self.declare_parameter('status_rate_hz', 2.0).value
         name = self.declare_parameter('scenario', 'wrist_articulation_1').value
+        #: > 0: overrides every scenario's own time limit (s on the node's clock).
+        self.time_limit_s = self.declare_parameter('time_limit_s', 0.0).value
         self.session = self._load(name)
         self.pubs = {topic: self.create_publisher(String, f'/scenario/{topic}', LATCHED)
                      for topic in ('list', 'definition', 'scene', 'status', 'instruction')}
@@ -64,7 +67,10 @@ class ScenarioManager(GraphNode):
         self.started_by_autostart = False
 
     def _load(self, name):
-        return ScenarioSession(load_scenario(scenario_path(name, self.directory)))
+        definition = load_scenario(scenario_path(name, self.directory))
+        if self.time_limit_s > 0:
+            definition = replace(definition, time_limit_s=float(self.time_limit_s))
+        return ScenarioSession(definition)
 
     def now_ns(self):
         return self.get_clock().now().nanoseconds

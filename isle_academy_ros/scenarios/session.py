@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from isle_academy_ros.control.kinematics import ECM_SCOPE_TIPS
+from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS
 from isle_academy_ros.scenarios.definition import ScenarioDefinition, Step, \
     scene_for_repetition

@@ -9,6 +9,7 @@ from geometry_msgs.msg import Pose, PoseStamped
 from sensor_msgs.msg import Image, JointState
 
 from isle_academy_ros.geometry import quaternion_to_rotation, rotation_to_quaternion, transform
+from isle_academy_ros.shell.stamps import stamp_to_ns  # noqa: F401 (re-exported)
 
 __all__ = ['pose_to_matrix', 'matrix_to_pose', 'pose_stamped', 'joint_state', 'stamp_to_ns',
            'ns_to_stamp', 'joint_positions', 'rgb_image']
@@ -62,11 +63,6 @@ def joint_positions(msg: JointState, expected: int) -> np.ndarray:
     if not np.all(np.isfinite(q)):
         raise ValueError(f'joint positions are not finite: {q.tolist()}')
     return q
-
-
-def stamp_to_ns(stamp: Time) -> int:
-    """A builtin_interfaces/Time as integer nanoseconds."""
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
 def ns_to_stamp(ns: int) -> Time:

@@ -6,6 +6,7 @@ from collections.abc import Callable, Sequence
 
 from isle_academy_ros.config import ConfigError
 from isle_academy_ros.environment import prepare_ros_environment
+from isle_academy_ros.shell.exit_codes import EXIT_CONFIG, EXIT_OK
 
 __all__ = ['run_node']
 
@@ -25,7 +26,7 @@ def run_node(make_node: Callable[[], object], args: Sequence[str] | None = None,
     rclpy.init(args=list(sys.argv if args is None else args))
     node = None
     executor = MultiThreadedExecutor(num_threads=3) if multithreaded else SingleThreadedExecutor()
-    code = 0
+    code = EXIT_OK
     try:
         node = make_node()
         executor.add_node(node)
@@ -34,7 +35,7 @@ def run_node(make_node: Callable[[], object], args: Sequence[str] | None = None,
         pass
     except ConfigError as err:
         print(f'error: {err}', file=sys.stderr)
-        code = 2
+        code = EXIT_CONFIG
     except Exception:  # noqa: BLE001
         # A signal that lands inside a message take surfaces as a RuntimeError from the
         # bindings; once the context is shut down that is an orderly stop, not a fault.

@@ -25,8 +25,8 @@ from std_msgs.msg import Bool, String
 from visualization_msgs.msg import MarkerArray
 
 from isle_academy_ros.config import share_path
-from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
-from isle_academy_ros.control.kinematics import ECM_SCOPE_TIPS
+from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
+from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.geometry import inverse
 from isle_academy_ros.geometry.frames import ECM_TIP, WORLD, base_frame
 from isle_academy_ros.shell.graph_node import GraphNode
@@ -36,7 +36,8 @@ from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
 from isle_academy_ros.simulation.camera import CameraModel
 from isle_academy_ros.simulation.markers import camera_info, marker_array
-from isle_academy_ros.simulation.world import PSM_ARMS, World, WorldConfig
+from isle_academy_ros.robot.arms import PSM_ARMS, PSM_HOME_JOINTS
+from isle_academy_ros.simulation.world import World, WorldConfig
 
 
 class SimLoop(threading.Thread):
@@ -120,7 +121,7 @@ class ArmSim(GraphNode):
             ('physics_rate_hz', 1000.0), ('publish_rate_hz', 250.0), ('scene_rate_hz', 10.0),
             ('real_time_factor', 1.0), ('publish_clock', False), ('clock_rate_hz', 100.0),
             ('gui', False),
-            ('psm_home_joint_positions', [0.0, 0.0, 0.12, 0.0, 0.0, 0.0]),
+            ('psm_home_joint_positions', list(PSM_HOME_JOINTS)),
             ('grasp_release_force_n', 8.0), ('endoscope.enabled', True),
             ('endoscope.width', 320), ('endoscope.height', 240), ('endoscope.rate_hz', 15.0),
             ('endoscope.fov_y_deg', 60.0), ('endoscope.near_m', 0.002),

@@ -24,13 +24,13 @@ from pybullet_utils.bullet_client import BulletClient
 
 from isle_academy_ros.geometry import inverse, quaternion_to_rotation, transform
 from isle_academy_ros.geometry import rotation_to_quaternion
+from isle_academy_ros.robot.arms import PSM_ARMS, PSM_HOME_JOINTS
 from isle_academy_ros.simulation.camera import CameraModel
 
 __all__ = ['WorldConfig', 'World', 'ArmState', 'TABLE_NAME', 'PSM_ARMS', 'ring_segments',
            'wire_segments']
 
 TABLE_NAME = 'table'
-PSM_ARMS = ('PSM1', 'PSM2')
 PSM_JOINTS = ('outer_yaw', 'outer_pitch', 'outer_insertion', 'outer_roll',
               'outer_wrist_pitch', 'outer_wrist_yaw')
 ECM_JOINTS = ('outer_yaw', 'outer_pitch', 'insertion', 'outer_roll')
@@ -55,7 +55,7 @@ class WorldConfig:
     psm_urdf: Path
     ecm_urdf: Path
     bases: dict
-    psm_home: tuple[float, ...] = (0.0, 0.0, 0.12, 0.0, 0.0, 0.0)
+    psm_home: tuple[float, ...] = PSM_HOME_JOINTS
     ecm_joint_positions: tuple[float, ...] = (0.0, 0.0, 0.03, 0.0)
     physics_rate_hz: float = 1000.0
     gravity_m_s2: float = 9.81

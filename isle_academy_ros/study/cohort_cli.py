@@ -7,7 +7,8 @@
 Runs N trainees × R runs × the scenarios (run 1 of every trainee first), each with the
 trainee's skill level, practice run and seed. ``--engine lockstep`` (the default) runs
 each session headless in one process with the graph's cores stepped on one simulated
-clock (:mod:`isle_academy_ros.study.headless`), ``--jobs`` at a time: several times
+clock (:mod:`isle_academy_ros.bringup.lockstep`; the engines are wired in
+:mod:`isle_academy_ros.bringup.cohort_engines`), ``--jobs`` at a time: several times
 faster than real time. ``--engine graph`` runs each through ``bringup`` on simulated
 time (every node a process, the trainee's ``skill.level``, ``practice.run`` and
 ``skill.seed`` passed as parameters), one after the other. After every session it rewrites
@@ -25,8 +26,7 @@ import json
 import os
 import signal
 import sys
-import time
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Mapping
 from datetime import datetime
 from pathlib import Path
 
@@ -35,14 +35,8 @@ from isle_academy_ros.study.cohort import (SKILLS, CohortError, PlannedSession,
                                              plan_sessions, scenario_plot_png, session_record,
                                              skill_levels, trainee_parameters)
 
-__all__ = ['parse_args', 'run_study', 'write_outputs', 'main']
+__all__ = ['ENGINES', 'Engine', 'parse_args', 'run_study', 'write_outputs', 'main']
 
-#: bringup's own waits before and after the session (nodes up 60 s, recorder and
-#: scenario manager 30 s each, stopping nine nodes) on top of ``--timeout-s``: past that
-#: the cohort stops bringup itself.
-BRINGUP_OVERHEAD_S = 240.0
-#: How long bringup gets to stop its nodes after SIGINT before it is escalated.
-BRINGUP_STOP_S = 120.0
 ENGINES = ('lockstep', 'graph')
 
 
@@ -78,9 +72,10 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser.add_argument('--seed', type=int, default=0, metavar='S',
                         help='seeds the novice levels and every session\'s skill.seed')
     parser.add_argument('--timeout-s', type=float, default=300.0, metavar='T',
-                        help='graph engine: a session that has not ended after T s (wall '
-                             'time) is recorded as timed out (default 300); a lockstep '
-                             'session ends at its scenario\'s time limit')
+                        help='graph engine: a session that has not ended after T s of '
+                             'simulated time is recorded as timed out (default 300; bringup\'s '
+                             '--timeout-s); a session normally ends at its scenario\'s time '
+                             'limit')
     parser.add_argument('--engine', choices=ENGINES, default='lockstep',
                         help='lockstep: headless, the cores in one process (default); '
                              'graph: every session through bringup')
@@ -127,82 +122,15 @@ def write_outputs(out: Path, study: dict, records: list[dict]) -> list[Path]:
     return written
 
 
-def _bringup_argv(command: Sequence[str], session: PlannedSession, name: str,
-                  args: argparse.Namespace, summary: Path) -> list[str]:
-    argv = [*command, '--scenario', session.scenario, '--sim-time',
-            '--no-record', '--session-name', name, '--domain-id', str(args.domain_id),
-            '--timeout-s', f'{args.timeout_s:g}', '--linger-s', '0',
-            '--log-dir', str(args.out / 'logs'), '--summary-json', str(summary)]
-    for override in trainee_parameters(session):
-        argv += ['--trainee-param', override]
-    return argv
-
-
-def run_session(session: PlannedSession, name: str, args: argparse.Namespace,
-                command: Sequence[str]) -> dict:
-    """One session through ``command`` (bringup); its :func:`session_record`. Raises
-    KeyboardInterrupt after stopping bringup when the user presses Ctrl-C."""
-    import subprocess
-
-    from isle_academy_ros.bringup import EXIT_SESSION_TIMEOUT
-    from isle_academy_ros.processes import StopTimeouts, start_process
-    summary = args.out / 'logs' / f'{name}.score.json'
-    started = time.monotonic()
-    process = start_process('bringup', _bringup_argv(command, session, name, args, summary),
-                            log_path=args.out / 'logs' / f'{name}.out')
-    stop = StopTimeouts(sigint_s=BRINGUP_STOP_S)
-    try:
-        code = process.popen.wait(timeout=args.timeout_s + BRINGUP_OVERHEAD_S)
-    except subprocess.TimeoutExpired:   # bringup itself is stuck
-        process.stop(stop)
-        code = EXIT_SESSION_TIMEOUT
-    except KeyboardInterrupt:
-        process.stop(stop)
-        raise
-    wall_s = time.monotonic() - started
-    final = json.loads(summary.read_text(encoding='utf-8')) if summary.is_file() else None
-    return session_record(session, name=name, final=final, exit_code=code, wall_s=wall_s,
-                          outcome='timeout' if code == EXIT_SESSION_TIMEOUT else 'error')
-
-
-def run_lockstep_session(session: PlannedSession, name: str) -> dict:
-    """One session headless (in a worker process); its :func:`session_record`. A session
-    that raises is kept as ``error`` with the message, so the study goes on."""
-    from isle_academy_ros.environment import prepare_ros_environment
-    from isle_academy_ros.study.headless import SessionSetup, run_session as run_headless
-    prepare_ros_environment()
-    started = time.monotonic()
-    try:
-        final = run_headless(SessionSetup(session.scenario, level=session.level,
-                                          run=session.run, seed=session.seed))
-    except Exception as err:  # noqa: BLE001 - one broken session must not end the study
-        record = session_record(session, name=name, final=None, outcome='error',
-                                wall_s=time.monotonic() - started)
-        record['error'] = f'{type(err).__name__}: {err}'
-        return record
-    return session_record(session, name=name, final=final, outcome='error',
-                          wall_s=time.monotonic() - started)
-
-
-def _lockstep_records(plan, names, jobs):
-    """The records of ``plan`` run headless, ``jobs`` at a time, yielded in plan order."""
-    from concurrent.futures import ProcessPoolExecutor
-    if jobs == 1:
-        for session, name in zip(plan, names):
-            yield run_lockstep_session(session, name)
-        return
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        yield from pool.map(run_lockstep_session, plan, names)
+#: An engine runs the planned sessions (each with its name) and yields their
+#: :func:`session_record` in plan order (``isle_academy_ros.bringup.cohort_engines``).
+Engine = Callable[[list[PlannedSession], list[str]], Iterator[dict]]
 
 
 def run_study(args: argparse.Namespace, titles: dict[str, str], levels: list[float],
-              plan: list[PlannedSession], *, bringup: Sequence[str] | None = None) -> int:
-    """Run every planned session, rewriting the outputs after each; the exit code.
-    ``bringup``: the command that runs one session (default: the installed ``bringup``,
-    resolved as ``ros2 run`` would; tests pass a fake)."""
-    if bringup is None and getattr(args, 'engine', 'graph') == 'graph':
-        from isle_academy_ros.graph import resolve_executable
-        bringup = [resolve_executable('bringup')]
+              plan: list[PlannedSession], engine: Engine) -> int:
+    """Run every planned session through ``engine``, rewriting the outputs after each;
+    the exit code."""
     stamp = datetime.now().strftime('%Y%m%d_%H%M%S')
     study = {'trainees': args.trainees, 'runs': args.runs, 'scenarios': args.scenarios,
              'titles': titles, 'skill': 'levels' if args.levels is not None else args.skill,
@@ -214,11 +142,7 @@ def run_study(args: argparse.Namespace, titles: dict[str, str], levels: list[flo
     write_outputs(args.out, study, records)
     code = 0
     names = [f'cohort_{stamp}_t{s.trainee:03d}_r{s.run:03d}_{s.scenario}' for s in plan]
-    if study['engine'] == 'lockstep':
-        results = _lockstep_records(plan, names, args.jobs)
-    else:
-        results = (run_session(session, name, args, bringup)
-                   for session, name in zip(plan, names))
+    results = engine(plan, names)
     try:
         for k, (session, name) in enumerate(zip(plan, names), 1):
             print(f'[cohort] {k}/{len(plan)} trainee {session.trainee} (level '
@@ -240,7 +164,10 @@ def run_study(args: argparse.Namespace, titles: dict[str, str], levels: list[flo
     return code
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(engines: Mapping[str, Callable[[argparse.Namespace], Engine]],
+         argv: list[str] | None = None) -> None:
+    """The ``cohort`` command; ``engines``: for each ``--engine`` name, the engine made
+    from the parsed arguments."""
     from isle_academy_ros.config import ConfigError, share_path
     from isle_academy_ros.environment import prepare_ros_environment
     from isle_academy_ros.scenarios.definition import load_scenario, scenario_path
@@ -260,12 +187,9 @@ def main(argv: list[str] | None = None) -> None:
         levels = list(args.levels if args.levels is not None else
                       skill_levels(args.trainees, args.skill, seed=args.seed))
         plan = plan_sessions(levels, args.runs, args.scenarios, seed=args.seed)
-        code = run_study(args, titles, levels, plan)
+        code = run_study(args, titles, levels, plan, engines[args.engine](args))
     except (ConfigError, CohortError, OSError) as err:
         print(f'cohort: {err}', file=sys.stderr)
         code = 2
     sys.exit(code)
 
-
-if __name__ == '__main__':
-    main()

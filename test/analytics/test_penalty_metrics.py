@@ -12,7 +12,7 @@ import pytest
 from isle_academy_ros.analytics.penalty_metrics import ConditionTime, metric_points
 from isle_academy_ros.analytics.score_keeper import ScoreKeeper
 from isle_academy_ros.analytics.scoring import SessionScorer
-from isle_academy_ros.control.kinematics import PSM_CHAIN, link_frames
+from isle_academy_ros.robot.kinematics import PSM_CHAIN, link_frames
 from isle_academy_ros.scenarios.definition import PENALTY_METRICS, MetricRule, \
     definition_to_json, load_scenario
 

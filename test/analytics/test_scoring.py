@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from isle_academy_ros.analytics.scoring import MotionTally, SessionScorer, linear_points
-from isle_academy_ros.control.kinematics import PSM_CHAIN, link_frames
+from isle_academy_ros.robot.kinematics import PSM_CHAIN, link_frames
 from isle_academy_ros.scenarios.definition import load_scenario
 
 SCENARIO = Path(__file__).resolve().parents[2] / 'config/scenarios/wrist_articulation_1.yaml'
@@ -118,7 +118,7 @@ def test_the_batched_tally_equals_the_sample_by_sample_one():
 
 def test_instrument_frames_end_at_the_tool_tip():
     from isle_academy_ros.analytics.score_keeper import InstrumentFrames
-    from isle_academy_ros.control.kinematics import forward_kinematics, link_frames_batch
+    from isle_academy_ros.robot.kinematics import forward_kinematics, link_frames_batch
     q = q_at(0.7)
     frames = InstrumentFrames()(q)
     np.testing.assert_allclose(frames[-1], forward_kinematics(PSM_CHAIN, q), atol=1e-12)

@@ -3,9 +3,9 @@ external inputs, the pedals, the jaw and catch-up bookkeeping."""
 import numpy as np
 import pytest
 
-from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
+from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
 from isle_academy_ros.control.console import Console, ConsoleConfig, Output, latest_commands
-from isle_academy_ros.control.kinematics import ECM_CHAIN, ECM_SCOPE_TIPS, PSM_CHAIN, \
+from isle_academy_ros.robot.kinematics import ECM_CHAIN, ECM_SCOPE_TIPS, PSM_CHAIN, \
     forward_kinematics
 from isle_academy_ros.geometry import inverse, transform
 from isle_academy_ros.geometry.frames import T_TIP_VIEW

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from isle_academy_ros.control.ik import IKSolver, check_target, solve_ik
-from isle_academy_ros.control.kinematics import (
+from isle_academy_ros.robot.kinematics import (
     ECM_CHAIN, PSM_CHAIN, forward_kinematics, insertion_depth_m, insertion_index,
 )
 from isle_academy_ros.geometry.se3 import rot_x, rot_y, rotation_angle, transform
@@ -255,7 +255,7 @@ def test_a_far_start_picks_the_roll_branch_nearest_to_it():
 
 
 def test_closed_form_seeding_is_skipped_for_a_chain_of_another_shape():
-    from isle_academy_ros.control.kinematics import Chain, Joint
+    from isle_academy_ros.robot.kinematics import Chain, Joint
     from isle_academy_ros.control.rcm_guess import supports_closed_form
     planar = Chain('planar', tuple(Joint(f'j{i}', 'revolute', 0.0, 0.1, 0.0, 0.0, -3.0, 3.0,
                                          1.0, 1.0) for i in range(3)), np.eye(4))

@@ -15,7 +15,7 @@ from std_msgs.msg import String
 
 from isle_academy_ros.geometry import inverse, transform
 from isle_academy_ros.geometry.frames import T_TIP_VIEW
-from isle_academy_ros.processes import StopTimeouts, start_process
+from isle_academy_ros.shell.processes import StopTimeouts, start_process
 from isle_academy_ros.shell.messages import ns_to_stamp, pose_stamped, pose_to_matrix
 from isle_academy_ros.shell.qos import EVENTS
 from ros_harness import CONFIG, REPO, ros_environment

@@ -108,7 +108,7 @@ def test_the_master_is_clamped_to_the_console_workspace_and_the_limit_reported()
 
 def _ecm_view(q_ecm):
     """camera_view in the ECM base for ECM joints ``q_ecm`` (0° scope)."""
-    from isle_academy_ros.control.kinematics import ECM_CHAIN, forward_kinematics
+    from isle_academy_ros.robot.kinematics import ECM_CHAIN, forward_kinematics
     from isle_academy_ros.geometry.frames import T_TIP_VIEW
     return forward_kinematics(ECM_CHAIN, np.asarray(q_ecm, float)) @ T_TIP_VIEW
 
@@ -131,7 +131,7 @@ def test_turning_the_camera_does_not_make_right_go_left(q_ecm):
 
 def test_the_camera_pedal_moves_the_endoscope_against_the_hands_and_rolls_it():
     from isle_academy_ros.control.ik import IKSolver
-    from isle_academy_ros.control.kinematics import ECM_CHAIN, forward_kinematics
+    from isle_academy_ros.robot.kinematics import ECM_CHAIN, forward_kinematics
     from isle_academy_ros.control.teleop import CameraControl
     solver = IKSolver(ECM_CHAIN)
     camera = CameraControl(ECM_CHAIN, solver.lower, solver.upper, gain=0.5)

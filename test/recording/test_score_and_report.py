@@ -8,7 +8,7 @@ import pytest
 from isle_academy_ros.analytics.score_keeper import InstrumentFrames, ScoreKeeper
 from isle_academy_ros.analytics.rescore import score_bag
 from isle_academy_ros.analytics.scoring import SessionScorer
-from isle_academy_ros.control.kinematics import PSM_CHAIN
+from isle_academy_ros.robot.kinematics import PSM_CHAIN
 from isle_academy_ros.config import share_path
 from isle_academy_ros.environment import prepare_ros_environment
 from isle_academy_ros.recording.bag_qos import OfferedQos

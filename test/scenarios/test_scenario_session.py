@@ -164,7 +164,7 @@ def test_a_tower_detach_fails_the_exercise_at_once():
 
 def test_a_scope_step_completes_on_the_scope_and_a_centre_step_on_the_view_angle():
     import numpy as np
-    from isle_academy_ros.control.kinematics import ECM_SCOPE_TIPS
+    from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
     session = load('camera_targeting_1')
     session.start(0)
     assert session.status(0)['current_step']['kind'] == 'scope'

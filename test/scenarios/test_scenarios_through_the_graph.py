@@ -20,11 +20,19 @@ BRINGUP = Path(sys.prefix) / 'bin' / 'bringup'
 SCENARIOS = REPO / 'config' / 'scenarios'
 #: An expert loses only a few points: penalties they happen to take and little time.
 EXPERT_MINIMUM_TOTAL = 70.0
+#: Wall seconds a session may take at most (a last guard: sessions are bounded on their
+#: simulated clock by their time limit, and bringup's --timeout-s counts simulated time).
+WALL_GUARD_S = 540.0
 
 
-def run_graph_session(scenario, domain, tmp_path, *extra):
-    """bringup for ``scenario`` on simulated time; (exit code, final breakdown, output)."""
+def run_graph_session(scenario, domain, tmp_path, *extra, time_limit_s=None):
+    """bringup for ``scenario`` on simulated time, ended by the scenario's time limit (or
+    ``time_limit_s``) on the simulated clock at the latest; (exit code, final breakdown,
+    output)."""
     definition = load_scenario(SCENARIOS / f'{scenario}.yaml')
+    limit_s = time_limit_s or definition.time_limit_s
+    if time_limit_s is not None:
+        extra = (*extra, '--time-limit-s', str(time_limit_s))
     summary = tmp_path / 'final.json'
     out = tmp_path / 'bringup.out'
     with open(out, 'w') as log:
@@ -32,9 +40,10 @@ def run_graph_session(scenario, domain, tmp_path, *extra):
             [str(BRINGUP), '--scenario', scenario, '--sim-time', '--no-record',
              '--domain-id', str(domain), '--log-dir', str(tmp_path / 'logs'),
              '--session-name', scenario, '--linger-s', '0', '--summary-json', str(summary),
-             '--timeout-s', str(definition.time_limit_s + 60.0), *extra],
+             '--timeout-s', str(limit_s + 30.0), '--wall-timeout-s', str(WALL_GUARD_S),
+             *extra],
             cwd=REPO, env=ros_environment(domain), stdout=log, stderr=subprocess.STDOUT,
-            timeout=definition.time_limit_s + 180.0).returncode
+            timeout=WALL_GUARD_S + 40.0).returncode
     final = json.loads(summary.read_text()) if summary.exists() else None
     return code, final, out.read_text()
 
@@ -55,6 +64,10 @@ def test_the_expert_trainee_passes_the_scenario_through_the_graph(scenario, ros_
     assert final['total'] >= EXPERT_MINIMUM_TOTAL, json.dumps(final, indent=1)
 
 
+#: Simulated seconds the novice gets (see the test).
+NOVICE_TIME_LIMIT_S = 90.0
+
+
 def penalty(final, name):
     return next(p for p in final['penalties'] if p['name'] == name)
 
@@ -63,11 +76,14 @@ def penalty(final, name):
 def test_a_novice_on_energy_switching_is_penalised_through_the_graph(ros_domain, tmp_path):
     """A novice presses the wrong energy pedal (missed targets), presses it early (energy
     on nothing), pushes into the targets and strays far from the hands' home: each metric
-    takes its points, from the real trainee through the whole graph."""
+    takes its points, from the real trainee through the whole graph. The run is cut at
+    90 s of simulated time (it needs about 100 s to pass both repetitions): it then ends
+    by itself as failed by the time limit, the penalties taken so far in the final."""
     code, final, output = run_graph_session(
         'energy_switching_1', ros_domain, tmp_path, '--trainee-param', 'skill.level:=0.0',
-        '--trainee-param', 'skill.seed:=5')
+        '--trainee-param', 'skill.seed:=5', time_limit_s=NOVICE_TIME_LIMIT_S)
     assert code == 0 and final is not None, output[-3000:]
+    assert final['state'] == 'passed' or 'time limit' in final.get('reason', ''), final
     summary = {p['name']: (p.get('value', p.get('count')), p['points'])
                for p in final['penalties']}
     print(f"novice: {final['state']} total {final['total']:.2f} penalties {summary}")

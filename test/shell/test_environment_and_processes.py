@@ -2,7 +2,7 @@
 import sys
 
 from isle_academy_ros.environment import prepare_ros_environment
-from isle_academy_ros.processes import StopTimeouts, start_process, wait_until
+from isle_academy_ros.shell.processes import StopTimeouts, start_process, wait_until
 
 
 def test_the_venv_prefix_joins_the_ament_path_once_and_discovery_stays_local():

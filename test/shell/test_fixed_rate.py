@@ -36,6 +36,7 @@ def test_timing_reports_periods_per_clock_second_and_wakeup_gaps():
     assert timing.report(wall + 1.0, clock + 1000 * MS)['rate_hz'] == 0.0
 
 
+@pytest.mark.graph
 def test_the_loop_runs_its_periods_on_the_wall_clock(ros_domain):
     import rclpy
     from rclpy.clock import Clock, ClockType

@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 
-from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
+from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
 from isle_academy_ros.control.ik import IKSolver
-from isle_academy_ros.control.kinematics import PSM_CHAIN, forward_kinematics
+from isle_academy_ros.robot.kinematics import PSM_CHAIN, forward_kinematics
 from isle_academy_ros.geometry import inverse, quaternion_to_rotation, rotation_to_quaternion
 from isle_academy_ros.simulation.world import World, WorldConfig
 from ros_harness import REPO

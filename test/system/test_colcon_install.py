@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from isle_academy_ros.graph import GRAPH
-from isle_academy_ros.processes import StopTimeouts, start_process
+from isle_academy_ros.bringup.graph import GRAPH
+from isle_academy_ros.shell.processes import StopTimeouts, start_process
 from ros_harness import REPO, Observer, ros_environment
 
 pytestmark = pytest.mark.graph

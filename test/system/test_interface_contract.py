@@ -6,7 +6,7 @@ import time
 import pytest
 from rcl_interfaces.srv import ListParameters
 
-from isle_academy_ros.graph import GRAPH
+from isle_academy_ros.bringup.graph import GRAPH
 from ros_harness import CONFIG, REPO
 
 pytestmark = pytest.mark.graph

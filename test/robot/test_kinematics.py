@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from isle_academy_ros.control.kinematics import (
+from isle_academy_ros.robot.kinematics import (
     ECM_CHAIN, ECM_SCOPE_TIPS, PSM_CHAIN, Chain, Joint, body_jacobian, clamp_to_limits,
     dh_transform, forward_kinematics, forward_kinematics_and_body_jacobian, insertion_depth_m,
     insertion_for_depth, insertion_index, link_frames, space_jacobian, within_limits,
@@ -209,6 +209,6 @@ def test_chain_constants_cannot_be_modified_in_place():
 def test_the_module_examples_run():
     import doctest
 
-    from isle_academy_ros.control import kinematics
+    from isle_academy_ros.robot import kinematics
     outcome = doctest.testmod(kinematics)
     assert outcome.attempted > 0 and outcome.failed == 0

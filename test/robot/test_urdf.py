@@ -7,10 +7,10 @@ import pybullet as p
 import pytest
 from urdf_parser_py.urdf import URDF
 
-from isle_academy_ros.control.kinematics import (
+from isle_academy_ros.robot.kinematics import (
     ECM_CHAIN, ECM_SCOPE_TIPS, PSM_CHAIN, PSM_JAW_LIMITS_RAD, link_frames,
 )
-from isle_academy_ros.control.urdf_model import (
+from isle_academy_ros.robot.urdf_model import (
     PSM_JAW_JOINTS, PSM_JAW_LINKS, URDF_FILES, LinkBody, Shape, generated_urdfs, main,
     urdf_text, write_urdfs,
 )
@@ -95,7 +95,7 @@ def test_the_committed_urdf_files_are_exactly_what_the_dh_chains_generate():
     for name, text in generated_urdfs().items():
         committed = (URDF_DIR / name).read_text(encoding='utf-8')
         assert committed == text, (f'urdf/{name} is stale: run '
-                                   '`python -m isle_academy_ros.control.urdf_model`')
+                                   '`python -m isle_academy_ros.robot.urdf_model`')
 
 
 def test_the_generator_writes_the_same_files_on_demand(tmp_path):

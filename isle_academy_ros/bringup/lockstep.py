@@ -23,9 +23,9 @@ from dataclasses import dataclass
 
 from isle_academy_ros.analytics.score_keeper import ScoreKeeper
 from isle_academy_ros.config import share_path
-from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
+from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
 from isle_academy_ros.control.console import PEDALS, Console, ConsoleConfig
-from isle_academy_ros.control.kinematics import ECM_SCOPE_TIPS
+from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.geometry import inverse, transform
 from isle_academy_ros.input.observation import SceneView
 from isle_academy_ros.input.skill import Skill, practised_level, skill_for_level
@@ -37,12 +37,12 @@ from isle_academy_ros.scenarios.definition import definition_to_json, load_scena
     scenario_path
 from isle_academy_ros.scenarios.session import RESETTING, TERMINAL_STATES, ScenarioSession
 from isle_academy_ros.simulation.camera import CameraModel
-from isle_academy_ros.simulation.world import PSM_ARMS, World, WorldConfig
+from isle_academy_ros.robot.arms import ECM, PSM_ARMS, PSM_HOME_JOINTS
+from isle_academy_ros.simulation.world import World, WorldConfig
 
 __all__ = ['SessionSetup', 'run_session']
 
 HAND_HOMES_M = {'right': (0.35, -0.12, -0.25), 'left': (0.35, 0.12, -0.25)}
-PSM_HOME = (0.0, 0.0, 0.12, 0.0, 0.0, 0.0)
 #: The scenario starts after the arms have settled on their home poses (s).
 START_AFTER_S = 0.5
 
@@ -84,7 +84,7 @@ def run_session(setup: SessionSetup) -> dict:
     cart = cart_from_parameters(CART_PARAMETER_DEFAULTS.__getitem__)
     world = World(WorldConfig(psm_urdf=share_path('urdf', 'psm.urdf'),
                               ecm_urdf=share_path('urdf', 'ecm.urdf'), bases=cart.bases,
-                              psm_home=PSM_HOME, ecm_joint_positions=cart.ecm_joint_positions,
+                              psm_home=PSM_HOME_JOINTS, ecm_joint_positions=cart.ecm_joint_positions,
                               physics_rate_hz=setup.physics_rate_hz))
     try:
         return _Lockstep(setup, definition, world, cart.bases).run()

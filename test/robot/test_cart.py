@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, ArmMount, \
+from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, ArmMount, \
     cart_from_parameters, mount_matrix
-from isle_academy_ros.control.kinematics import ECM_CHAIN, PSM_CHAIN, forward_kinematics
+from isle_academy_ros.robot.kinematics import ECM_CHAIN, PSM_CHAIN, forward_kinematics
 from isle_academy_ros.geometry.frames import R_TIP_VIEW
 
 

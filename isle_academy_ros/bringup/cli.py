@@ -21,20 +21,20 @@ from pathlib import Path
 
 from std_msgs.msg import String
 
+from isle_academy_ros.analytics.breakdown import format_breakdown
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.environment import prepare_ros_environment
-from isle_academy_ros.graph import GRAPH, INPUT_NODES, node_names, resolve_executable
-from isle_academy_ros.processes import ManagedProcess, StopTimeouts, start_process
+from isle_academy_ros.bringup.graph import GRAPH, INPUT_NODES, node_names, resolve_executable
+from isle_academy_ros.shell.processes import ManagedProcess, StopTimeouts, start_process
 from isle_academy_ros.shell.background import BackgroundNode
+from isle_academy_ros.shell.exit_codes import EXIT_CONFIG, EXIT_FAILURE, EXIT_INTERRUPTED, \
+    EXIT_OK, EXIT_SESSION_TIMEOUT
 from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED
 
-__all__ = ['main', 'parse_args', 'format_breakdown', 'EXIT_SESSION_TIMEOUT']
+__all__ = ['main', 'parse_args', 'Bringup']
 
 DEFAULT_SCENARIO = 'wrist_articulation_1'
 
-#: Exit code when the session started but no final breakdown came within ``--timeout-s``
-#: (so a caller such as ``cohort`` can tell a time-out from a crash).
-EXIT_SESSION_TIMEOUT = 3
 
 
 def _parameter_override(text: str) -> str:
@@ -59,7 +59,15 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser.add_argument('--bag-root', default='bags', help='where recordings go (default bags/)')
     parser.add_argument('--session-name', default='', help='bag folder name (default: dated)')
     parser.add_argument('--timeout-s', type=float, default=600.0,
-                        help='give up if the session has not ended after this long')
+                        help="give up if the session has not ended after this long on the "
+                             "session's own clock (simulated seconds with --sim-time); the "
+                             "scenario's time limit normally ends it first")
+    parser.add_argument('--wall-timeout-s', type=float, default=None,
+                        help='last guard in wall seconds, for a graph that stalls (default: '
+                             '--timeout-s on wall time; 20 × --timeout-s with --sim-time)')
+    parser.add_argument('--time-limit-s', type=float, default=None,
+                        help="override the scenario's time limit (s on the session's clock): "
+                             'the run then ends as "failed: time limit exceeded"')
     parser.add_argument('--log-dir', default='log/bringup', help='node logs (default log/bringup)')
     parser.add_argument('--linger-s', type=float, default=2.0,
                         help='keep the graph up this long after the session, so dashboards '
@@ -85,6 +93,12 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if not args.sim_state_rate > 0:
         parser.error('--sim-state-rate must be > 0')
+    for name in ('timeout_s', 'wall_timeout_s', 'time_limit_s'):
+        value = getattr(args, name)
+        if value is not None and not value > 0:
+            parser.error(f"--{name.replace('_', '-')} must be > 0")
+    if args.wall_timeout_s is None:
+        args.wall_timeout_s = args.timeout_s * (20.0 if args.sim_time is not None else 1.0)
     args.without = [n for n in args.without.split(',') if n]
     unknown = sorted(set(args.without) - set(node_names()))
     if unknown:
@@ -94,22 +108,6 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     if args.domain_id is not None and not 0 <= args.domain_id <= 101:
         parser.error('--domain-id must be in 0..101')
     return args
-
-
-def format_breakdown(final: dict) -> str:
-    """The final breakdown as a small text table."""
-    lines = [f"Final score — {final['title']} ({final['state']}, "
-             f"{final['repetitions_completed']}/{final['repetitions']} repetitions)"]
-    for m in final['metrics']:
-        lines.append(f"  {m['name']:<22} {m['value']:>10.3f} {m['unit']:<3} "
-                     f"{m['points']:>7.2f} / {m['max_points']:.0f}")
-    for p in final['penalties']:
-        lines.append(f"  penalty {p['name']:<14} {p['count']:>10d} ×   "
-                     f"{-p['points']:>7.2f}")
-    lines.append(f"  {'efficiency':<22} {'':>14} {final['efficiency_points']:>7.2f}")
-    lines.append(f"  {'penalties':<22} {'':>14} {-final['penalty_points']:>7.2f}")
-    lines.append(f"  {'TOTAL':<22} {'':>14} {final['total']:>7.2f}")
-    return '\n'.join(lines)
 
 
 class SessionMonitor:
@@ -160,6 +158,18 @@ class SessionMonitor:
     def graph_nodes(self) -> set[str]:
         return {name for name, _ in self.node.get_node_names_and_namespaces()}
 
+    def session_overrun(self, limit_s: float):
+        """A check for :meth:`Bringup.wait`: a reason once the running session is older
+        than ``limit_s`` on its own clock (``elapsed_s`` of ``/scenario/status``, simulated
+        seconds on simulated time), else None."""
+        def expired() -> str | None:
+            with self._lock:
+                elapsed = self.status.get('elapsed_s', 0.0)
+            if elapsed > limit_s:
+                return f'the session ran {elapsed:.1f} s on its clock (--timeout-s {limit_s:g})'
+            return None
+        return expired
+
     def send_start(self, scenario: str) -> None:
         self.command_pub.publish(String(data=f'start {scenario}'))
 
@@ -190,6 +200,8 @@ class Bringup:
             argv += ['-p', f'scenario:={self.args.scenario}']
         if node.executable == 'scenario_manager':
             argv += ['-p', 'autostart:=false']
+            if self.args.time_limit_s is not None:
+                argv += ['-p', f'time_limit_s:={float(self.args.time_limit_s)}']
         if node.executable == 'recorder':
             argv += ['-p', f'bag_root:={self.args.bag_root}', '-p',
                      f'session_name:={self.session}', '-p',
@@ -228,11 +240,17 @@ class Bringup:
             code, how = process.stop(StopTimeouts())
             self.say(f'stopped {process.name} ({how}, exit {code})')
 
-    def wait(self, predicate, timeout_s: float, what: str) -> bool:
+    def wait(self, predicate, timeout_s: float, what: str, expired=None) -> bool:
+        """Poll ``predicate`` until it holds (True); False when a node died, after
+        ``timeout_s`` wall seconds, once ``expired()`` returns a reason, or on Ctrl-C."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and not self.stopping.is_set():
             if predicate():
                 return True
+            reason = expired() if expired is not None else None
+            if reason:
+                self.say(f'gave up waiting for {what}: {reason}')
+                return False
             dead = self.dead_processes()
             if dead:
                 for process in dead:
@@ -249,7 +267,7 @@ class Bringup:
         Ctrl-C or SIGTERM, 2 on a configuration error, 3 (``EXIT_SESSION_TIMEOUT``) when
         it did not end within ``--timeout-s``, 1 otherwise."""
         code = self._run_session()
-        return 130 if self.stopping.is_set() else code
+        return EXIT_INTERRUPTED if self.stopping.is_set() else code
 
     def _run_session(self) -> int:
         env = prepare_ros_environment(dict(os.environ))
@@ -260,26 +278,27 @@ class Bringup:
         self.say(f"session {self.session}: scenario {self.args.scenario}, domain "
                  f"{env.get('ROS_DOMAIN_ID', '0')}, logs in {self.log_dir}")
         monitor = SessionMonitor()
-        code = 1
+        code = EXIT_FAILURE
         try:
             self.start_all(env)
             wanted = {p.name for p in self.processes}
             if not self.wait(lambda: wanted <= monitor.graph_nodes(), 60.0, 'all nodes'):
-                return 1
+                return EXIT_FAILURE
             self.say('all nodes are up')
             recording = 'recorder' in wanted
             if recording and not self.wait(lambda: '/scenario/status' in monitor.recorder_topics,
                                            30.0, 'the recorder to see the scenario'):
-                return 1
+                return EXIT_FAILURE
             if not self.wait(lambda: monitor.command_pub.get_subscription_count() > 0, 30.0,
                              'the scenario manager'):
-                return 1
+                return EXIT_FAILURE
             monitor.send_start(self.args.scenario)
             self.say(f'sent start {self.args.scenario}')
-            if not self.wait(lambda: monitor.final is not None, self.args.timeout_s,
-                             'the end of the session'):
+            if not self.wait(lambda: monitor.final is not None, self.args.wall_timeout_s,
+                             'the end of the session', expired=monitor.session_overrun(
+                                 self.args.timeout_s)):
                 # wait() gave up with every node alive: the session itself ran too long.
-                return 1 if self.dead_processes() else EXIT_SESSION_TIMEOUT
+                return EXIT_FAILURE if self.dead_processes() else EXIT_SESSION_TIMEOUT
             if self.args.summary_json is not None:
                 self.args.summary_json.parent.mkdir(parents=True, exist_ok=True)
                 self.args.summary_json.write_text(monitor.final_text, encoding='utf-8')
@@ -290,17 +309,17 @@ class Bringup:
                              'the recorder to store the final score'):
                     self.say(f'recorded to {Path(self.args.bag_root) / self.session}')
                 else:
-                    return 1
+                    return EXIT_FAILURE
             if self.args.linger_s > 0:
                 self.say(f'session over; the graph stays up {self.args.linger_s:g} s more')
                 self.stopping.wait(self.args.linger_s)
-            code = 0
+            code = EXIT_OK
         except ConfigError as err:
             print(f'error: {err}', file=sys.stderr)
-            code = 2
+            code = EXIT_CONFIG
         except OSError as err:   # e.g. --summary-json or a log cannot be written
             print(f'error: {err}', file=sys.stderr)
-            code = 1
+            code = EXIT_FAILURE
         finally:
             self.stop_all()
             monitor.close()

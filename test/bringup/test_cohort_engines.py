@@ -10,6 +10,7 @@ import pytest
 from matplotlib.image import imread
 
 from isle_academy_ros.study.cohort import NOVICE_LEVEL_RANGE, plan_sessions
+from isle_academy_ros.bringup.cohort_engines import graph_engine
 from isle_academy_ros.study.cohort_cli import parse_args, run_study
 from ros_harness import REPO, ros_environment
 
@@ -49,7 +50,7 @@ def fake_study(tmp_path, monkeypatch, runs):
                        '--engine', 'graph'])
     plan = plan_sessions(args.levels, args.runs, args.scenarios, seed=args.seed)
     code = run_study(args, {'wa1': 'Wrist Articulation 1'}, args.levels, plan,
-                     bringup=[sys.executable, str(fake)])
+                     graph_engine(args, [sys.executable, str(fake)]))
     document = json.loads((tmp_path / 'study' / 'cohort.json').read_text())
     argvs = [json.loads(line) for line in (tmp_path / 'argv.jsonl').read_text().splitlines()]
     return code, document, argvs

@@ -7,7 +7,7 @@ from concurrent.futures import ProcessPoolExecutor
 import pytest
 
 from isle_academy_ros.scenarios.definition import list_scenarios
-from isle_academy_ros.study.headless import SessionSetup, run_session
+from isle_academy_ros.bringup.lockstep import SessionSetup, run_session
 from ros_harness import REPO
 
 pytestmark = pytest.mark.slow

@@ -1,8 +1,9 @@
 """bringup's command line and how it starts each node."""
 import pytest
 
-from isle_academy_ros.bringup import Bringup, format_breakdown, parse_args
-from isle_academy_ros.graph import GRAPH
+from isle_academy_ros.analytics.breakdown import format_breakdown
+from isle_academy_ros.bringup.cli import Bringup, parse_args
+from isle_academy_ros.bringup.graph import GRAPH
 
 
 def test_defaults_run_the_wrist_articulation_scenario_with_every_node():
@@ -76,6 +77,7 @@ def test_the_final_breakdown_prints_every_metric_and_the_total():
     assert 'time' in text and 'glass_contact' in text and '40.00' in text
 
 
+@pytest.mark.graph
 def test_a_command_line_override_wins_over_every_parameter_file(ros_domain):
     """rcl ranks a node's own YAML above `-p` when a shared `/**` file comes before it;
     the graph's file order must keep `-p` (what users type) on top."""

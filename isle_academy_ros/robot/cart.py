@@ -15,9 +15,9 @@ import numpy as np
 
 from isle_academy_ros.geometry import transform
 
-__all__ = ['ArmMount', 'mount_matrix', 'CartSetup', 'cart_from_parameters', 'ARMS']
+from isle_academy_ros.robot.arms import ARMS
 
-ARMS = ('PSM1', 'PSM2', 'ECM')
+__all__ = ['ArmMount', 'mount_matrix', 'CartSetup', 'cart_from_parameters']
 
 
 @dataclass(frozen=True)
