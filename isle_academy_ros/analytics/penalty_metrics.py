@@ -109,12 +109,12 @@ class TimedMetrics:
             else:
                 self.pedals_down.discard(name)
         elif kind == 'sim':
-            key = (payload.get('part'), payload.get('body'))
-            if payload['type'] == 'contact_begin':
+            key = (payload.part, payload.body)
+            if payload.type == 'contact_begin':
                 self.touching.add(key)
             else:
                 self.touching.discard(key)
-        elif kind == 'scenario' and payload.get('type') in _SCENE_CHANGES:
+        elif kind == 'scenario' and payload.type in _SCENE_CHANGES:
             self.touching.clear()
         self.out_of_view.set(stamp_ns, not self.in_view)
         self.misapplied.set(stamp_ns, bool(self.pedals_down) and not self.touching)
@@ -123,10 +123,10 @@ class TimedMetrics:
     def relevant(kind: str, payload, instrument: str) -> bool:
         """Whether an input changes these metrics (the rest need not be kept)."""
         if kind == 'sim':
-            return payload.get('type') in ('contact_begin', 'contact_end') and \
-                payload.get('role') == 'target' and payload.get('instrument') == instrument
+            return payload.type in ('contact_begin', 'contact_end') and \
+                payload.role == 'target' and payload.instrument == instrument
         if kind == 'scenario':
-            return payload.get('type') in _SCENE_CHANGES
+            return payload.type in _SCENE_CHANGES
         if kind == 'pedal':
             return payload[0] in ENERGY_PEDALS
         return kind == 'view'

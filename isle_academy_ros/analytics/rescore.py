@@ -41,7 +41,7 @@ def score_bag(path: str | Path, progress: Progress | None = None) -> ScoreKeeper
             if progress is not None:
                 progress.update(item.log_time_ns - first)
         scorer.finish()  # the bag is over: nothing later can arrive
-        scorer.problems = list(reader.problems)
+        scorer.problems = list(reader.problems) + scorer.problems
     return scorer
 
 

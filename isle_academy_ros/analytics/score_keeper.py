@@ -37,6 +37,8 @@ import numpy as np
 
 from isle_academy_ros.analytics.penalty_metrics import MASTERS
 from isle_academy_ros.analytics.scoring import SessionScorer
+from isle_academy_ros.interfaces.codec import CorridorError, from_text
+from isle_academy_ros.interfaces.events import ScenarioEvent, ScenarioEventType, SimEvent
 from isle_academy_ros.robot.kinematics import PSM_CHAIN, link_frames, link_frames_batch
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS, pedal_topic
 from isle_academy_ros.scenarios.definition import definition_from_json
@@ -93,8 +95,8 @@ class ScoreKeeper:
         self.finals: list[dict] = []
         self.dropped_samples = 0
         self.problems: list[str] = []
-        self._pending: list[dict] = []
-        self._ending: dict | None = None
+        self._pending: list[ScenarioEvent] = []
+        self._ending: ScenarioEvent | None = None
         self._clock_ns: int | None = None    # the latest /clock fed (simulated time)
 
     def on_definition(self, text: str) -> None:
@@ -107,17 +109,16 @@ class ScoreKeeper:
             for event in pending:
                 self._apply(event)
 
-    def on_scenario_event(self, text: str) -> None:
-        """A ``/scenario/events`` payload (JSON)."""
-        event = json.loads(text)
+    def on_scenario_event(self, event: ScenarioEvent) -> None:
+        """A scenario event (``/scenario/events``)."""
         if self.scorer is None or (self.scorer.outcome is not None and
-                                   event.get('type') == 'started'):
+                                   event.type == ScenarioEventType.STARTED):
             self._pending.append(event)
             return
         self._apply(event)
 
-    def _apply(self, event: dict) -> None:
-        if event.get('type') in ('passed', 'failed', 'aborted') and self.scorer.running:
+    def _apply(self, event: ScenarioEvent) -> None:
+        if event.type.ends_run and self.scorer.running:
             self._ending = event
             self._finish_when_complete()
             return
@@ -129,7 +130,7 @@ class ScoreKeeper:
         return self._ending is not None
 
     def _finish_when_complete(self) -> None:
-        end_ns = int(self._ending['stamp_ns'])
+        end_ns = int(self._ending.stamp_ns)
         samples = self.scorer.latest_sample_ns()
         if samples and all(stamp >= end_ns for stamp in samples.values()):
             self.finish()
@@ -145,10 +146,10 @@ class ScoreKeeper:
             self.finals.append(final)
         return final
 
-    def on_sim_event(self, text: str) -> None:
-        """A ``/sim/events`` payload (JSON)."""
+    def on_sim_event(self, event: SimEvent) -> None:
+        """A simulator event (``/sim/events``)."""
         if self.scorer is not None:
-            self.scorer.on_sim_event(json.loads(text))
+            self.scorer.on_sim_event(event)
 
     def on_joints(self, arm: str, position: Sequence[float], stamp_ns: int) -> None:
         """Measured joint positions of ``arm`` stamped ``stamp_ns``; ignored (counted in
@@ -214,10 +215,18 @@ class ScoreKeeper:
         (see the module docstring)."""
         if topic == '/scenario/definition':
             self.on_definition(msg.data)
-        elif topic == '/scenario/events':
-            self.on_scenario_event(msg.data)
-        elif topic == '/sim/events':
-            self.on_sim_event(msg.data)
+        elif topic in ('/scenario/events', '/sim/events'):
+            kind = ScenarioEvent if topic == '/scenario/events' else SimEvent
+            try:
+                event = from_text(kind, msg.data)
+            except CorridorError as err:
+                self.dropped_samples += 1
+                self.problems.append(f'{topic}: {err}')
+                return
+            if kind is ScenarioEvent:
+                self.on_scenario_event(event)
+            else:
+                self.on_sim_event(event)
         elif topic in MASTER_TOPICS:
             p = msg.pose.position
             self.on_master(MASTER_TOPICS[topic], (p.x, p.y, p.z), stamp_to_ns(msg.header.stamp))

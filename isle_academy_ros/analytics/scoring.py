@@ -20,6 +20,7 @@ import numpy as np
 from isle_academy_ros.analytics.penalty_metrics import COUNTED_SCENARIO_EVENTS, \
     COUNTED_SIM_EVENTS, TimedMetrics, WorkspaceBox, metric_points, workspace_box
 from isle_academy_ros.geometry import rotation_angle
+from isle_academy_ros.interfaces.events import ScenarioEvent, SimEvent
 from isle_academy_ros.scenarios.definition import PENALTY_METRICS, ScenarioDefinition
 
 __all__ = ['MotionTally', 'SessionScorer', 'linear_points']
@@ -125,10 +126,10 @@ class SessionScorer:
         return self.running and self._inside(stamp_ns)
 
     # -- scenario and simulation events ------------------------------------------------
-    def on_scenario_event(self, event: dict) -> dict | None:
+    def on_scenario_event(self, event: ScenarioEvent) -> dict | None:
         """Feed a ``/scenario/events`` entry. Returns the final breakdown when it ends."""
-        kind = event.get('type')
-        stamp = int(event.get('stamp_ns', 0))
+        kind = event.type
+        stamp = int(event.stamp_ns)
         if kind == 'started' and self.start_ns is None:
             self.start_ns = stamp
             self._start_live()
@@ -137,7 +138,7 @@ class SessionScorer:
         elif kind in ('passed', 'failed', 'aborted') and self.running:
             self.end_ns = stamp
             self.outcome = kind
-            self.reason = str(event.get('reason') or '')
+            self.reason = str(event.reason or '')
             self._recompute()
             return self.breakdown(self.end_ns)
         self._keep_timed('scenario', event, stamp)
@@ -147,12 +148,12 @@ class SessionScorer:
                 self._add_live(self._penalties_of(event, COUNTED_SCENARIO_EVENTS, self._counts))
         return None
 
-    def on_sim_event(self, event: dict) -> dict | None:
+    def on_sim_event(self, event: SimEvent) -> dict | None:
         """Feed a ``/sim/events`` entry; returns the penalty event it caused (a contact
         with glass, an excessive force...), if any (an event is of one kind, so it
         causes one at most)."""
         self._contacts.append(event)
-        stamp = int(event.get('stamp_ns', 0))
+        stamp = int(event.stamp_ns)
         self._keep_timed('sim', event, stamp)
         if not self._live(stamp):
             return None
@@ -169,25 +170,25 @@ class SessionScorer:
         self._fresh += penalties
         return penalties
 
-    def _penalties_of(self, event: dict, counted: dict[str, str],
+    def _penalties_of(self, event: SimEvent | ScenarioEvent, counted: dict[str, str],
                       counts: dict[str, int]) -> list[dict]:
         """The penalty events ``event`` causes (``counted``: which event types add to a
         count metric), given ``counts`` of every penalty so far (updated); each carries
         the points it adds (a count metric's first ``threshold`` events add none)."""
         found = []
-        rule = self._roles.get(event.get('role')) if counted is COUNTED_SIM_EVENTS else None
-        if rule is not None and event.get('type') == 'contact_begin':
+        rule = self._roles.get(getattr(event, 'role', None)) if counted is COUNTED_SIM_EVENTS else None
+        if rule is not None and event.type == 'contact_begin':
             found.append((rule.name, rule.points))
-        metric = self._rules.get(counted.get(event.get('type')))
+        metric = self._rules.get(counted.get(event.type))
         if metric is not None:
             n = counts.get(metric.name, 0) + 1
             found.append((metric.name, metric_points(metric, n) - metric_points(metric, n - 1)))
-        stamp = int(event.get('stamp_ns', 0))
+        stamp = int(event.stamp_ns)
         penalties = []
         for name, points in found:
             counts[name] = counts.get(name, 0) + 1
             penalties.append({'type': 'penalty', 'penalty': name, 'points': round(points, 6),
-                              'instrument': event.get('instrument'), 'body': event.get('body'),
+                              'instrument': getattr(event, 'instrument', None), 'body': event.body,
                               'stamp_ns': stamp,
                               'elapsed_s': round((stamp - self.start_ns) / 1e9, 3)})
         return penalties
@@ -282,8 +283,8 @@ class SessionScorer:
                 for q in inside:
                     tally.add(self._frames_of(q))
             self.motion[arm] = tally
-        events = [(int(e.get('stamp_ns', 0)), 0, e, COUNTED_SIM_EVENTS) for e in self._contacts] + \
-            [(int(e['stamp_ns']), 1, e, COUNTED_SCENARIO_EVENTS) for e in self._scenario_counted]
+        events = [(int(e.stamp_ns), 0, e, COUNTED_SIM_EVENTS) for e in self._contacts] + \
+            [(int(e.stamp_ns), 1, e, COUNTED_SCENARIO_EVENTS) for e in self._scenario_counted]
         self._counts, self.penalty_events = {}, []
         for stamp, _, event, counted in sorted(events, key=lambda r: r[:2]):
             if self._inside(stamp):

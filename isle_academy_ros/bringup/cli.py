@@ -24,6 +24,8 @@ from std_msgs.msg import String
 from isle_academy_ros.analytics.breakdown import format_breakdown
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.environment import prepare_ros_environment
+from isle_academy_ros.interfaces.codec import CorridorError, from_text
+from isle_academy_ros.interfaces.events import ScenarioEvent, ScenarioEventType
 from isle_academy_ros.bringup.graph import GRAPH, INPUT_NODES, node_names, resolve_executable
 from isle_academy_ros.shell.processes import ManagedProcess, StopTimeouts, start_process
 from isle_academy_ros.shell.background import BackgroundNode
@@ -132,14 +134,17 @@ class SessionMonitor:
         print(f'[bringup] {text}', flush=True)
 
     def _on_event(self, msg) -> None:
-        event = json.loads(msg.data)
-        kind = event.get('type')
-        if kind == 'repetition_completed':
-            self._say(f"repetition {event['repetition']}/{event['repetitions']} completed "
-                      f"at {event['elapsed_s']:.1f} s")
-        elif kind in ('started', 'passed', 'failed', 'aborted'):
-            self._say(f"scenario {event['scenario']}: {kind}"
-                      + (f" ({event['reason']})" if event.get('reason') else ''))
+        try:
+            event = from_text(ScenarioEvent, msg.data)
+        except CorridorError as err:
+            self._say(f'a malformed /scenario/events message: {err}')
+            return
+        if event.type == ScenarioEventType.REPETITION_COMPLETED:
+            self._say(f'repetition {event.repetition}/{event.repetitions} completed '
+                      f'at {event.elapsed_s:.1f} s')
+        elif event.type == ScenarioEventType.STARTED or event.type.ends_run:
+            self._say(f'scenario {event.scenario}: {event.type}'
+                      + (f' ({event.reason})' if event.reason else ''))
 
     def _on_status(self, msg) -> None:
         with self._lock:

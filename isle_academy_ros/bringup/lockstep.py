@@ -28,6 +28,7 @@ from isle_academy_ros.control.console import PEDALS, Console, ConsoleConfig
 from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.geometry import inverse, transform
 from isle_academy_ros.input.observation import SceneView
+from isle_academy_ros.interfaces.events import ScenarioEvent
 from isle_academy_ros.input.skill import Skill, practised_level, skill_for_level
 from isle_academy_ros.input.trainee import Trainee
 from isle_academy_ros.input.vr_mapping import gripper_from_trigger
@@ -109,17 +110,16 @@ class _Lockstep:
         self.camera = CameraModel()
         self.pedals_shown: set[str] = set()
         self.scope_deg = self.console.scope_deg
-        self.scene_text = None
+        self.scene = None
         self.ended_ns = None
 
     # -- the graph's edges, as calls --------------------------------------------------
-    def _scenario_events(self, events: list[dict]) -> None:
+    def _scenario_events(self, events: list[ScenarioEvent]) -> None:
         for event in events:
-            self.keeper.on_scenario_event(json.dumps(event))
+            self.keeper.on_scenario_event(event)
         scene = self.session.scene()
-        text = json.dumps(scene)
-        if events and text != self.scene_text:        # as scenario_manager: on change only
-            self.scene_text = text
+        if events and scene != self.scene:            # as scenario_manager: on change only
+            self.scene = scene
             self.world.set_scene(scene)
             self.view.set_scene(scene)
         if self.session.state in TERMINAL_STATES and self.ended_ns is None:
@@ -217,7 +217,7 @@ class _Lockstep:
                 self._scenario_events(self.session.tick(now))
             self._console_outputs(self.console.cycle(now))
             for event in world.step():
-                self.keeper.on_sim_event(json.dumps(event))
+                self.keeper.on_sim_event(event)
                 self._scenario_events(self.session.on_contact(event, world.time_ns))
             if self.ended_ns is not None and world.time_ns > self.ended_ns + \
                     2 * state.period_ns:

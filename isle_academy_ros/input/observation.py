@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from isle_academy_ros.interfaces.codec import encode
+from isle_academy_ros.interfaces.scene import Scene
 from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.geometry import quaternion_to_rotation, transform
 from isle_academy_ros.geometry.frames import T_TIP_VIEW
@@ -29,12 +31,13 @@ class SceneView:
         self.props: dict[str, dict] = {}
         self.last_approach: np.ndarray | None = None
 
-    def set_scene(self, scene: dict) -> list[str]:
-        """A new scene; returns the names of its movable props (to follow)."""
-        self.scene = scene
+    def set_scene(self, scene: Scene) -> list[str]:
+        """A new scene; returns the names of its movable props (to follow). What the
+        person knows of each prop is kept as plain data it updates (where a movable prop
+        is seen now, a wire's centre line in world)."""
+        self.scene = encode(scene)
         self.props = {}
-        for prop in scene.get('props', []):
-            prop = dict(prop)
+        for prop in self.scene['props']:
             if prop['shape'] == 'wire':
                 T = transform(quaternion_to_rotation(prop['orientation_xyzw']),
                               prop['position_m'])

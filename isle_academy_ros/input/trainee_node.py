@@ -32,6 +32,8 @@ from isle_academy_ros.config import share_path
 from isle_academy_ros.geometry import transform
 from isle_academy_ros.geometry.frames import VR_WORLD
 from isle_academy_ros.input.observation import SceneView
+from isle_academy_ros.interfaces.codec import CorridorError, from_text
+from isle_academy_ros.interfaces.scene import Scene
 from isle_academy_ros.input.skill import TRAITS, Skill, practised_level, skill_for_level
 from isle_academy_ros.input.tracker_faults import FaultyTracker, parse_fault_episodes
 from isle_academy_ros.input.trainee import Trainee, parse_pedal_script
@@ -141,7 +143,12 @@ class TraineeNode(GraphNode):
         self.status = json.loads(msg.data)
 
     def on_scene(self, msg):
-        for name in self.view.set_scene(json.loads(msg.data)):
+        try:
+            scene = from_text(Scene, msg.data)
+        except CorridorError as err:
+            self.get_logger().warn(f'/scenario/scene ignored: {err}')
+            return
+        for name in self.view.set_scene(scene):
             if name not in self.prop_subs:
                 self.prop_subs[name] = self.create_subscription(
                     PoseStamped, f'/sim/props/{name}/pose', never_called, STREAM,

@@ -18,19 +18,20 @@ import numpy as np
 
 from isle_academy_ros.config import ConfigError, field, load_yaml, number, vector
 from isle_academy_ros.geometry import rotation_to_quaternion, rpy_to_rotation, transform
+from isle_academy_ros.interfaces.scene import PlacedProp, PropRole, PropShape, Scene
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS
 
 __all__ = ['Prop', 'Step', 'Penalty', 'MetricRule', 'TimeScoring', 'EconomyScoring',
            'ScenarioDefinition', 'load_scenario', 'scenario_path', 'list_scenarios',
            'scenario_menu',
-           'scene_for_repetition', 'definition_to_json', 'definition_from_json', 'SHAPES',
+           'scene_for_repetition', 'empty_scene', 'definition_to_json', 'definition_from_json', 'SHAPES',
            'ROLES', 'STEP_KINDS', 'FAILURE_EVENTS', 'PENALTY_METRICS']
 
-SHAPES = ('box', 'sphere', 'cylinder', 'ring', 'mesh', 'wire')
+SHAPES = tuple(s.value for s in PropShape)
 MESH_DIRECTORY = 'meshes'  # beside the scenario file
 #: Consecutive wire points closer than this (m) would make a degenerate segment.
 MIN_WIRE_SEGMENT_M = 1e-6
-ROLES = ('glass', 'target', 'environment', 'movable', 'ring', 'tower')
+ROLES = tuple(r.value for r in PropRole)
 #: What completes a step (see :class:`Step`).
 STEP_KINDS = ('touch', 'grasp', 'place', 'scope', 'centre')
 #: Simulation events (``/sim/events`` types) a scenario may declare as failing at once.
@@ -451,33 +452,31 @@ def _pose_matrix(pose) -> np.ndarray:
     return transform(rpy_to_rotation(*rpy), xyz)
 
 
-def scene_for_repetition(definition: ScenarioDefinition, repetition: int) -> dict:
-    """The props of repetition ``repetition`` (0-based) placed in ``world``, as a
-    JSON-ready dict: ``{"repetition", "props": [{name, role, shape, size_m, radius_m,
-    length_m, mass_kg, position_m, orientation_xyzw, thickness_m, break_force_n,
-    excessive_force_n, attach_force_n, attach_to, contact_stiffness_n_m, rgba, mesh_path,
-    scale, points_m}], "approach_position_m"}`` (the physics fields null when not set;
-    ``mesh_path``/``scale`` only for a mesh, ``points_m`` (prop frame) only for a wire)."""
+def scene_for_repetition(definition: ScenarioDefinition, repetition: int) -> Scene:
+    """The props of repetition ``repetition`` (0-based) placed in ``world`` (the
+    physics fields None when not set; ``mesh_path``/``scale`` only for a mesh,
+    ``points_m`` (prop frame) only for a wire)."""
     fixture = _pose_matrix(definition.fixture_poses[repetition])
     props = []
     for prop in definition.props:
         T = fixture @ _pose_matrix(prop.pose)
-        props.append({
-            'name': prop.name, 'role': prop.role, 'shape': prop.shape,
-            'size_m': list(prop.size_m) if prop.size_m else None,
-            'radius_m': prop.radius_m, 'length_m': prop.length_m, 'mass_kg': prop.mass_kg,
-            'position_m': T[:3, 3].tolist(),
-            'orientation_xyzw': rotation_to_quaternion(T[:3, :3]).tolist(),
-            'thickness_m': prop.thickness_m, 'break_force_n': prop.break_force_n,
-            'excessive_force_n': prop.excessive_force_n, 'attach_force_n': prop.attach_force_n,
-            'attach_to': prop.attach_to, 'contact_stiffness_n_m': prop.contact_stiffness_n_m,
-            'rgba': list(prop.rgba) if prop.rgba else None,
-            'mesh_path': prop.mesh_path, 'scale': list(prop.scale) if prop.scale else None,
-            'points_m': [list(p) for p in prop.points_m] if prop.points_m else None,
-        })
+        props.append(PlacedProp(
+            name=prop.name, role=PropRole(prop.role), shape=PropShape(prop.shape),
+            size_m=prop.size_m, radius_m=prop.radius_m, length_m=prop.length_m,
+            mass_kg=prop.mass_kg, position_m=tuple(T[:3, 3].tolist()),
+            orientation_xyzw=tuple(rotation_to_quaternion(T[:3, :3]).tolist()),
+            thickness_m=prop.thickness_m, break_force_n=prop.break_force_n,
+            excessive_force_n=prop.excessive_force_n, attach_force_n=prop.attach_force_n,
+            attach_to=prop.attach_to, contact_stiffness_n_m=prop.contact_stiffness_n_m,
+            rgba=prop.rgba, mesh_path=prop.mesh_path, scale=prop.scale,
+            points_m=prop.points_m))
     approach = fixture @ transform(None, definition.approach_xyz)
-    return {'scenario': definition.name, 'repetition': repetition, 'props': props,
-            'approach_position_m': approach[:3, 3].tolist()}
+    return Scene(definition.name, repetition, tuple(props), tuple(approach[:3, 3].tolist()))
+
+
+def empty_scene(definition: ScenarioDefinition) -> Scene:
+    """No props: the scene while a run waits to start or between repetitions."""
+    return Scene(definition.name, None, (), None)
 
 
 def definition_to_json(definition: ScenarioDefinition) -> dict:

@@ -23,6 +23,8 @@ from std_msgs.msg import String
 
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS, pedal_topic
+from isle_academy_ros.interfaces.codec import CorridorError, from_text, to_text
+from isle_academy_ros.interfaces.events import SimEvent
 from isle_academy_ros.scenarios.definition import definition_to_json, load_scenario, \
     scenario_menu, scenario_path
 from isle_academy_ros.scenarios.session import RESETTING, TERMINAL_STATES, WAITING, \
@@ -77,9 +79,9 @@ class ScenarioManager(GraphNode):
 
     def emit(self, events):
         for event in events:
-            self.events_pub.publish(String(data=json.dumps(event)))
-            self.get_logger().info(f"{event['type']} (repetition {event['repetition']}/"
-                                   f"{event['repetitions']}, {event['elapsed_s']:.1f} s)")
+            self.events_pub.publish(String(data=to_text(event)))
+            self.get_logger().info(f'{event.type} (repetition {event.repetition}/'
+                                   f'{event.repetitions}, {event.elapsed_s:.1f} s)')
         if events:
             self.publish_all()
         self.follow_tip(self.session.state == RESETTING)
@@ -102,7 +104,7 @@ class ScenarioManager(GraphNode):
         every scene it receives, so an unchanged scene must not be sent again."""
         for topic, text in (
                 ('definition', json.dumps(definition_to_json(self.session.definition))),
-                ('scene', json.dumps(self.session.scene())),
+                ('scene', to_text(self.session.scene())),
                 ('instruction', self.session.instruction())):
             if self.published.get(topic) != text:
                 self.published[topic] = text
@@ -136,9 +138,10 @@ class ScenarioManager(GraphNode):
 
     def on_sim_event(self, msg):
         try:
-            event = json.loads(msg.data)
-        except json.JSONDecodeError:
-            self.get_logger().warn('malformed /sim/events message dropped')
+            event = from_text(SimEvent, msg.data)
+        except CorridorError as err:
+            self.get_logger().warn(f'malformed /sim/events message dropped: {err}',
+                                   throttle_duration_sec=1.0)
             return
         self.emit(self.session.on_contact(event, self.now_ns()))
 

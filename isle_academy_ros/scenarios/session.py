@@ -1,9 +1,10 @@
 """Judging one run of a scenario: the state machine behind the scenario manager.
 
-Pure: time is passed in as integer nanoseconds; inputs are simulated events (dicts as
-published on ``/sim/events``: contacts, grasps, placements, failures), pedal states,
-the scope in use, the endoscope pose and the instrument-tip position, all in ``world``
-(m). Every transition returns the scenario events it produced (dicts for
+Pure: time is passed in as integer nanoseconds; inputs are simulator events
+(:class:`~isle_academy_ros.interfaces.events.SimEvent`: contacts, grasps, placements,
+failures), pedal states, the scope in use, the endoscope pose and the instrument-tip
+position, all in ``world`` (m). Every transition returns the
+:class:`~isle_academy_ros.interfaces.events.ScenarioEvent` it produced (for
 ``/scenario/events``): besides the run's progress, ``missed_target`` when a target is
 touched out of turn or with the wrong energy pedal.
 """
@@ -14,17 +15,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
+from isle_academy_ros.interfaces.events import TERMINAL_STATES, RunState, ScenarioEvent, \
+    ScenarioEventType as E, SimEvent, SimEventType
+from isle_academy_ros.interfaces.scene import PropRole, Scene
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS
-from isle_academy_ros.scenarios.definition import ScenarioDefinition, Step, \
+from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
+from isle_academy_ros.scenarios.definition import ScenarioDefinition, Step, empty_scene, \
     scene_for_repetition
 
 __all__ = ['ScenarioSession', 'WAITING', 'RUNNING', 'RESETTING', 'PASSED', 'FAILED', 'ABORTED',
            'TERMINAL_STATES']
 
-WAITING, RUNNING, RESETTING = 'waiting', 'running', 'resetting'
-PASSED, FAILED, ABORTED = 'passed', 'failed', 'aborted'
-TERMINAL_STATES = (PASSED, FAILED, ABORTED)
+WAITING, RUNNING, RESETTING = RunState.WAITING, RunState.RUNNING, RunState.RESETTING
+PASSED, FAILED, ABORTED = RunState.PASSED, RunState.FAILED, RunState.ABORTED
 
 #: One touch of a prop often begins several contacts (jaws, shaft) within moments: a prop
 #: touched counts as a missed target at most once in this long (ns), and not at all this
@@ -52,22 +55,22 @@ class ScenarioSession:
         self.start_ns: int | None = None
         self.end_ns: int | None = None
         self._progress = _Progress()
-        self._scene: dict | None = None
+        self._scene: Scene | None = None
         self.pedals_down: set[str] = set()
         self.scope_deg = 0
         self._quiet_until: dict[str, int] = {}   # prop → no missed target before (ns)
 
     # -- transitions -------------------------------------------------------------------
-    def start(self, now_ns: int) -> list[dict]:
+    def start(self, now_ns: int) -> list[ScenarioEvent]:
         if self.state != WAITING:
             return []
         self.state = RUNNING
         self.start_ns = now_ns
         self._scene = scene_for_repetition(self.definition, 0)
-        return [self._event('started', now_ns), self._event('repetition_started', now_ns)] + \
+        return [self._event(E.STARTED, now_ns), self._event(E.REPETITION_STARTED, now_ns)] + \
             self._check_state_steps(now_ns)
 
-    def abort(self, now_ns: int, reason: str = 'aborted by command') -> list[dict]:
+    def abort(self, now_ns: int, reason: str = 'aborted by command') -> list[ScenarioEvent]:
         if self.state in TERMINAL_STATES:
             return []
         return self._finish(ABORTED, now_ns, reason)
@@ -79,38 +82,38 @@ class ScenarioSession:
             return None
         return self.definition.steps[self._progress.step]
 
-    def on_contact(self, event: dict, now_ns: int) -> list[dict]:
-        """A ``/sim/events`` entry: a failure event the scenario names ends the run; a
+    def on_contact(self, event: SimEvent, now_ns: int) -> list[ScenarioEvent]:
+        """A simulator event: a failure event the scenario names ends the run; a
         ``contact_begin`` / ``grasp`` / ``placed`` of the scenario's instrument with the
         awaited prop completes the current step (a touch of another target is a missed
         target); a ``drop`` of the object a ``place`` step carries goes back to its grasp."""
         if self.state not in (RUNNING, RESETTING):
             return []
-        if event.get('repetition') not in (None, self._progress.repetition):
+        if event.repetition not in (None, self._progress.repetition):
             return []  # an event of the previous repetition's props, still in flight
-        kind = event.get('type')
+        kind = event.type
         if kind in self.definition.failure_events:
-            return self._finish(FAILED, now_ns, f"{kind}: {event.get('body')}")
+            return self._finish(FAILED, now_ns, f'{kind}: {event.body}')
         step = self.step
-        if step is None or event.get('instrument') not in (None, self.definition.instrument):
+        if step is None or event.instrument not in (None, self.definition.instrument):
             return []
-        if kind == 'drop' and step.kind == 'place' and event.get('body') == step.body:
+        if kind == SimEventType.DROP and step.kind == 'place' and event.body == step.body:
             return self._back_to_grasp(step, now_ns)
-        if event.get('instrument') is None:
+        if event.instrument is None:
             return []
-        if kind == 'contact_begin' and step.kind == 'touch':
+        if kind == SimEventType.CONTACT_BEGIN and step.kind == 'touch':
             return self._on_touch(step, event, now_ns)
-        if (kind == 'grasp' and step.kind == 'grasp' and event.get('body') == step.body) or \
-                (kind == 'placed' and step.kind == 'place' and event.get('body') == step.body
-                 and event.get('onto') == step.onto):
-            return self._complete(now_ns, body=event.get('body'))
+        if (kind == SimEventType.GRASP and step.kind == 'grasp' and event.body == step.body) \
+                or (kind == SimEventType.PLACED and step.kind == 'place'
+                    and event.body == step.body and event.onto == step.onto):
+            return self._complete(now_ns, body=event.body)
         return []
 
-    def _on_touch(self, step: Step, event: dict, now_ns: int) -> list[dict]:
-        wanted = event.get('body') == step.body if step.body else event.get('role') == step.role
+    def _on_touch(self, step: Step, event: SimEvent, now_ns: int) -> list[ScenarioEvent]:
+        wanted = event.body == step.body if step.body else event.role == step.role
         if not wanted:
             return self._missed(event, now_ns, 'another target') \
-                if event.get('role') == 'target' else []
+                if event.role == PropRole.TARGET else []
         if step.energy_pedal is not None:
             energy = self.pedals_down & set(ENERGY_PEDALS)
             if energy and step.energy_pedal not in energy:
@@ -118,43 +121,43 @@ class ScenarioSession:
                                                    f'instead of {step.energy_pedal}')
             if step.energy_pedal not in energy:
                 return []
-        return self._complete(now_ns, body=event.get('body'))
+        return self._complete(now_ns, body=event.body)
 
-    def _missed(self, event: dict, now_ns: int, reason: str) -> list[dict]:
-        body = event.get('body')
+    def _missed(self, event: SimEvent, now_ns: int, reason: str) -> list[ScenarioEvent]:
+        body = event.body
         if now_ns < self._quiet_until.get(body, -1):
             return []
         self._quiet_until[body] = now_ns + TOUCH_QUIET_NS
-        return [self._event('missed_target', now_ns, body=body, reason=reason)]
+        return [self._event(E.MISSED_TARGET, now_ns, body=body, reason=reason)]
 
-    def _back_to_grasp(self, step: Step, now_ns: int) -> list[dict]:
+    def _back_to_grasp(self, step: Step, now_ns: int) -> list[ScenarioEvent]:
         steps = self.definition.steps
         for k in range(self._progress.step - 1, -1, -1):
             if steps[k].kind == 'grasp' and steps[k].body == step.body:
                 self._progress.step, self._progress.clutched = k, False
-                return [self._event('step_reverted', now_ns, body=step.body,
+                return [self._event(E.STEP_REVERTED, now_ns, body=step.body,
                                     reason='dropped')]
         return []
 
-    def _complete(self, now_ns: int, **extra) -> list[dict]:
+    def _complete(self, now_ns: int, **extra) -> list[ScenarioEvent]:
         """The awaited step is done (once its clutch requirement is met)."""
         if self.step.clutch_required and not self._progress.clutched:
             return []
         if extra.get('body') is not None:
             self._quiet_until[extra['body']] = now_ns + TOUCH_QUIET_NS
-        events = [self._event('step_completed', now_ns, **extra)]
+        events = [self._event(E.STEP_COMPLETED, now_ns, **extra)]
         self._progress.step += 1
         self._progress.clutched = False
         if self._progress.step < len(self.definition.steps):
             return events + self._check_state_steps(now_ns)
-        events.append(self._event('repetition_completed', now_ns))
+        events.append(self._event(E.REPETITION_COMPLETED, now_ns))
         if self._progress.repetition + 1 >= self.definition.repetitions:
             return events + self._finish(PASSED, now_ns, 'all repetitions completed')
         self.state = RESETTING
         self._scene = None
         return events
 
-    def on_pedal(self, name: str, pressed: bool, now_ns: int) -> list[dict]:
+    def on_pedal(self, name: str, pressed: bool, now_ns: int) -> list[ScenarioEvent]:
         """A pedal's state (``/footpedals/<name>``)."""
         if pressed:
             self.pedals_down.add(name)
@@ -167,18 +170,18 @@ class ScenarioSession:
                 return self._check_state_steps(now_ns)
         return []
 
-    def on_scope(self, scope_deg: int, now_ns: int) -> list[dict]:
+    def on_scope(self, scope_deg: int, now_ns: int) -> list[ScenarioEvent]:
         """The scope the camera uses now (deg)."""
         self.scope_deg = int(scope_deg)
         return self._check_state_steps(now_ns)
 
-    def _check_state_steps(self, now_ns: int) -> list[dict]:
+    def _check_state_steps(self, now_ns: int) -> list[ScenarioEvent]:
         step = self.step
         if step is not None and step.kind == 'scope' and self.scope_deg == step.scope_deg:
             return self._complete(now_ns)
         return []
 
-    def on_camera_pose(self, T_world_ecm_tip: np.ndarray, now_ns: int) -> list[dict]:
+    def on_camera_pose(self, T_world_ecm_tip: np.ndarray, now_ns: int) -> list[ScenarioEvent]:
         """The endoscope tip pose (``ECM_tip`` in ``world``): a ``centre`` step completes
         when the view axis of the scope in use points within its angle of the body."""
         step = self.step
@@ -191,27 +194,27 @@ class ScenarioSession:
 
     def view_angle_deg(self, T_world_ecm_tip: np.ndarray, body: str) -> float | None:
         """The angle (deg) between the view axis and the direction to ``body``."""
-        prop = next((p for p in self.scene()['props'] if p['name'] == body), None)
+        prop = self.scene().prop(body)
         if prop is None:
             return None
         camera = np.asarray(T_world_ecm_tip) @ ECM_SCOPE_TIPS[self.scope_deg]
-        direction = np.asarray(prop['position_m']) - camera[:3, 3]
+        direction = np.asarray(prop.position_m) - camera[:3, 3]
         cos = float(camera[:3, 2] @ direction) / max(float(np.linalg.norm(direction)), 1e-12)
         return math.degrees(math.acos(max(-1.0, min(1.0, cos))))
 
-    def on_tip_position(self, tip_world_m, now_ns: int) -> list[dict]:
+    def on_tip_position(self, tip_world_m, now_ns: int) -> list[ScenarioEvent]:
         """While resetting, the next repetition begins once the tip is clear of it."""
         if self.state != RESETTING:
             return []
         upcoming = scene_for_repetition(self.definition, self._progress.repetition + 1)
-        if tip_world_m[2] < upcoming['approach_position_m'][2] + CLEARANCE_MARGIN_M:
+        if tip_world_m[2] < upcoming.approach_position_m[2] + CLEARANCE_MARGIN_M:
             return []
         self._progress = _Progress(self._progress.repetition + 1)
         self.state = RUNNING
         self._scene = upcoming
-        return [self._event('repetition_started', now_ns)] + self._check_state_steps(now_ns)
+        return [self._event(E.REPETITION_STARTED, now_ns)] + self._check_state_steps(now_ns)
 
-    def tick(self, now_ns: int) -> list[dict]:
+    def tick(self, now_ns: int) -> list[ScenarioEvent]:
         """Fail the run when its time limit has passed."""
         if self.state in (RUNNING, RESETTING) and self.elapsed_s(now_ns) > \
                 self.definition.time_limit_s:
@@ -225,11 +228,10 @@ class ScenarioSession:
         end = self.end_ns if self.end_ns is not None else now_ns
         return (end - self.start_ns) / 1e9
 
-    def scene(self) -> dict:
-        """The props in the world now (empty while waiting or between repetitions)."""
+    def scene(self) -> Scene:
+        """The props in the world now (none while waiting or between repetitions)."""
         if self._scene is None:
-            return {'scenario': self.definition.name, 'repetition': None, 'props': [],
-                    'approach_position_m': None}
+            return empty_scene(self.definition)
         return self._scene
 
     def instruction(self) -> str:
@@ -254,9 +256,9 @@ class ScenarioSession:
         step = self.step
         active = []
         if step is not None:
-            active = [p['name'] for p in self.scene()['props']
-                      if p['name'] in (step.body, step.onto) or
-                      (step.role is not None and p['role'] == step.role)]
+            active = [p.name for p in self.scene().props
+                      if p.name in (step.body, step.onto) or
+                      (step.role is not None and p.role == step.role)]
         return {'scenario': self.definition.name, 'title': self.definition.title,
                 'state': self.state, 'label': self.label(),
                 'repetition': self._progress.repetition + 1,
@@ -267,14 +269,13 @@ class ScenarioSession:
                 'elapsed_s': round(self.elapsed_s(now_ns), 3)}
 
     # -- helpers -----------------------------------------------------------------------
-    def _finish(self, state: str, now_ns: int, reason: str) -> list[dict]:
+    def _finish(self, state: RunState, now_ns: int, reason: str) -> list[ScenarioEvent]:
         self.state = state
         self.end_ns = now_ns
         self._scene = None
-        return [self._event(state, now_ns, reason=reason)]
+        return [self._event(E(state.value), now_ns, reason=reason)]
 
-    def _event(self, kind: str, now_ns: int, **extra) -> dict:
-        return {'type': kind, 'scenario': self.definition.name,
-                'repetition': self._progress.repetition + 1,
-                'repetitions': self.definition.repetitions, 'step': self._progress.step + 1,
-                'stamp_ns': now_ns, 'elapsed_s': round(self.elapsed_s(now_ns), 3), **extra}
+    def _event(self, kind: E, now_ns: int, **extra) -> ScenarioEvent:
+        return ScenarioEvent(kind, self.definition.name, self._progress.repetition + 1,
+                             self.definition.repetitions, self._progress.step + 1, now_ns,
+                             round(self.elapsed_s(now_ns), 3), **extra)

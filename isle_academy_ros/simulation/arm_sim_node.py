@@ -17,6 +17,7 @@ import json
 import sys
 import threading
 import time
+from dataclasses import replace
 
 from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
@@ -28,6 +29,8 @@ from isle_academy_ros.config import share_path
 from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
 from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.geometry import inverse
+from isle_academy_ros.interfaces.codec import CorridorError, from_text, to_text
+from isle_academy_ros.interfaces.scene import Scene
 from isle_academy_ros.geometry.frames import ECM_TIP, WORLD, base_frame
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_positions, joint_state, ns_to_stamp, \
@@ -208,17 +211,14 @@ class ArmSim(GraphNode):
 
     def on_scene(self, msg):
         try:
-            scene = json.loads(msg.data)
-            props = scene['props']
-            if not isinstance(props, list) or not all(isinstance(x, dict) for x in props):
-                raise ValueError('props is not a list of objects')
-            for prop in props:
-                if (prop.get('mass_kg') or 0) > 0 and prop['name'] not in self.prop_pubs:
-                    self.prop_pubs[prop['name']] = self.create_publisher(
-                        PoseStamped, f"/sim/props/{prop['name']}/pose", STREAM)
-        except (ValueError, KeyError, TypeError, AttributeError) as err:
+            scene = from_text(Scene, msg.data)
+        except CorridorError as err:
             self.get_logger().warn(f'/scenario/scene ignored: {err}')
             return
+        for prop in scene.props:
+            if prop.movable and prop.name not in self.prop_pubs:
+                self.prop_pubs[prop.name] = self.create_publisher(
+                    PoseStamped, f'/sim/props/{prop.name}/pose', STREAM)
         self.loop.command(('scene', None), scene)
 
     def on_scope(self, msg):
@@ -277,9 +277,8 @@ class ArmSim(GraphNode):
     def publish_events(self, sim_ns, events):
         now_ns = self.stamp_ns(sim_ns)
         for event in events:
-            event['sim_time_ns'] = event['stamp_ns']
-            event['stamp_ns'] = now_ns
-            self.events_pub.publish(String(data=json.dumps(event)))
+            event = replace(event, stamp_ns=now_ns, sim_time_ns=event.stamp_ns)
+            self.events_pub.publish(String(data=to_text(event)))
 
     def publish_scene(self, sim_ns, markers, counters):
         stamp = ns_to_stamp(self.stamp_ns(sim_ns))

@@ -24,6 +24,8 @@ from pybullet_utils.bullet_client import BulletClient
 
 from isle_academy_ros.geometry import inverse, quaternion_to_rotation, transform
 from isle_academy_ros.geometry import rotation_to_quaternion
+from isle_academy_ros.interfaces.events import SimEvent, SimEventType
+from isle_academy_ros.interfaces.scene import PlacedProp, PropRole, PropShape, Scene
 from isle_academy_ros.robot.arms import PSM_ARMS, PSM_HOME_JOINTS
 from isle_academy_ros.simulation.camera import CameraModel
 
@@ -100,14 +102,14 @@ class _Body:
     name: str
     role: str
     repetition: int | None = None
-    prop: dict | None = None
+    prop: PlacedProp | None = None
     attach_cid: int | None = None
     fell: bool = False
     touched: bool = False
 
     @property
     def movable(self) -> bool:
-        return bool(self.prop and (self.prop.get('mass_kg') or 0.0) > 0.0)
+        return self.prop is not None and self.prop.movable
 
 
 @dataclass
@@ -202,9 +204,14 @@ class World:
         visual = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half,
                                      rgbaColor=[0.55, 0.45, 0.35, 1.0])
         uid = c.createMultiBody(0.0, shape, visual, basePosition=[0.0, 0.0, -half[2]])
-        self.bodies[uid] = _Body(uid, TABLE_NAME, 'environment',
-                                 prop={'name': TABLE_NAME, 'shape': 'box', 'size_m': list(
-                                     self.config.table_size_m), 'mass_kg': 0.0})
+        self.bodies[uid] = _Body(uid, TABLE_NAME, 'environment', prop=PlacedProp(
+            name=TABLE_NAME, role=PropRole.ENVIRONMENT, shape=PropShape.BOX,
+            size_m=tuple(self.config.table_size_m), radius_m=None, length_m=None,
+            mass_kg=0.0, position_m=(0.0, 0.0, -half[2]),
+            orientation_xyzw=(0.0, 0.0, 0.0, 1.0), thickness_m=None, break_force_n=None,
+            excessive_force_n=None, attach_force_n=None, attach_to=None,
+            contact_stiffness_n_m=None, rgba=None, mesh_path=None,
+            scale=None, points_m=None))
 
     def _load_arm(self, arm, urdf, joint_names, jaw_names, tip_name, home) -> _Arm:
         c = self.client
@@ -261,8 +268,8 @@ class World:
                                     positionGain=self.config.position_gain,
                                     velocityGain=self.config.velocity_gain)
 
-    def set_scene(self, scene: dict) -> None:
-        """Replace all props by those of ``scene`` (see scenarios.definition)."""
+    def set_scene(self, scene: Scene) -> None:
+        """Replace all props by those of ``scene``."""
         c = self.client
         for arm in self.arms.values():
             if arm.grasp is not None:
@@ -275,27 +282,27 @@ class World:
             c.removeBody(uid)
         self.props.clear()
         self._contacts = {k: v for k, v in self._contacts.items() if k[2] in self.bodies}
-        self.scene_repetition = scene.get('repetition')
-        for prop in scene.get('props', []):
+        self.scene_repetition = scene.repetition
+        for prop in scene.props:
             uid = self._create_prop(prop)
-            self.props[prop['name']] = uid
-            self.bodies[uid] = _Body(uid, prop['name'], prop['role'], self.scene_repetition,
-                                     prop=dict(prop))
-        for prop in scene.get('props', []):
-            if prop.get('attach_force_n') or prop.get('attach_to'):
-                self._attach(self.bodies[self.props[prop['name']]])
+            self.props[prop.name] = uid
+            self.bodies[uid] = _Body(uid, prop.name, prop.role, self.scene_repetition,
+                                     prop=prop)
+        for prop in scene.props:
+            if prop.attach_force_n or prop.attach_to:
+                self._attach(self.bodies[self.props[prop.name]])
 
-    def _create_prop(self, prop: dict) -> int:
+    def _create_prop(self, prop: PlacedProp) -> int:
         """One PyBullet body for a scene prop (see scenarios.definition) at its pose in
         ``world``, with its contact and friction parameters."""
-        rgba = list(prop.get('rgba') or ROLE_COLOURS.get(prop['role'], (0.8, 0.8, 0.8, 1.0)))
-        mass = float(prop.get('mass_kg') or 0.0)
+        rgba = list(prop.rgba or ROLE_COLOURS.get(prop.role, (0.8, 0.8, 0.8, 1.0)))
+        mass = float(prop.mass_kg or 0.0)
         build = {'ring': self._ring_body, 'mesh': self._mesh_body,
-                 'wire': self._wire_body}.get(prop['shape'], self._primitive_body)
-        uid = build(prop, mass, rgba, dict(basePosition=prop['position_m'],
-                                           baseOrientation=prop['orientation_xyzw']))
+                 'wire': self._wire_body}.get(prop.shape, self._primitive_body)
+        uid = build(prop, mass, rgba, dict(basePosition=list(prop.position_m),
+                                           baseOrientation=list(prop.orientation_xyzw)))
         c = self.client
-        stiffness = prop.get('contact_stiffness_n_m')
+        stiffness = prop.contact_stiffness_n_m
         if stiffness:
             c.changeDynamics(uid, -1, contactStiffness=float(stiffness),
                              contactDamping=2.0 * math.sqrt(float(stiffness) * 0.05))
@@ -304,28 +311,28 @@ class World:
                              spinningFriction=1e-4)
         return uid
 
-    def _primitive_body(self, prop: dict, mass: float, rgba: list, pose: dict) -> int:
+    def _primitive_body(self, prop: PlacedProp, mass: float, rgba: list, pose: dict) -> int:
         """A box, sphere or cylinder (its axis along the prop's z)."""
         c = self.client
-        if prop['shape'] == 'box':
-            half = [s / 2 for s in prop['size_m']]
+        if prop.shape == 'box':
+            half = [s / 2 for s in prop.size_m]
             shape = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
             visual = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=rgba)
-        elif prop['shape'] == 'sphere':
-            shape = c.createCollisionShape(pybullet.GEOM_SPHERE, radius=prop['radius_m'])
-            visual = c.createVisualShape(pybullet.GEOM_SPHERE, radius=prop['radius_m'],
+        elif prop.shape == 'sphere':
+            shape = c.createCollisionShape(pybullet.GEOM_SPHERE, radius=prop.radius_m)
+            visual = c.createVisualShape(pybullet.GEOM_SPHERE, radius=prop.radius_m,
                                          rgbaColor=rgba)
         else:
-            shape = c.createCollisionShape(pybullet.GEOM_CYLINDER, radius=prop['radius_m'],
-                                           height=prop['length_m'])
-            visual = c.createVisualShape(pybullet.GEOM_CYLINDER, radius=prop['radius_m'],
-                                         length=prop['length_m'], rgbaColor=rgba)
+            shape = c.createCollisionShape(pybullet.GEOM_CYLINDER, radius=prop.radius_m,
+                                           height=prop.length_m)
+            visual = c.createVisualShape(pybullet.GEOM_CYLINDER, radius=prop.radius_m,
+                                         length=prop.length_m, rgbaColor=rgba)
         return c.createMultiBody(mass, shape, visual, **pose)
 
-    def _ring_body(self, prop: dict, mass: float, rgba: list, pose: dict) -> int:
+    def _ring_body(self, prop: PlacedProp, mass: float, rgba: list, pose: dict) -> int:
         """A ring in the prop's x-y plane, from the boxes of :func:`ring_segments`."""
         c = self.client
-        parts = ring_segments(prop['radius_m'], prop['thickness_m'])
+        parts = ring_segments(prop.radius_m, prop.thickness_m)
         halves, positions, quats = ([list(part[i]) for part in parts] for i in range(3))
         n = len(parts)  # (PyBullet needs lists here: tuples crash it)
         shape = c.createCollisionShapeArray([pybullet.GEOM_BOX] * n, halfExtents=halves,
@@ -335,7 +342,7 @@ class World:
                                           visualFramePositions=positions,
                                           visualFrameOrientations=quats,
                                           rgbaColors=[rgba] * n)
-        r = prop['radius_m']
+        r = prop.radius_m
         uid = c.createMultiBody(mass, shape, visual, baseInertialFramePosition=[0, 0, 0],
                                 **pose)
         if mass > 0:  # a thin hoop: I = m r² about its axis, m r²/2 across
@@ -343,27 +350,27 @@ class World:
                                                             mass * r * r / 2, mass * r * r])
         return uid
 
-    def _mesh_body(self, prop: dict, mass: float, rgba: list, pose: dict) -> int:
+    def _mesh_body(self, prop: PlacedProp, mass: float, rgba: list, pose: dict) -> int:
         """A body shaped by the OBJ file ``mesh_path`` (vertices in m in the prop frame,
         times ``scale``). Bullet collides moving bodies only as convex shapes, so a
         movable mesh is its convex hull; a static one keeps every concavity."""
         c = self.client
-        path, scale = str(prop['mesh_path']), list(prop.get('scale') or [1.0, 1.0, 1.0])
+        path, scale = str(prop.mesh_path), list(prop.scale or (1.0, 1.0, 1.0))
         flags = pybullet.GEOM_FORCE_CONCAVE_TRIMESH if mass <= 0 else 0
         shape = c.createCollisionShape(pybullet.GEOM_MESH, fileName=path, meshScale=scale,
                                        flags=flags)
         visual = c.createVisualShape(pybullet.GEOM_MESH, fileName=path, meshScale=scale,
                                      rgbaColor=rgba)
         if shape < 0 or visual < 0:
-            raise ValueError(f"prop {prop['name']!r}: PyBullet cannot load mesh {path!r}")
+            raise ValueError(f'prop {prop.name!r}: PyBullet cannot load mesh {path!r}')
         return c.createMultiBody(mass, shape, visual, **pose)
 
-    def _wire_body(self, prop: dict, mass: float, rgba: list, pose: dict) -> int:
+    def _wire_body(self, prop: PlacedProp, mass: float, rgba: list, pose: dict) -> int:
         """A static wire: one capsule per segment of ``points_m`` (prop frame), their
         round ends overlapping at the joints so a ring slides over them smoothly."""
         c = self.client
-        parts = wire_segments(prop['points_m'])
-        n, r = len(parts), float(prop['radius_m'])
+        parts = wire_segments(prop.points_m)
+        n, r = len(parts), float(prop.radius_m)
         lengths, positions, quats = ([part[i] for part in parts] for i in range(3))
         shape = c.createCollisionShapeArray([pybullet.GEOM_CAPSULE] * n, radii=[r] * n,
                                             lengths=lengths, collisionFramePositions=positions,
@@ -378,7 +385,7 @@ class World:
         """Weld ``body`` where it is, to the world or to its ``attach_to`` prop."""
         c = self.client
         position, orientation = c.getBasePositionAndOrientation(body.uid)
-        parent = body.prop.get('attach_to')
+        parent = body.prop.attach_to
         if parent and parent in self.props:
             parent_uid = self.props[parent]
             T_parent = self._base_pose(parent_uid)
@@ -412,7 +419,7 @@ class World:
         self._apply_drives(state)
 
     # -- stepping -----------------------------------------------------------------------
-    def step(self) -> list[dict]:
+    def step(self) -> list[SimEvent]:
         """Advance one fixed step; return the events it produced."""
         self.client.stepSimulation()
         self.time_ns += self.step_ns
@@ -422,10 +429,10 @@ class World:
         if (self.time_ns // self.step_ns) % 10 == 0:
             events += self._update_falls()
         for event in events:
-            self.counters[event['type']] += 1
+            self.counters[event.type] += 1
         return events
 
-    def _update_contacts(self) -> list[dict]:
+    def _update_contacts(self) -> list[SimEvent]:
         c = self.client
         seen: dict[tuple, tuple] = {}
         for arm in PSM_ARMS:
@@ -458,12 +465,12 @@ class World:
             else:
                 contact.last_ns = self.time_ns
                 contact.max_force_n = max(contact.max_force_n, force)
-            prop = body.prop or {}
-            limit = prop.get('excessive_force_n')
+            prop = body.prop
+            limit = prop.excessive_force_n if prop is not None else None
             if limit and force > limit and (key[0], key[2]) not in self._excessive:
                 self._excessive.add((key[0], key[2]))  # once per instrument and body
                 events.append(self._contact_event('excessive_force', key, force, position))
-            if prop.get('break_force_n') and force > prop['break_force_n'] and \
+            if prop is not None and prop.break_force_n and force > prop.break_force_n and \
                     key[2] not in broken:
                 broken.append(key[2])
                 events.append(self._contact_event('glass_broken', key, force, position))
@@ -499,7 +506,7 @@ class World:
         if body.attach_cid is not None:
             c.removeConstraint(body.attach_cid)
         for other in self.bodies.values():  # props welded to this one come loose
-            if other.prop and other.prop.get('attach_to') == body.name and \
+            if other.prop is not None and other.prop.attach_to == body.name and \
                     other.attach_cid is not None:
                 c.removeConstraint(other.attach_cid)
                 other.attach_cid = None
@@ -507,11 +514,11 @@ class World:
         self.props.pop(body.name, None)
         self._removed[uid] = self.bodies.pop(uid)
 
-    def _update_attachments(self) -> list[dict]:
+    def _update_attachments(self) -> list[SimEvent]:
         c = self.client
         events = []
         for body in list(self.bodies.values()):
-            limit = body.prop.get('attach_force_n') if body.prop else None
+            limit = body.prop.attach_force_n if body.prop is not None else None
             if body.attach_cid is None or not limit:
                 continue
             force = float(np.linalg.norm(c.getConstraintState(body.attach_cid)[:3]))
@@ -521,7 +528,7 @@ class World:
                 events.append(self._body_event('tower_detached', body, force))
         return events
 
-    def _update_grasps(self) -> list[dict]:
+    def _update_grasps(self) -> list[SimEvent]:
         events = []
         for name in PSM_ARMS:
             arm = self.arms[name]
@@ -557,7 +564,7 @@ class World:
         a, b = self.client.getJointStates(arm.uid, arm.jaw_joints)
         return a[0] + b[0]
 
-    def _grasp(self, name: str, arm: _Arm, uid: int, jaw: float) -> dict:
+    def _grasp(self, name: str, arm: _Arm, uid: int, jaw: float) -> SimEvent:
         c = self.client
         link = c.getLinkState(arm.uid, arm.wrist_link, computeForwardKinematics=True)
         T_link = transform(quaternion_to_rotation(link[1]), link[0])  # its inertial frame
@@ -572,7 +579,7 @@ class World:
         self._apply_drives(arm)
         return self._body_event('grasp', self.bodies[uid], 0.0, instrument=name)
 
-    def _release(self, name: str, arm: _Arm, reason: str, pull: float) -> list[dict]:
+    def _release(self, name: str, arm: _Arm, reason: str, pull: float) -> list[SimEvent]:
         c = self.client
         grasp, arm.grasp = arm.grasp, None
         c.removeConstraint(grasp.cid)
@@ -607,7 +614,7 @@ class World:
                     nearest, best = other.name, distance
         return nearest
 
-    def _update_falls(self) -> list[dict]:
+    def _update_falls(self) -> list[SimEvent]:
         events = []
         for body in self.bodies.values():
             if not body.movable or body.fell:
@@ -618,21 +625,20 @@ class World:
                 events.append(self._body_event('object_fell', body, 0.0))
         return events
 
-    def _contact_event(self, kind: str, key: tuple, force: float, position: tuple) -> dict:
+    def _contact_event(self, kind: str, key: tuple, force: float,
+                       position: tuple) -> SimEvent:
         arm, part, other = key
         body = self.bodies.get(other) or self._removed.get(other) or \
             _Body(other, f'body_{other}', 'unknown')
-        return {'type': kind, 'instrument': arm, 'part': part, 'body': body.name,
-                'role': body.role, 'repetition': body.repetition, 'force_n': round(force, 4),
-                'position_m': list(position), 'stamp_ns': self.time_ns}
+        return SimEvent(SimEventType(kind), arm, part, body.name, body.role, body.repetition,
+                        round(force, 4), tuple(position), self.time_ns)
 
     def _body_event(self, kind: str, body: _Body, force: float, instrument: str | None = None,
-                    **extra) -> dict:
+                    **extra) -> SimEvent:
         position, _ = self.client.getBasePositionAndOrientation(body.uid)
-        return {'type': kind, 'instrument': instrument, 'part': None, 'body': body.name,
-                'role': body.role, 'repetition': body.repetition, 'force_n': round(force, 4),
-                'position_m': [round(v, 5) for v in position], 'stamp_ns': self.time_ns,
-                **extra}
+        return SimEvent(SimEventType(kind), instrument, None, body.name, body.role,
+                        body.repetition, round(force, 4), tuple(round(v, 5) for v in position),
+                        self.time_ns, **extra)
 
     # -- state --------------------------------------------------------------------------
     def arm_state(self, arm: str) -> ArmState:
@@ -664,12 +670,12 @@ class World:
                 continue
             prop = body.prop
             rgba = TOUCHED_COLOUR if body.touched else tuple(
-                prop.get('rgba') or ROLE_COLOURS.get(body.role, (0.55, 0.45, 0.35, 1.0)))
-            out.append({'name': body.name, 'role': body.role, 'shape': prop['shape'],
-                        'size_m': prop.get('size_m'), 'radius_m': prop.get('radius_m'),
-                        'length_m': prop.get('length_m'), 'thickness_m': prop.get('thickness_m'),
-                        'mesh_path': prop.get('mesh_path'), 'scale': prop.get('scale'),
-                        'points_m': prop.get('points_m'),
+                prop.rgba or ROLE_COLOURS.get(body.role, (0.55, 0.45, 0.35, 1.0)))
+            out.append({'name': body.name, 'role': body.role, 'shape': prop.shape,
+                        'size_m': prop.size_m, 'radius_m': prop.radius_m,
+                        'length_m': prop.length_m, 'thickness_m': prop.thickness_m,
+                        'mesh_path': prop.mesh_path, 'scale': prop.scale,
+                        'points_m': prop.points_m,
                         'pose': self._base_pose(body.uid), 'rgba': rgba})
         return out
 

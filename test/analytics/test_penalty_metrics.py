@@ -9,12 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from isle_academy_ros.interfaces.codec import to_text
 from isle_academy_ros.analytics.penalty_metrics import ConditionTime, metric_points
 from isle_academy_ros.analytics.score_keeper import ScoreKeeper
 from isle_academy_ros.analytics.scoring import SessionScorer
 from isle_academy_ros.robot.kinematics import PSM_CHAIN, link_frames
 from isle_academy_ros.scenarios.definition import PENALTY_METRICS, MetricRule, \
     definition_to_json, load_scenario
+from corridors import scenario_event as typed_scenario_event, sim_event as typed_sim_event
 
 SCENARIO = Path(__file__).resolve().parents[2] / 'config/scenarios/wrist_articulation_1.yaml'
 S = 1_000_000_000
@@ -29,12 +31,12 @@ def frames(q):
 
 
 def scenario_event(kind, t, **extra):
-    return {'type': kind, 'stamp_ns': ns(t), **extra}
+    return typed_scenario_event(kind, stamp_ns=ns(t), **extra)
 
 
 def sim_event(kind, t, role='target', instrument='PSM1', body='ball', part='jaw_1'):
-    return {'type': kind, 'instrument': instrument, 'part': part, 'body': body, 'role': role,
-            'repetition': 0, 'stamp_ns': ns(t)}
+    return typed_sim_event(kind, stamp_ns=ns(t), role=role, instrument=instrument, body=body,
+                           part=part)
 
 
 #: The rules these tests assume (the shipped file's may be tuned): (threshold, points per unit).
@@ -267,9 +269,9 @@ def test_a_definition_without_penalty_metrics_scores_as_before(definition):
     del old['metrics']
     keeper = ScoreKeeper()
     keeper.on_definition(json.dumps(old))
-    keeper.on_scenario_event(json.dumps(scenario_event('started', 0.0)))
-    keeper.on_sim_event(json.dumps(sim_event('drop', 1.0)))
-    keeper.on_scenario_event(json.dumps(scenario_event('passed', 2.0)))
+    keeper.on_scenario_event(scenario_event('started', 0.0))
+    keeper.on_sim_event(sim_event('drop', 1.0))
+    keeper.on_scenario_event(scenario_event('passed', 2.0))
     final = keeper.finish()
     assert [p['name'] for p in final['penalties']] == ['glass_contact', 'environment_collision']
 
@@ -298,7 +300,7 @@ def started_keeper(definition, live_tally=True):
     from std_msgs.msg import String
     keeper = ScoreKeeper(live_tally=live_tally)
     keeper.feed('/scenario/definition', String(data=json.dumps(definition_to_json(definition))))
-    keeper.feed('/scenario/events', String(data=json.dumps(scenario_event('started', 1.0))))
+    keeper.feed('/scenario/events', String(data=to_text(scenario_event('started', 1.0))))
     return keeper
 
 
@@ -312,7 +314,7 @@ def test_the_keeper_routes_masters_pedals_and_in_view_with_their_times(definitio
     keeper.feed('/PSM1/in_view', Bool(data=False), ns(3.0))
     keeper.feed('/PSM1/in_view', Bool(data=True))         # no send time: dropped
     assert keeper.dropped_samples == 1
-    keeper.feed('/scenario/events', String(data=json.dumps(scenario_event('passed', 4.0))))
+    keeper.feed('/scenario/events', String(data=to_text(scenario_event('passed', 4.0))))
     assert keeper.ending                                  # the streams' samples may lag
     keeper.feed('/footpedals/coag', joy(4.1, 0))
     assert keeper.ending                                  # MTMR has not passed the end
@@ -336,7 +338,7 @@ def test_on_simulated_time_the_latest_clock_times_in_view(definition):
     keeper.feed('/PSM1/in_view', Bool(data=False), wall)
     keeper.feed('/clock', Clock(clock=ns_to_stamp(ns(5.0))))
     keeper.feed('/PSM1/in_view', Bool(data=True), wall + 1)
-    keeper.feed('/scenario/events', String(data=json.dumps(scenario_event('aborted', 6.0))))
+    keeper.feed('/scenario/events', String(data=to_text(scenario_event('aborted', 6.0))))
     final = keeper.finish()
     assert penalty(final, 'instruments_out_of_view')['value'] == pytest.approx(3.0)
 
@@ -347,8 +349,8 @@ def test_the_keeper_hands_out_the_live_penalty_events_of_every_count_metric(defi
     for event in (sim_event('instrument_collision', 2.0, role='instrument'),
                   sim_event('excessive_force', 2.1), sim_event('drop', 2.2, role='movable'),
                   sim_event('contact_begin', 2.3, role='glass', body='glass_front')):
-        keeper.feed('/sim/events', String(data=json.dumps(event)))
-    keeper.feed('/scenario/events', String(data=json.dumps(
+        keeper.feed('/sim/events', String(data=to_text(event)))
+    keeper.feed('/scenario/events', String(data=to_text(
         scenario_event('missed_target', 2.4, body='ball', reason='another target'))))
     taken = keeper.take_penalty_events()
     assert [(p['penalty'], p['points']) for p in taken] == [
@@ -379,7 +381,7 @@ def test_a_bag_scores_offline_what_the_keeper_scored_live(definition, tmp_path):
     rows = [(at(0.1), at(0.1), '/scenario/definition',
              String(data=json.dumps(definition_to_json(definition)))),
             (at(1.0), at(1.0), '/scenario/events',
-             String(data=json.dumps({'type': 'started', 'stamp_ns': at(1.0)})))]
+             String(data=to_text(typed_scenario_event('started', stamp_ns=at(1.0)))))]
     for k in range(81):
         t = 1.0 + 0.1 * k
         rows.append((at(t) + 700_000, at(t), '/PSM1/in_view', Bool(data=not 20 <= k < 45)))
@@ -393,10 +395,10 @@ def test_a_bag_scores_offline_what_the_keeper_scored_live(definition, tmp_path):
         js.header.stamp = ns_to_stamp(at(t))
         rows.append((at(t) + 100_000, at(t), '/PSM1/measured_js', js))
     for t, event in ((3.0, sim_event('excessive_force', 0)), (4.0, sim_event('drop', 0))):
-        event['stamp_ns'] = at(t)
-        rows.append((at(t), at(t), '/sim/events', String(data=json.dumps(event))))
-    end = {'type': 'passed', 'stamp_ns': at(8.5)}
-    rows.append((at(8.5) + 50_000, at(8.5), '/scenario/events', String(data=json.dumps(end))))
+        event = dataclasses.replace(event, stamp_ns=at(t))
+        rows.append((at(t), at(t), '/sim/events', String(data=to_text(event))))
+    end = typed_scenario_event('passed', stamp_ns=at(8.5))
+    rows.append((at(8.5) + 50_000, at(8.5), '/scenario/events', String(data=to_text(end))))
     rows.sort(key=lambda r: r[0])
     types = {'/PSM1/in_view': 'std_msgs/msg/Bool', '/MTMR/measured_cp':
              'geometry_msgs/msg/PoseStamped', '/footpedals/coag': 'sensor_msgs/msg/Joy',

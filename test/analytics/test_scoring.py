@@ -8,6 +8,7 @@ import pytest
 from isle_academy_ros.analytics.scoring import MotionTally, SessionScorer, linear_points
 from isle_academy_ros.robot.kinematics import PSM_CHAIN, link_frames
 from isle_academy_ros.scenarios.definition import load_scenario
+from corridors import scenario_event as typed_scenario_event, sim_event as typed_sim_event
 
 SCENARIO = Path(__file__).resolve().parents[2] / 'config/scenarios/wrist_articulation_1.yaml'
 S = 1_000_000_000
@@ -18,12 +19,11 @@ def frames(q):
 
 
 def event(kind, t):
-    return {'type': kind, 'stamp_ns': int(t * S)}
+    return typed_scenario_event(kind, stamp_ns=int(t * S))
 
 
 def contact(role, t, kind='contact_begin'):
-    return {'type': kind, 'role': role, 'instrument': 'PSM1', 'body': role,
-            'stamp_ns': int(t * S)}
+    return typed_sim_event(kind, role=role, instrument='PSM1', body=role, stamp_ns=int(t * S))
 
 
 def q_at(t):

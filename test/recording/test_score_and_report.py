@@ -5,6 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from corridors import scenario_event, sim_event
+from isle_academy_ros.interfaces.codec import from_text, to_text
+from isle_academy_ros.interfaces.events import ScenarioEvent, SimEvent
 from isle_academy_ros.analytics.score_keeper import InstrumentFrames, ScoreKeeper
 from isle_academy_ros.analytics.rescore import score_bag
 from isle_academy_ros.analytics.scoring import SessionScorer
@@ -42,14 +45,14 @@ def session_rows(samples=300, trainee_late_samples=5):
     end = T0 + samples * 10_000_000
     rows = [(T0 - 10**9, '/scenario/definition',
              String(data=json.dumps(definition_to_json(SCENARIO)))),
-            (T0, '/scenario/events', String(data=json.dumps(
-                {'type': 'started', 'stamp_ns': T0, 'elapsed_s': 0.0, 'repetition': 1}))),
-            (T0 + 10**9, '/sim/events', String(data=json.dumps(
-                {'type': 'contact_begin', 'role': 'glass', 'instrument': 'PSM1',
-                 'body': 'glass_cube', 'stamp_ns': T0 + 10**9}))),
-            (end + 1_000_000, '/scenario/events', String(data=json.dumps(
-                {'type': 'passed', 'stamp_ns': end, 'elapsed_s': (end - T0) / 1e9,
-                 'repetition': 1, 'reason': 'done'})))]
+            (T0, '/scenario/events', String(data=to_text(
+                scenario_event('started', stamp_ns=T0, elapsed_s=0.0, repetition=1)))),
+            (T0 + 10**9, '/sim/events', String(data=to_text(
+                sim_event('contact_begin', role='glass', instrument='PSM1', body='glass_cube',
+                          stamp_ns=T0 + 10**9)))),
+            (end + 1_000_000, '/scenario/events', String(data=to_text(
+                scenario_event('passed', stamp_ns=end, elapsed_s=(end - T0) / 1e9,
+                               repetition=1, reason='done'))))]
     for k in range(samples + 1):
         stamp = T0 + k * 10_000_000
         late = k > samples - trainee_late_samples
@@ -88,13 +91,13 @@ def reference_final(rows):
         if topic == '/scenario/definition':
             scorer = SessionScorer(SCENARIO, InstrumentFrames())
         elif topic == '/scenario/events':
-            event = json.loads(msg.data)
-            if event['type'] in ('passed', 'failed', 'aborted'):
+            event = from_text(ScenarioEvent, msg.data)
+            if event.type.ends_run:
                 end = event
             else:
                 scorer.on_scenario_event(event)
         elif topic == '/sim/events':
-            scorer.on_sim_event(json.loads(msg.data))
+            scorer.on_sim_event(from_text(SimEvent, msg.data))
         elif topic == '/PSM1/measured_js':
             stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
             scorer.on_joint_positions('PSM1', np.array(msg.position), stamp)
@@ -111,12 +114,12 @@ def test_score_of_a_bag_equals_the_rules_applied_to_every_sample_of_the_run(tmp_
 
 def test_events_before_the_definition_are_held_back_until_it_arrives():
     scorer = ScoreKeeper()
-    scorer.on_scenario_event(json.dumps({'type': 'started', 'stamp_ns': T0}))
+    scorer.on_scenario_event(scenario_event('started', stamp_ns=T0))
     scorer.on_joints('PSM1', joints(0), T0)          # no scorer yet: dropped, as live
     scorer.on_definition(json.dumps(definition_to_json(SCENARIO)))
     scorer.on_joints('PSM1', joints(1), T0 + 10**7)
     scorer.on_joints('PSM1', [0.0, float('nan'), 0, 0, 0, 0], T0 + 2 * 10**7)
-    scorer.on_scenario_event(json.dumps({'type': 'failed', 'stamp_ns': T0 + 10**9}))
+    scorer.on_scenario_event(scenario_event('failed', stamp_ns=T0 + 10**9))
     assert scorer.final is None and scorer.ending      # waits for samples up to the end
     scorer.finish()
     assert scorer.final['state'] == 'failed' and scorer.final['total'] == 0.0

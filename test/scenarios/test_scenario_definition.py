@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 import yaml
 
+from isle_academy_ros.interfaces.codec import encode, from_text, to_text
+from isle_academy_ros.interfaces.scene import Scene
 from isle_academy_ros.config import ConfigError
 from isle_academy_ros.scenarios.definition import definition_from_json, definition_to_json, \
     list_scenarios, load_scenario, scenario_path, scene_for_repetition
@@ -43,11 +45,11 @@ def test_scene_places_props_through_the_fixture_pose():
     ball = next(p for p in definition.props if p.name == 'ball')
     for k in range(definition.repetitions):
         scene = scene_for_repetition(definition, k)
-        placed = next(p for p in scene['props'] if p['name'] == 'ball')
+        placed = scene.prop('ball')
         xyz, _ = definition.fixture_poses[k]
-        distance = np.linalg.norm(np.subtract(placed['position_m'], xyz))
+        distance = np.linalg.norm(np.subtract(placed.position_m, xyz))
         assert distance == pytest.approx(np.linalg.norm(ball.pose[0]), abs=1e-12)
-        assert np.linalg.norm(placed['orientation_xyzw']) == pytest.approx(1.0)
+        assert np.linalg.norm(placed.orientation_xyzw) == pytest.approx(1.0)
 
 
 def test_definition_survives_a_json_round_trip():
@@ -123,7 +125,10 @@ def test_a_mesh_and_a_wire_load_into_the_scene_and_survive_json(tmp_path):
     assert definition.props[0].mesh_path is None and definition.props[0].points_m is None
     again = definition_from_json(json.loads(json.dumps(definition_to_json(definition))))
     assert again == definition
-    props = {p['name']: p for p in scene_for_repetition(definition, 1)['props']}
+    scene = scene_for_repetition(definition, 1)
+    assert from_text(Scene, to_text(scene)) == scene
+    props = encode(scene)['props']
+    props = {p['name']: p for p in props}
     assert props['spike']['mesh_path'] == spike.mesh_path
     assert props['spike']['scale'] == [1.0, 1.0, 2.0]
     assert props['rail']['points_m'][2] == [0.04, 0.01, 0.04], 'points stay in the prop frame'

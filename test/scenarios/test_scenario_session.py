@@ -2,11 +2,14 @@
 tip withdrawn, and the time limit fails a run."""
 from pathlib import Path
 
+import dataclasses
+
 import pytest
 
 from isle_academy_ros.scenarios.definition import load_scenario
 from isle_academy_ros.scenarios.session import FAILED, PASSED, RESETTING, RUNNING, WAITING, \
     ScenarioSession
+from corridors import scenario_event as typed_scenario_event, sim_event as typed_sim_event
 
 SCENARIO = Path(__file__).resolve().parents[2] / 'config/scenarios/wrist_articulation_1.yaml'
 S = 1_000_000_000
@@ -18,8 +21,8 @@ def session():
 
 
 def touch(role, repetition, instrument='PSM1', kind='contact_begin'):
-    return {'type': kind, 'instrument': instrument, 'role': role, 'body': role,
-            'repetition': repetition}
+    return typed_sim_event(kind, instrument=instrument, role=role, body=role,
+                           repetition=repetition)
 
 
 def high_tip():
@@ -30,7 +33,7 @@ def test_a_run_waits_until_started(session):
     assert session.state == WAITING
     assert session.on_contact(touch('target', 0), 1) == []
     events = session.start(10 * S)
-    assert [e['type'] for e in events] == ['started', 'repetition_started']
+    assert [e.type for e in events] == ['started', 'repetition_started']
     assert session.state == RUNNING
 
 
@@ -47,13 +50,13 @@ def test_every_repetition_needs_a_touch_and_a_withdrawal_then_the_run_passes(ses
     repetitions = session.definition.repetitions
     for k in range(repetitions):
         events = session.on_contact(touch('target', k), (k + 1) * S)
-        assert 'repetition_completed' in [e['type'] for e in events]
+        assert 'repetition_completed' in [e.type for e in events]
         if k + 1 < repetitions:
-            assert session.state == RESETTING and session.scene()['props'] == []
+            assert session.state == RESETTING and session.scene().props == ()
             assert session.on_tip_position((0.0, 0.0, 0.01), (k + 1) * S) == []
             started = session.on_tip_position(high_tip(), (k + 1) * S)
-            assert [e['type'] for e in started] == ['repetition_started']
-            assert session.scene()['repetition'] == k + 1
+            assert [e.type for e in started] == ['repetition_started']
+            assert session.scene().repetition == k + 1
     assert session.state == PASSED
     assert session.elapsed_s(100 * S) == pytest.approx(repetitions)
 
@@ -71,13 +74,13 @@ def test_the_time_limit_fails_the_run(session):
     limit = session.definition.time_limit_s
     assert session.tick(int(limit * S)) == []
     events = session.tick(int((limit + 1) * S))
-    assert events[0]['type'] == FAILED and events[0]['reason'] == 'time limit exceeded'
+    assert events[0].type == FAILED and events[0].reason == 'time limit exceeded'
     assert session.state == FAILED and session.tick(int((limit + 9) * S)) == []
 
 
 def test_abort_ends_a_running_session_once(session):
     session.start(0)
-    assert session.abort(S)[0]['type'] == 'aborted'
+    assert session.abort(S)[0].type == 'aborted'
     assert session.abort(2 * S) == []
 
 
@@ -90,12 +93,12 @@ def load(name):
 
 
 def sim(kind, body, repetition=0, instrument='PSM1', role='target', **extra):
-    return {'type': kind, 'instrument': instrument, 'role': role, 'body': body,
-            'repetition': repetition, **extra}
+    return typed_sim_event(kind, instrument=instrument, role=role, body=body,
+                           repetition=repetition, **extra)
 
 
 def types(events):
-    return [e['type'] for e in events]
+    return [e.type for e in events]
 
 
 def test_the_status_names_the_awaited_step_its_targets_and_repetition_k_of_x():
@@ -115,7 +118,7 @@ def test_an_energy_touch_counts_only_with_its_pedal_and_the_wrong_pedal_is_a_mis
     assert session.on_contact(sim('contact_begin', 'mono_a'), S) == []       # no energy
     session.on_pedal('bicoag', True, S)
     missed = session.on_contact(sim('contact_begin', 'mono_a'), 2 * S)
-    assert types(missed) == ['missed_target'] and 'bicoag' in missed[0]['reason']
+    assert types(missed) == ['missed_target'] and 'bicoag' in missed[0].reason
     session.on_pedal('bicoag', False, 3 * S)
     session.on_pedal('coag', True, 3 * S)
     assert types(session.on_contact(sim('contact_begin', 'bi_b'), 4 * S)) == ['missed_target']
@@ -157,7 +160,7 @@ def test_a_tower_detach_fails_the_exercise_at_once():
     session.on_contact(sim('grasp', 'ring', role='ring'), S)
     events = session.on_contact(sim('tower_detached', 'start_tower', role='tower',
                                     instrument=None), 2 * S)
-    assert types(events) == [FAILED] and events[0]['reason'] == 'tower_detached: start_tower'
+    assert types(events) == [FAILED] and events[0].reason == 'tower_detached: start_tower'
     assert session.state == FAILED
     assert session.on_contact(sim('placed', 'ring', role='ring', onto='goal_tower'), 3 * S) == []
 
@@ -170,8 +173,7 @@ def test_a_scope_step_completes_on_the_scope_and_a_centre_step_on_the_view_angle
     assert session.status(0)['current_step']['kind'] == 'scope'
     assert session.on_scope(0, S) == []
     assert types(session.on_scope(30, S)) == ['step_completed']
-    marker = np.array(next(p for p in session.scene()['props']
-                           if p['name'] == 'marker')['position_m'])
+    marker = np.array(session.scene().prop('marker').position_m)
 
     def camera_looking_at(point, off_deg):
         """An ECM tip 20 cm from ``point`` whose 30° scope's view axis is ``off_deg`` off
@@ -187,7 +189,7 @@ def test_a_scope_step_completes_on_the_scope_and_a_centre_step_on_the_view_angle
     assert session.view_angle_deg(camera_looking_at(marker, 20.0), 'marker') == \
         pytest.approx(20.0, abs=0.01)
     done = session.on_camera_pose(camera_looking_at(marker, 1.0), 3 * S)
-    assert types(done) == ['step_completed'] and done[0]['angle_deg'] < 5.0
+    assert types(done) == ['step_completed'] and done[0].angle_deg < 5.0
 
 
 def test_one_touch_that_begins_several_contacts_is_one_step_and_no_missed_target():
@@ -195,7 +197,7 @@ def test_one_touch_that_begins_several_contacts_is_one_step_and_no_missed_target
     session.start(0)
     first = sim('contact_begin', 'target_1', part='jaw_1')
     assert types(session.on_contact(first, S)) == ['step_completed']
-    assert session.on_contact({**first, 'part': 'shaft'}, S + 1000) == [], \
+    assert session.on_contact(dataclasses.replace(first, part='shaft'), S + 1000) == [], \
         'the other parts touching the target just completed are no missed target'
     assert types(session.on_contact(sim('contact_begin', 'target_3'), 3 * S)) == \
         ['missed_target']

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from corridors import scene_of
 from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
 from isle_academy_ros.control.ik import IKSolver
 from isle_academy_ros.robot.kinematics import PSM_CHAIN, forward_kinematics
@@ -64,8 +65,8 @@ def ring_on_peg_scene(world: World, tower: bool = False, attach_force_n: float =
            'orientation_xyzw': rotation_to_quaternion(peg_R).tolist()}
     if tower:
         peg['attach_force_n'] = attach_force_n
-    return {'scenario': 'test', 'repetition': 0, 'props': [ring, peg],
-            'approach_position_m': None}
+    return scene_of({'scenario': 'test', 'repetition': 0, 'props': [ring, peg],
+                     'approach_position_m': None})
 
 
 class ArmMover:

@@ -5,6 +5,8 @@ import math
 import numpy as np
 import pytest
 
+from corridors import scene_of
+from isle_academy_ros.interfaces.codec import encode
 from isle_academy_ros.config import ConfigError
 from isle_academy_ros.geometry import inverse
 from isle_academy_ros.scenarios.definition import load_scenario, scene_for_repetition
@@ -21,7 +23,7 @@ INTO_GLASS = (0.0, 0.11, 0.23, 0.0, 0.0, 0.0)
 
 
 def types(events):
-    return [e['type'] for e in events]
+    return [e.type for e in events]
 
 
 @pytest.fixture
@@ -46,12 +48,12 @@ def test_pushing_into_the_glass_breaks_it_and_removes_the_pane(wrist_world):
     mover = ArmMover(wrist_world)
     wrist_world.set_joint_setpoint('PSM1', INTO_GLASS)
     mover.run(1500)
-    broken = [e for e in mover.events if e['type'] == 'glass_broken']
-    assert len(broken) == 1 and broken[0]['role'] == 'glass'
-    assert broken[0]['force_n'] > 10.0 and broken[0]['instrument'] == 'PSM1'
-    assert broken[0]['body'] not in wrist_world.props
-    ends = [e for e in mover.events if e['type'] == 'contact_end' and
-            e['body'] == broken[0]['body']]
+    broken = [e for e in mover.events if e.type == 'glass_broken']
+    assert len(broken) == 1 and broken[0].role == 'glass'
+    assert broken[0].force_n > 10.0 and broken[0].instrument == 'PSM1'
+    assert broken[0].body not in wrist_world.props
+    ends = [e for e in mover.events if e.type == 'contact_end' and
+            e.body == broken[0].body]
     assert ends, 'the contacts with a broken pane end'
     assert wrist_world.counters['glass_broken'] == 1
     assert mover.violations == []
@@ -62,8 +64,8 @@ def test_touching_the_ball_gently_is_a_touch_without_excessive_force(wrist_world
     mover.move_joints((0.0, 0.0, 0.16, 0.0, 0.0, 0.0), 0.5)
     mover.move_joints((0.0, 0.0, BALL_SURFACE_INSERTION_M + 0.001, 0, 0, 0), 1.0)  # 2 cm/s
     mover.run(500)
-    touches = [e for e in mover.events if e['type'] == 'contact_begin']
-    assert touches and {e['body'] for e in touches} == {'ball'}
+    touches = [e for e in mover.events if e.type == 'contact_begin']
+    assert touches and {e.body for e in touches} == {'ball'}
     assert 'excessive_force' not in types(mover.events)
     assert any(m['name'] == 'ball' and m['rgba'][1] > 0.9 for m in wrist_world.scene_markers()), \
         'a touched target changes colour'
@@ -74,10 +76,10 @@ def test_pressing_hard_on_the_ball_is_excessive_force(wrist_world):
     mover = ArmMover(wrist_world)
     wrist_world.set_joint_setpoint('PSM1', (0.0, 0.0, BALL_SURFACE_INSERTION_M + 0.02, 0, 0, 0))
     mover.run(1000)
-    excessive = [e for e in mover.events if e['type'] == 'excessive_force']
-    assert len(excessive) == 1 and excessive[0]['body'] == 'ball'
+    excessive = [e for e in mover.events if e.type == 'excessive_force']
+    assert len(excessive) == 1 and excessive[0].body == 'ball'
     ball = next(p for p in load_scenario(WRIST).props if p.name == 'ball')
-    assert excessive[0]['force_n'] > ball.excessive_force_n
+    assert excessive[0].force_n > ball.excessive_force_n
 
 
 def test_a_ring_grasped_and_carried_follows_the_jaws_and_opening_drops_it(grasp_world):
@@ -104,9 +106,9 @@ def test_a_ring_grasped_and_carried_follows_the_jaws_and_opening_drops_it(grasp_
     mover.events.clear()
     world.set_jaw_setpoint('PSM1', JAW_OPEN_RAD)
     mover.run(300)
-    drop = [e for e in mover.events if e['type'] == 'drop']
-    assert len(drop) == 1 and drop[0]['body'] == 'ring' and drop[0]['reason'] == 'jaw_opened'
-    assert drop[0]['position_m'][2] > 0.02, 'released above the table'
+    drop = [e for e in mover.events if e.type == 'drop']
+    assert len(drop) == 1 and drop[0].body == 'ring' and drop[0].reason == 'jaw_opened'
+    assert drop[0].position_m[2] > 0.02, 'released above the table'
     assert world.arm_state('PSM1').grasping is None
     assert mover.violations == []
 
@@ -119,21 +121,21 @@ def test_pulling_a_held_ring_hard_against_its_tower_detaches_the_tower(grasp_wor
     assert world.arm_state('PSM1').grasping == 'ring'
     assert 'tower_detached' not in types(mover.events), 'the tower holds the hanging ring'
     mover.move_by([0.0, 0.0, -0.03])
-    detached = [e for e in mover.events if e['type'] == 'tower_detached']
-    assert len(detached) == 1 and detached[0]['body'] == 'peg'
-    assert detached[0]['force_n'] > 1.0
+    detached = [e for e in mover.events if e.type == 'tower_detached']
+    assert len(detached) == 1 and detached[0].body == 'peg'
+    assert detached[0].force_n > 1.0
     assert mover.violations == []
 
 
 def test_an_object_that_leaves_the_table_is_reported_once():
     world = make_world()
-    world.set_scene({'repetition': 0, 'props': [
+    world.set_scene(scene_of({'repetition': 0, 'props': [
         {'name': 'cube', 'role': 'movable', 'shape': 'box', 'size_m': [0.01] * 3,
-         'mass_kg': 0.01, 'position_m': [0.35, 0.0, 0.02], 'orientation_xyzw': [0, 0, 0, 1]}]})
+         'mass_kg': 0.01, 'position_m': [0.35, 0.0, 0.02], 'orientation_xyzw': [0, 0, 0, 1]}]}))
     events = []
     for _ in range(800):
         events += world.step()
-    assert types(events) == ['object_fell'] and events[0]['body'] == 'cube'
+    assert types(events) == ['object_fell'] and events[0].body == 'cube'
     world.close()
 
 
@@ -143,8 +145,8 @@ def test_the_instruments_colliding_is_an_instrument_collision():
     # Both tips start mirrored about y = 0: move PSM1's tip onto PSM2's.
     offset = world.arm_state('PSM2').tip_world[:3, 3] - world.arm_state('PSM1').tip_world[:3, 3]
     mover.move_by(offset)
-    collision = next(e for e in mover.events if e['type'] == 'instrument_collision')
-    assert collision['role'] in ('instrument', 'camera') and collision['instrument'] == 'PSM1'
+    collision = next(e for e in mover.events if e.type == 'instrument_collision')
+    assert collision.role in ('instrument', 'camera') and collision.instrument == 'PSM1'
     assert mover.violations == []
     world.close()
 
@@ -200,7 +202,7 @@ def test_scene_data_carries_the_optional_physics_fields_and_survives_json(tmp_pa
     definition = load_scenario(path)
     assert definition_from_json(json.loads(json.dumps(definition_to_json(definition)))) == \
         definition
-    props = {p['name']: p for p in scene_for_repetition(definition, 0)['props']}
+    props = {p['name']: p for p in encode(scene_for_repetition(definition, 0))['props']}
     assert props['glass_front']['break_force_n'] == 10.0
     assert props['ball']['excessive_force_n'] == 3.0 and props['ball']['break_force_n'] is None
     assert props['hoop']['thickness_m'] == 0.002 and props['hoop']['attach_to'] == 'ball'

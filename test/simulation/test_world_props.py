@@ -10,6 +10,7 @@ import pytest
 from builtin_interfaces.msg import Time
 from visualization_msgs.msg import Marker
 
+from corridors import scene_of
 from isle_academy_ros.geometry import quaternion_to_rotation, rotation_to_quaternion
 from isle_academy_ros.simulation.markers import marker_array
 from isle_academy_ros.simulation.world import wire_segments
@@ -56,8 +57,8 @@ def world():
 def test_a_ball_rests_on_a_static_mesh_beside_its_spike_and_falls_past_it_elsewhere(world):
     on_plate = SPIKE_AT + [0.013, 0.013, PLATE_TOP_M + 0.01]  # between spike and plate edge
     beside = SPIKE_AT + [0.0, 0.05, PLATE_TOP_M + 0.01]       # over bare table
-    world.set_scene({'repetition': 0, 'props': [spike(), ball('on_plate', on_plate),
-                                                ball('beside', beside)]})
+    world.set_scene(scene_of({'repetition': 0, 'props': [spike(), ball('on_plate', on_plate),
+                                                ball('beside', beside)]}))
     run(world, 600)
     poses = world.prop_poses()
     rest = poses['on_plate'][:3, 3]
@@ -75,15 +76,15 @@ def test_a_movable_mesh_lands_on_a_static_one_as_its_convex_hull(world):
     # along x and y; the small spike's plate, 20 mm wide, drops onto that at 16-36 mm.
     wide, small = [2.0, 2.0, SPIKE_SCALE[2]], [0.5, 0.5, 0.5]
     drop_at = SPIKE_AT + [0.026, 0.026, PLATE_TOP_M + 0.01]
-    world.set_scene({'repetition': 0, 'props': [
-        spike(scale=wide), spike('small', mass_kg=0.005, at=drop_at, scale=small)]})
+    world.set_scene(scene_of({'repetition': 0, 'props': [
+        spike(scale=wide), spike('small', mass_kg=0.005, at=drop_at, scale=small)]}))
     events = run(world, 600)
     T = world.prop_poses()['small']
     # (+1 mm: Bullet pads a convex hull by its collision margin)
     assert T[2, 3] == pytest.approx(PLATE_TOP_M + 1e-3, abs=5e-4), 'its bottom on the plate'
     assert T[2, 2] > 0.99, 'upright'
     assert np.linalg.norm(T[:2, 3] - drop_at[:2]) < 3e-3
-    assert 'object_fell' not in [e['type'] for e in events]
+    assert 'object_fell' not in [e.type for e in events]
 
 
 def sloped_wire(origin):
@@ -110,13 +111,13 @@ def test_a_ring_threaded_on_a_sloped_wire_slides_downhill_and_stays_on_it(world)
     hang_m = RING_RADIUS_M - RING_THICKNESS_M / 2 - WIRE_RADIUS_M
     start = points[0] + 0.1 * d - (hang_m - 3e-4) * up
     R = np.column_stack([[0.0, 1.0, 0.0], np.cross(d, [0.0, 1.0, 0.0]), d])
-    world.set_scene({'repetition': 0, 'props': [
+    world.set_scene(scene_of({'repetition': 0, 'props': [
         {'name': 'rail', 'role': 'environment', 'shape': 'wire', 'radius_m': WIRE_RADIUS_M,
          'mass_kg': 0.0, 'points_m': [(p - origin).tolist() for p in points],
          'position_m': origin.tolist(), 'orientation_xyzw': IDENTITY},
         {'name': 'ring', 'role': 'ring', 'shape': 'ring', 'radius_m': RING_RADIUS_M,
          'thickness_m': RING_THICKNESS_M, 'mass_kg': 0.003, 'position_m': start.tolist(),
-         'orientation_xyzw': rotation_to_quaternion(R).tolist()}]})
+         'orientation_xyzw': rotation_to_quaternion(R).tolist()}]}))
     # Threaded, the ring's centre is at most its inner radius plus the wire's radius
     # from the wire's centre line (+1 mm for the 12-sided ring); off the wire it falls.
     limit_m = hang_m + 2 * WIRE_RADIUS_M + 1e-3
@@ -129,7 +130,7 @@ def test_a_ring_threaded_on_a_sloped_wire_slides_downhill_and_stays_on_it(world)
     assert centre[0] - start[0] > 0.05, 'it slid downhill'
     assert np.dot(centre - points[1], d) > 0.0, 'past the bend in the middle'
     assert np.dot(centre - points[2], d) < 0.0, 'still before the lower end'
-    assert 'object_fell' not in [e['type'] for e in events]
+    assert 'object_fell' not in [e.type for e in events]
 
 
 def test_wire_segments_run_between_consecutive_points_along_their_z_axis():
@@ -144,11 +145,12 @@ def test_wire_segments_run_between_consecutive_points_along_their_z_axis():
 
 def test_meshes_and_wires_become_a_mesh_resource_and_a_line_strip_marker(world):
     points = [[0.0, 0.0, 0.0], [0.05, 0.0, -0.02], [0.1, 0.01, -0.03]]
-    world.set_scene({'repetition': 0, 'props': [spike(), {
+    world.set_scene(scene_of({'repetition': 0, 'props': [spike(), {
         'name': 'rail', 'role': 'environment', 'shape': 'wire', 'radius_m': WIRE_RADIUS_M,
-        'points_m': points, 'position_m': [0.0, -0.3, 0.1], 'orientation_xyzw': IDENTITY}]})
+        'points_m': points, 'position_m': [0.0, -0.3, 0.1], 'orientation_xyzw': IDENTITY}]}))
     shapes = {s['name']: s for s in world.scene_markers()}
-    assert shapes['spike']['mesh_path'] == str(SPIKE) and shapes['rail']['points_m'] == points
+    assert shapes['spike']['mesh_path'] == str(SPIKE)
+    assert [list(p) for p in shapes['rail']['points_m']] == points
     markers = {m.text: m for m in marker_array(list(shapes.values()), Time(), 'world').markers
                if m.text}
     mesh, wire = markers['spike'], markers['rail']
@@ -170,8 +172,8 @@ def test_an_object_let_go_between_two_close_goals_is_placed_on_the_nearer_one():
         cube = {'name': 'cube', 'role': 'movable', 'shape': 'box', 'size_m': [0.01] * 3,
                 'mass_kg': 0.01, 'position_m': [0.0, -0.036, 0.035],
                 'orientation_xyzw': [0, 0, 0, 1]}
-        world.set_scene({'repetition': 0, 'props': [post('first', 0.0), post('second', -0.045),
-                                                    cube]})
+        world.set_scene(scene_of({'repetition': 0, 'props': [post('first', 0.0), post('second', -0.045),
+                                                    cube]}))
         body = world.bodies[world.props['cube']]
         assert world._goal_near(body) == 'second', 'both are within 1 cm: the nearer wins'
     finally:
