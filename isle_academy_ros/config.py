@@ -9,7 +9,7 @@ from typing import Any
 import yaml
 
 __all__ = ['ConfigError', 'load_yaml', 'field', 'number', 'vector', 'script_entries',
-           'package_share', 'share_path']
+           'package_share', 'share_path', 'node_parameters', 'ParameterFiles']
 
 
 class ConfigError(ValueError):
@@ -116,3 +116,47 @@ def package_share() -> Path:
 def share_path(*parts: str) -> Path:
     """A file under the package's share directory, e.g. ``share_path('urdf', 'psm.urdf')``."""
     return package_share().joinpath(*parts)
+
+
+def _flatten(mapping: Mapping, prefix: str = '') -> dict[str, Any]:
+    """Nested parameter groups as ROS names them: ``{'skill': {'level': 1}}`` →
+    ``{'skill.level': 1}``."""
+    out = {}
+    for key, value in mapping.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, Mapping):
+            out.update(_flatten(value, f'{name}.'))
+        else:
+            out[name] = value
+    return out
+
+
+def node_parameters(paths, node: str) -> dict[str, Any]:
+    """The parameters a ROS 2 parameter file gives the node ``node`` (dotted names), as
+    rcl reads ``--params-file``: each file's ``/**`` section and the node's own, later
+    files and then the node's own section winning, in the order given."""
+    values: dict[str, Any] = {}
+    for path in paths:
+        raw = load_yaml(path) or {}
+        if not isinstance(raw, Mapping):
+            raise ConfigError(f"{path}: field '<root>': expected a mapping of node names")
+        for section in ('/**', node):
+            entry = raw.get(section)
+            if entry is None:
+                continue
+            params = field(entry, 'ros__parameters', dict, source=str(path), prefix=section)
+            values.update(_flatten(params))
+    return values
+
+
+class ParameterFiles:
+    """The parameters of one node read from its files, for a composition run without
+    ROS (headless): called as ``get(name, default)`` like ``declare_parameter``, with
+    ``overrides`` winning as ``-p`` does."""
+
+    def __init__(self, paths, node: str, overrides: Mapping[str, Any] | None = None) -> None:
+        self.node = node
+        self.values = {**node_parameters(paths, node), **dict(overrides or {})}
+
+    def __call__(self, name: str, default: Any = None) -> Any:
+        return self.values.get(name, default)

@@ -22,6 +22,7 @@ from pathlib import Path
 from std_msgs.msg import String
 
 from isle_academy_ros.analytics.breakdown import format_breakdown
+from isle_academy_ros.bringup.composition import SIM_STATE_RATE_HZ
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.environment import prepare_ros_environment
 from isle_academy_ros.interfaces.codec import CorridorError, from_text
@@ -36,6 +37,8 @@ from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED
 __all__ = ['main', 'parse_args', 'Bringup']
 
 DEFAULT_SCENARIO = 'wrist_articulation_1'
+#: The nodes that read the pedal layout (``layout_file``: '' = the package's pedals.yaml).
+LAYOUT_USERS = ('trainee', 'pedal_detector')
 
 
 
@@ -71,6 +74,9 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                         help="override the scenario's time limit (s on the session's clock): "
                              'the run then ends as "failed: time limit exceeded"')
     parser.add_argument('--log-dir', default='log/bringup', help='node logs (default log/bringup)')
+    parser.add_argument('--config-dir', type=Path, default=None, metavar='DIR',
+                        help="the nodes' parameter files, scenarios/ and pedals.yaml (default: "
+                             "the package's config/); cohort and headless runs take the same")
     parser.add_argument('--linger-s', type=float, default=2.0,
                         help='keep the graph up this long after the session, so dashboards '
                              'that join late still get the final breakdown (default 2)')
@@ -87,7 +93,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser.add_argument('--summary-json', type=Path, default=None, metavar='PATH',
                         help='write the final breakdown to PATH exactly as received on '
                              '/score/final (JSON), also with --no-record')
-    parser.add_argument('--sim-state-rate', type=float, default=100.0, metavar='HZ',
+    parser.add_argument('--sim-state-rate', type=float, default=SIM_STATE_RATE_HZ, metavar='HZ',
                         help='with --sim-time: arm_sim state topics at HZ of simulated time '
                              '(default 100; 250 is the wall-time rate). Every state message '
                              'costs each of its subscribers, so on a small machine the batch '
@@ -189,6 +195,7 @@ class Bringup:
         self.session = args.session_name or f'session_{stamp}_{args.scenario}'
         self.log_dir = Path(args.log_dir) / self.session
         self.processes: list[ManagedProcess] = []
+        self.config_dir = Path(args.config_dir) if args.config_dir else share_path('config')
         self.stopping = threading.Event()
 
     def say(self, text: str) -> None:
@@ -197,10 +204,15 @@ class Bringup:
     def node_argv(self, node) -> list[str]:
         argv = [resolve_executable(node.executable), '--ros-args']
         for name in node.param_files:
-            path = share_path('config', name)
+            path = self.config_dir / name
             if not path.is_file():
                 raise ConfigError(f'{path}: parameter file of {node.executable} is missing')
             argv += ['--params-file', str(path)]
+        if self.args.config_dir is not None:   # the files beside them come from there too
+            if node.executable == 'scenario_manager':
+                argv += ['-p', f"scenario_dir:={self.config_dir / 'scenarios'}"]
+            if node.executable in LAYOUT_USERS:
+                argv += ['-p', f"layout_file:={self.config_dir / 'pedals.yaml'}"]
         if node.executable == 'scenario_manager':
             argv += ['-p', f'scenario:={self.args.scenario}']
         if node.executable == 'scenario_manager':

@@ -7,61 +7,74 @@ its computation, not as long as its simulated time: a cohort study (many trainee
 runs × scenarios) runs several times faster than real time on a laptop.
 
 What the graph does over topics is done here by direct calls, at the graph's rates:
-physics and console at ``physics_rate_hz`` (1 kHz), arm state to the console and the
-score every ``state_period_s`` (10 ms, the ``--sim-time`` batch profile of bringup),
-the trainee and its devices at 90 Hz, the scene-rate checks (instruments in view) at
-10 Hz and the scenario's camera check at 20 Hz. Two shortcuts, both exact inverses in
-the graph: the hands go to the console in ``HRSV`` (the graph maps them to ``vr_world``
-and back), and the soles go to the pedal detector in the ``console`` frame (the graph
-maps them through the foot trackers and back). Parameters are the cores' defaults, the
-values the shipped ``config/*.yaml`` files repeat.
+physics and console at the world's ``physics_rate_hz`` (1 kHz), arm state to the console
+and the score at :data:`~isle_academy_ros.bringup.composition.SIM_STATE_RATE_HZ` (the
+``--sim-time`` batch profile of bringup), the trainee and its devices at its ``rate_hz``
+(90 Hz), the scene-rate checks (instruments in view) at arm_sim's ``scene_rate_hz`` and
+the scenario's camera check at its ``camera_check_rate_hz``. Two shortcuts, both exact
+inverses in the graph: the hands go to the console in ``HRSV`` (the graph maps them to
+``vr_world`` and back), and the soles go to the pedal detector in the ``console`` frame
+(the graph maps them through the foot trackers and back). Every core is built from the
+same parameter files as its node (:class:`~isle_academy_ros.bringup.composition.Composition`).
 """
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from pathlib import Path
 
 from isle_academy_ros.analytics.score_keeper import ScoreKeeper
+from isle_academy_ros.bringup.composition import SIM_STATE_RATE_HZ, Composition
 from isle_academy_ros.config import share_path
-from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
-from isle_academy_ros.control.console import PEDALS, Console, ConsoleConfig
-from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
-from isle_academy_ros.geometry import inverse, transform
+from isle_academy_ros.control.console import PEDALS, Console, console_config
+from isle_academy_ros.geometry import inverse
 from isle_academy_ros.input.observation import SceneView
-from isle_academy_ros.interfaces.events import ScenarioEvent
-from isle_academy_ros.input.skill import Skill, practised_level, skill_for_level
-from isle_academy_ros.input.trainee import Trainee
+from isle_academy_ros.input.skill import skill_from_parameters
+from isle_academy_ros.input.trainee import DEVICE_RATE_HZ, Trainee, hand_homes_from_parameters
 from isle_academy_ros.input.vr_mapping import gripper_from_trigger
-from isle_academy_ros.pedals.detection import PedalDetector
+from isle_academy_ros.interfaces.events import ScenarioEvent
+from isle_academy_ros.pedals.detection import PedalDetector, detector_config
 from isle_academy_ros.pedals.layout import load_pedal_layout
+from isle_academy_ros.robot.arms import PSM_ARMS
+from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
+from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.scenarios.definition import definition_to_json, load_scenario, \
     scenario_path
-from isle_academy_ros.scenarios.session import RESETTING, TERMINAL_STATES, ScenarioSession
-from isle_academy_ros.simulation.camera import CameraModel
-from isle_academy_ros.robot.arms import ECM, PSM_ARMS, PSM_HOME_JOINTS
-from isle_academy_ros.simulation.world import World, WorldConfig
+from isle_academy_ros.scenarios.session import CAMERA_CHECK_RATE_HZ, RESETTING, \
+    STATUS_RATE_HZ, TERMINAL_STATES, ScenarioSession
+from isle_academy_ros.simulation.camera import camera_from_parameters
+from isle_academy_ros.simulation.world import SCENE_RATE_HZ, World, world_config
 
 __all__ = ['SessionSetup', 'run_session']
 
-HAND_HOMES_M = {'right': (0.35, -0.12, -0.25), 'left': (0.35, 0.12, -0.25)}
 #: The scenario starts after the arms have settled on their home poses (s).
 START_AFTER_S = 0.5
 
 
 @dataclass(frozen=True)
 class SessionSetup:
-    """One session: ``scenario`` (a file name under ``scenario_dir``), the trainee's
-    ``level`` (0 novice .. 1 expert), ``run`` (1-based, of this scenario), the
-    ``learning_rate`` of the practice model and the person's ``seed``."""
+    """One session: ``scenario`` (a file name under the configuration's ``scenarios/``);
+    the trainee's ``level`` (0 novice .. 1 expert), ``run`` (1-based, of this scenario),
+    the practice model's ``learning_rate`` and the person's ``seed`` (None: as in
+    ``trainee.yaml``, like ``bringup --trainee-param``); ``time_limit_s`` (None: the
+    scenario's own; like ``bringup --time-limit-s``); ``config_dir``: the parameter files
+    (empty: the package's ``config/``)."""
     scenario: str
-    level: float = 1.0
-    run: int = 1
-    learning_rate: float = 0.35
-    seed: int = 7
-    scenario_dir: str = ''
-    physics_rate_hz: float = 1000.0
-    state_period_s: float = 0.01
-    trainee_rate_hz: float = 90.0
+    level: float | None = None
+    run: int | None = None
+    learning_rate: float | None = None
+    seed: int | None = None
+    time_limit_s: float | None = None
+    config_dir: str = ''
+
+    def composition(self) -> Composition:
+        trainee = {name: value for name, value in (
+            ('skill.level', self.level), ('practice.run', self.run),
+            ('practice.learning_rate', self.learning_rate), ('skill.seed', self.seed))
+            if value is not None}
+        manager = {} if self.time_limit_s is None else {'time_limit_s': self.time_limit_s}
+        directory = Path(self.config_dir) if self.config_dir else share_path('config')
+        return Composition(directory, {'trainee': trainee, 'scenario_manager': manager})
 
 
 class _Every:
@@ -80,34 +93,48 @@ class _Every:
 def run_session(setup: SessionSetup) -> dict:
     """Run ``setup`` to its end; the final breakdown (as on ``/score/final``), with the
     session's simulated length in ``session_s``."""
-    directory = setup.scenario_dir or str(share_path('config', 'scenarios'))
-    definition = load_scenario(scenario_path(setup.scenario, directory))
-    cart = cart_from_parameters(CART_PARAMETER_DEFAULTS.__getitem__)
-    world = World(WorldConfig(psm_urdf=share_path('urdf', 'psm.urdf'),
-                              ecm_urdf=share_path('urdf', 'ecm.urdf'), bases=cart.bases,
-                              psm_home=PSM_HOME_JOINTS, ecm_joint_positions=cart.ecm_joint_positions,
-                              physics_rate_hz=setup.physics_rate_hz))
+    lockstep = _Lockstep(setup.scenario, setup.composition())
     try:
-        return _Lockstep(setup, definition, world, cart.bases).run()
+        return lockstep.run()
     finally:
-        world.close()
+        lockstep.world.close()
 
 
 class _Lockstep:
-    def __init__(self, setup: SessionSetup, definition, world: World, bases: dict) -> None:
-        self.setup, self.world = setup, world
+    """The cores of one session, each built as its node builds it."""
+
+    def __init__(self, scenario: str, composition: Composition) -> None:
+        sim = composition.parameters('arm_sim')
+        control = composition.parameters('ik_controller')
+        person = composition.parameters('trainee')
+        pedals = composition.parameters('pedal_detector')
+        manager = composition.parameters('scenario_manager')
+        directory = manager('scenario_dir', '') or composition.path('scenarios')
+        definition = load_scenario(scenario_path(scenario, directory))
+        if manager('time_limit_s', 0.0) > 0:
+            definition = replace(definition, time_limit_s=float(manager('time_limit_s')))
+        cart = cart_from_parameters(lambda name: sim(name, CART_PARAMETER_DEFAULTS[name]))
+        self.world = World(world_config(
+            sim, psm_urdf=share_path('urdf', 'psm.urdf'), ecm_urdf=share_path('urdf', 'ecm.urdf'),
+            bases=cart.bases, ecm_joint_positions=cart.ecm_joint_positions))
+        self.rates_hz = {'physics': self.world.config.physics_rate_hz,
+                         'state': SIM_STATE_RATE_HZ,
+                         'trainee': float(person('rate_hz', DEVICE_RATE_HZ)),
+                         'scene': float(sim('scene_rate_hz', SCENE_RATE_HZ)),
+                         'camera': float(manager('camera_check_rate_hz', CAMERA_CHECK_RATE_HZ)),
+                         'judge': float(manager('status_rate_hz', STATUS_RATE_HZ))}
         self.session = ScenarioSession(definition)
-        self.console = Console(ConsoleConfig(bases=bases))
+        self.console = Console(console_config(control, cart.bases))
         self.keeper = ScoreKeeper()
         self.keeper.on_definition(json.dumps(definition_to_json(definition)))
-        layout = load_pedal_layout(share_path('config', 'pedals.yaml'))
-        self.detector = PedalDetector(layout)
-        level = practised_level(setup.level, setup.run, setup.learning_rate)
-        self.trainee = Trainee(skill_for_level(level, Skill(seed=setup.seed)), layout,
-                               transform(None, HAND_HOMES_M['right']),
-                               transform(None, HAND_HOMES_M['left']))
+        layout = load_pedal_layout(pedals('layout_file', '') or composition.path('pedals.yaml'))
+        self.detector = PedalDetector(layout, detector_config(pedals.values, source=str(
+            composition.path('pedal_detector.yaml'))))
+        skill, _ = skill_from_parameters(person)
+        homes = hand_homes_from_parameters(person)
+        self.trainee = Trainee(skill, layout, homes['right'], homes['left'])
         self.view = SceneView()
-        self.camera = CameraModel()
+        self.camera = camera_from_parameters(sim)
         self.pedals_shown: set[str] = set()
         self.scope_deg = self.console.scope_deg
         self.scene = None
@@ -191,10 +218,10 @@ class _Lockstep:
 
     # -- the clock ------------------------------------------------------------------------
     def run(self) -> dict:
-        setup, world = self.setup, self.world
-        state, trainee, scene = _Every(setup.state_period_s), \
-            _Every(1.0 / setup.trainee_rate_hz), _Every(0.1)
-        camera, judge = _Every(0.05), _Every(0.5)
+        world, rates = self.world, self.rates_hz
+        state, trainee, scene = _Every(1.0 / rates['state']), \
+            _Every(1.0 / rates['trainee']), _Every(1.0 / rates['scene'])
+        camera, judge = _Every(1.0 / rates['camera']), _Every(1.0 / rates['judge'])
         limit_ns = int((START_AFTER_S + self.session.definition.time_limit_s + 5.0) * 1e9)
         started = False
         for out in self.console.announcements():
@@ -207,7 +234,7 @@ class _Lockstep:
             if state.due(now):
                 self._state_tick()
             if trainee.due(now):
-                self._trainee_tick(1.0 / setup.trainee_rate_hz)
+                self._trainee_tick(1.0 / rates['trainee'])
             if scene.due(now):
                 self._scene_tick()
             if camera.due(now) and self.session.step is not None:

@@ -29,12 +29,12 @@ from isle_academy_ros.control.ik import IKSolver
 from isle_academy_ros.robot.kinematics import ECM_CHAIN, ECM_SCOPE_TIPS, PSM_CHAIN, \
     forward_kinematics
 from isle_academy_ros.control.teleop import CLUTCHED, DISABLED, FOLLOWING, CameraControl, \
-    TeleopConfig, TeleopPair, WorkspaceLimits
+    TeleopConfig, TeleopPair, WorkspaceLimits, resolve_scale
 from isle_academy_ros.geometry import inverse
 from isle_academy_ros.geometry.frames import ECM_TIP, T_TIP_VIEW, WORLD, base_frame
 from isle_academy_ros.robot.arms import PSM_ARMS
 
-__all__ = ['MASTERS', 'PSMS', 'PEDALS', 'ConsoleConfig', 'Console', 'Output',
+__all__ = ['MASTERS', 'PSMS', 'PEDALS', 'ConsoleConfig', 'console_config', 'Console', 'Output',
            'latest_commands']
 
 MASTERS = ('MTMR', 'MTML')
@@ -93,6 +93,26 @@ class ConsoleConfig:
         missing = {*PSMS, 'ECM'} - set(self.bases)
         if missing:
             raise ValueError(f'bases misses {sorted(missing)}')
+
+
+def console_config(get, bases: dict) -> ConsoleConfig:
+    """The console's configuration from parameters (``get(name, default)``: a node's
+    ``declare_parameter`` or a parameter file read headless), defaults from
+    :class:`ConsoleConfig`; ``ValueError`` names what is wrong."""
+    d, w = ConsoleConfig, WorkspaceLimits
+    preset = get('scale_preset', '')
+    return ConsoleConfig(
+        bases=bases, rate_hz=float(get('rate_hz', d.rate_hz)),
+        scale=resolve_scale(preset if preset else get('scale', d.scale)),
+        input_timeout_s=float(get('input_timeout_s', d.input_timeout_s)),
+        max_stamp_age_s=float(get('max_stamp_age_s', d.max_stamp_age_s)),
+        max_joint_velocity=tuple(get('max_joint_velocity', list(d.max_joint_velocity))),
+        hold_publish_rate_hz=float(get('hold_publish_rate_hz', d.hold_publish_rate_hz)),
+        mtmr_drives=get('mtmr_drives', d.mtmr_drives),
+        scope_angle_deg=int(get('scope_angle_deg', d.scope_angle_deg)),
+        workspace=WorkspaceLimits(tuple(get('workspace_lower_m', list(w.lower_m))),
+                                  tuple(get('workspace_upper_m', list(w.upper_m)))),
+        camera_gain=float(get('camera_gain', d.camera_gain)))
 
 
 class _Latest:

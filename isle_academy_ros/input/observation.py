@@ -44,9 +44,9 @@ class SceneView:
                 prop['points_world_m'] = [(T @ np.append(p, 1.0))[:3].tolist()
                                           for p in prop['points_m']]
             self.props[prop['name']] = prop
-        if scene.get('approach_position_m') is not None:
-            self.last_approach = np.array(scene['approach_position_m'], dtype=float)
-        return [p['name'] for p in self.props.values() if (p.get('mass_kg') or 0.0) > 0.0]
+        if scene.approach_position_m is not None:
+            self.last_approach = np.array(scene.approach_position_m, dtype=float)
+        return [p.name for p in scene.props if p.movable]
 
     def move_prop(self, name: str, position_m) -> None:
         """Where a movable prop is seen now (world, m)."""

@@ -13,7 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-__all__ = ['Skill', 'TRAITS', 'skill_for_level', 'practised_level']
+__all__ = ['Skill', 'TRAITS', 'skill_for_level', 'practised_level', 'skill_from_parameters',
+           'PRACTICE_DEFAULTS']
 
 
 @dataclass(frozen=True)
@@ -91,3 +92,24 @@ def skill_for_level(level: float, base: Skill = Skill()) -> Skill:
         raise ValueError(f'skill level must be in [0, 1], got {level}')
     return replace(base, **{name: novice + (expert - novice) * level
                             for name, (novice, expert) in TRAITS.items()})
+
+
+#: The practice model's parameters (``practice.run``, ``practice.learning_rate``) and the
+#: level (``skill.level``) when none is given.
+PRACTICE_DEFAULTS = {'skill.level': 1.0, 'practice.run': 1, 'practice.learning_rate': 0.35}
+
+
+def skill_from_parameters(get) -> tuple[Skill, float]:
+    """The person's skill and practised level from parameters (``get(name, default)``:
+    the trainee node's ``declare_parameter`` or a parameter file read headless):
+    ``skill.<field>`` for every :class:`Skill` field that is not a level trait, then
+    ``skill.level``, ``practice.run`` and ``practice.learning_rate``."""
+    defaults = Skill()
+    body = Skill(**{name: type(getattr(defaults, name))(get(f'skill.{name}',
+                                                            getattr(defaults, name)))
+                    for name in defaults.__dataclass_fields__ if name not in TRAITS})
+    level = practised_level(float(get('skill.level', PRACTICE_DEFAULTS['skill.level'])),
+                            int(get('practice.run', PRACTICE_DEFAULTS['practice.run'])),
+                            float(get('practice.learning_rate',
+                                      PRACTICE_DEFAULTS['practice.learning_rate'])))
+    return skill_for_level(level, body), level

@@ -42,7 +42,21 @@ from isle_academy_ros.input.trainee_tasks import carry_path, grasp_points, touch
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS, Pedal, PedalLayout
 
 __all__ = ['Skill', 'Observation', 'Devices', 'FootMotion', 'Trainee', 'ScriptedPress',
-           'parse_pedal_script', 'minimum_jerk', 'FOOT_CLEARANCE_M', 'SETTLE_S']
+           'parse_pedal_script', 'minimum_jerk', 'FOOT_CLEARANCE_M', 'SETTLE_S', 'HAND_HOMES_M',
+           'hand_homes_from_parameters', 'DEVICE_RATE_HZ']
+
+#: How often (Hz) the person's devices report (a VR runtime's rate).
+DEVICE_RATE_HZ = 90.0
+
+#: Where the person's hands rest (m, ``HRSV``) unless ``<side>_hand_home_m`` says otherwise.
+HAND_HOMES_M = {'right': (0.35, -0.12, -0.25), 'left': (0.35, 0.12, -0.25)}
+
+
+def hand_homes_from_parameters(get) -> dict[str, np.ndarray]:
+    """T_HRSV_hand (4×4) of each hand at rest, from ``<side>_hand_home_m``."""
+    return {side: transform(None, get(f'{side}_hand_home_m', list(home)))
+            for side, home in HAND_HOMES_M.items()}
+
 
 #: How high (m) above a pedal's top a moving foot clears it.
 FOOT_CLEARANCE_M = 0.03

@@ -23,11 +23,16 @@ from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.scenarios.definition import ScenarioDefinition, Step, empty_scene, \
     scene_for_repetition
 
-__all__ = ['ScenarioSession', 'WAITING', 'RUNNING', 'RESETTING', 'PASSED', 'FAILED', 'ABORTED',
+__all__ = ['ScenarioSession', 'STATUS_RATE_HZ', 'CAMERA_CHECK_RATE_HZ', 'WAITING', 'RUNNING', 'RESETTING', 'PASSED', 'FAILED', 'ABORTED',
            'TERMINAL_STATES']
 
 WAITING, RUNNING, RESETTING = RunState.WAITING, RunState.RUNNING, RunState.RESETTING
 PASSED, FAILED, ABORTED = RunState.PASSED, RunState.FAILED, RunState.ABORTED
+
+#: How often (Hz) the run is judged against its time limit and its status published.
+STATUS_RATE_HZ = 2.0
+#: How often (Hz) a ``centre`` step is judged from the endoscope pose.
+CAMERA_CHECK_RATE_HZ = 20.0
 
 #: One touch of a prop often begins several contacts (jaws, shaft) within moments: a prop
 #: touched counts as a missed target at most once in this long (ns), and not at all this

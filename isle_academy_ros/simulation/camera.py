@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ['CameraModel']
+__all__ = ['CameraModel', 'camera_from_parameters']
 
 
 @dataclass(frozen=True)
@@ -57,3 +57,14 @@ class CameraModel:
             return False
         uv = self.project(p[:3])
         return uv is not None and 0.0 <= uv[0] <= self.width and 0.0 <= uv[1] <= self.height
+
+
+def camera_from_parameters(get) -> CameraModel:
+    """The endoscope's model from ``endoscope.<field>`` parameters (``get(name, default)``:
+    arm_sim's ``declare_parameter`` or its parameter file read headless)."""
+    d = CameraModel
+    return CameraModel(int(get('endoscope.width', d.width)),
+                       int(get('endoscope.height', d.height)),
+                       float(get('endoscope.fov_y_deg', d.fov_y_deg)),
+                       float(get('endoscope.near_m', d.near_m)),
+                       float(get('endoscope.far_m', d.far_m)))

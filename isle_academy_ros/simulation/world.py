@@ -29,10 +29,12 @@ from isle_academy_ros.interfaces.scene import PlacedProp, PropRole, PropShape, S
 from isle_academy_ros.robot.arms import PSM_ARMS, PSM_HOME_JOINTS
 from isle_academy_ros.simulation.camera import CameraModel
 
-__all__ = ['WorldConfig', 'World', 'ArmState', 'TABLE_NAME', 'PSM_ARMS', 'ring_segments',
+__all__ = ['WorldConfig', 'world_config', 'SCENE_RATE_HZ', 'World', 'ArmState', 'TABLE_NAME', 'PSM_ARMS', 'ring_segments',
            'wire_segments']
 
 TABLE_NAME = 'table'
+#: How often (Hz of simulated time) the scene is reported: markers, instruments in view.
+SCENE_RATE_HZ = 10.0
 PSM_JOINTS = ('outer_yaw', 'outer_pitch', 'outer_insertion', 'outer_roll',
               'outer_wrist_pitch', 'outer_wrist_yaw')
 ECM_JOINTS = ('outer_yaw', 'outer_pitch', 'insertion', 'outer_roll')
@@ -72,6 +74,20 @@ class WorldConfig:
     place_tolerance_m: float = 0.01
     fell_below_z_m: float = -0.01
     solver_iterations: int = 50
+
+
+def world_config(get, *, psm_urdf: Path, ecm_urdf: Path, bases: dict,
+                 ecm_joint_positions: tuple[float, ...]) -> WorldConfig:
+    """The world's configuration from parameters (``get(name, default)``: a node's
+    ``declare_parameter`` or a parameter file read headless; defaults from
+    :class:`WorldConfig`) and the cart."""
+    d = WorldConfig
+    return WorldConfig(psm_urdf=psm_urdf, ecm_urdf=ecm_urdf, bases=bases,
+                       psm_home=tuple(get('psm_home_joint_positions', list(d.psm_home))),
+                       ecm_joint_positions=tuple(ecm_joint_positions),
+                       physics_rate_hz=float(get('physics_rate_hz', d.physics_rate_hz)),
+                       grasp_release_force_n=float(get('grasp_release_force_n',
+                                                       d.grasp_release_force_n)))
 
 
 @dataclass

@@ -1,0 +1,44 @@
+"""A session's composition: which cores it is made of and the parameters each one takes,
+read from the same ``config/*.yaml`` files (the ones :mod:`.graph` hands each node) with
+the same defaults (the cores' own). The graph's nodes build their cores from their ROS
+parameters; the headless executor (:mod:`.lockstep`) builds the same cores from here.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from isle_academy_ros.bringup.graph import GRAPH
+from isle_academy_ros.config import ConfigError, ParameterFiles, share_path
+
+__all__ = ['Composition', 'SIM_STATE_RATE_HZ']
+
+#: On simulated time, the arms' state topics at this rate (Hz of simulated time) rather
+#: than 250: every state message costs each subscriber, so on a small machine the batch
+#: rate decides whether a graph outruns wall time (``bringup --sim-state-rate``); the
+#: headless executor samples the arms at the same rate.
+SIM_STATE_RATE_HZ = 100.0
+
+
+@dataclass(frozen=True)
+class Composition:
+    """The parameter files under ``config_dir`` (default: the package's ``config/``) and
+    per-node ``overrides`` (``-p`` on the command line: they win over the files)."""
+    config_dir: Path = field(default_factory=lambda: share_path('config'))
+    overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def parameters(self, node: str) -> ParameterFiles:
+        """``get(name, default)`` of ``node`` as the graph would start it."""
+        entry = next((n for n in GRAPH if n.executable == node), None)
+        if entry is None:
+            raise ConfigError(f'no node {node!r} in the graph')
+        paths = [Path(self.config_dir) / name for name in entry.param_files]
+        for path in paths:
+            if not path.is_file():
+                raise ConfigError(f'{path}: parameter file of {node} is missing')
+        return ParameterFiles(paths, node, self.overrides.get(node))
+
+    def path(self, *parts: str) -> Path:
+        """A file under the configuration directory (e.g. ``pedals.yaml``)."""
+        return Path(self.config_dir).joinpath(*parts)
