@@ -8,12 +8,27 @@ from typing import Any
 
 import yaml
 
-__all__ = ['ConfigError', 'load_yaml', 'field', 'number', 'vector', 'script_entries',
+from isle_academy_ros.errors import IsleError
+
+__all__ = ['ConfigError', 'ParameterError', 'load_yaml', 'field', 'number', 'vector', 'script_entries',
            'package_share', 'share_path']
 
 
-class ConfigError(ValueError):
+class ConfigError(IsleError, ValueError):
     """A configuration file or value is unusable. The message names file and field."""
+
+
+class ParameterError(ConfigError):
+    """A node parameter is unusable, e.g.
+    ``arm_sim: parameter 'physics_rate_hz': must be > 0, got 0.0``.
+
+    ``node`` and ``parameter`` name it; ``reason`` says what is wrong with the value."""
+
+    def __init__(self, node: str, parameter: str, reason: str) -> None:
+        super().__init__(f"{node}: parameter '{parameter}': {reason}")
+        self.node = node
+        self.parameter = parameter
+        self.reason = reason
 
 
 def load_yaml(path: str | Path) -> Any:

@@ -1,10 +1,13 @@
-"""The error types of the recording layer, all under :class:`RecordingError`."""
+"""The error types of the recording layer, all under :class:`RecordingError` (itself under
+the package base :class:`~isle_academy_ros.errors.IsleError`)."""
+
+from isle_academy_ros.errors import IsleError
 
 __all__ = ['RecordingError', 'DefinitionNotFoundError', 'QosFormatError', 'BagWriteError',
            'BagExistsError', 'BagStateError', 'BagReadError', 'BagCorruptError']
 
 
-class RecordingError(Exception):
+class RecordingError(IsleError):
     """Base of every error raised by ``isle_academy_ros.recording``."""
 
 

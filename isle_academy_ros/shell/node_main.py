@@ -14,26 +14,38 @@ def run_node(make_node: Callable[[], object], args: Sequence[str] | None = None,
              *, multithreaded: bool = False) -> int:
     """Create the node from ``make_node`` and spin it until Ctrl-C or shutdown.
 
-    Returns the process exit code: 0 after a normal stop, 2 on a configuration error
-    (printed as one line, without a traceback).
+    Returns the process exit code: 0 after a normal stop, 2 on a configuration error:
+    a :class:`ConfigError` (a :class:`~isle_academy_ros.config.ParameterError` among
+    them) raised anywhere, rclpy refusing a parameter while the node is made (e.g. a
+    ``-p use_sim_time:=fast`` of the wrong type) or ROS arguments rcl cannot parse —
+    each printed as one ``error: ...`` line, without a traceback.
     """
     prepare_ros_environment()
     import rclpy
+    from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, \
         SingleThreadedExecutor
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
-    rclpy.init(args=list(sys.argv if args is None else args))
+    try:
+        rclpy.init(args=list(sys.argv if args is None else args))
+    except _rclpy.RCLError as err:
+        _error(f'bad ROS arguments: {err}')
+        return 2
     node = None
     executor = MultiThreadedExecutor(num_threads=3) if multithreaded else SingleThreadedExecutor()
     code = 0
     try:
-        node = make_node()
+        try:
+            node = make_node()
+        except ParameterException as err:  # rclpy's own checks, e.g. of a parameter's type
+            raise ConfigError(f'parameter refused: {err}') from err
         executor.add_node(node)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ConfigError as err:
-        print(f'error: {err}', file=sys.stderr)
+        _error(str(err))
         code = 2
     except Exception:  # noqa: BLE001
         # A signal that lands inside a message take surfaces as a RuntimeError from the
@@ -50,3 +62,9 @@ def run_node(make_node: Callable[[], object], args: Sequence[str] | None = None,
         executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown()
     return code
+
+
+def _error(text: str) -> None:
+    """One line on stderr, however many lines ``text`` has."""
+    print('error: ' + ' / '.join(line for line in text.splitlines() if line.strip()),
+          file=sys.stderr)
