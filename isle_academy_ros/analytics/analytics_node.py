@@ -26,22 +26,38 @@ from isle_academy_ros.analytics.score_keeper import IN_VIEW_TOPICS, INSTRUMENTS,
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_state
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.parameters import Parameter, declare_parameters, non_negative, \
+    positive
 from isle_academy_ros.shell.polled import Polled, never_called, take_all
 from isle_academy_ros.shell.qos import EVENT_LOG, EVENTS, LATCHED, STREAM
 
+__all__ = ['Analytics', 'PARAMETERS', 'POLL_HZ', 'main']
+
 #: Polled streams are taken this often; the EVENTS depth (200) holds 2 s of a 90 Hz one.
 POLL_HZ = 20.0
+
+PARAMETERS = (
+    Parameter('summary_path', ''),
+    Parameter('live_rate_hz', 10.0, positive),
+    Parameter('breakdown_rate_hz', 2.0, positive),
+    Parameter('final_grace_s', 0.5, non_negative),
+)
 
 
 class Analytics(GraphNode):
     def __init__(self):
         super().__init__('analytics')
-        self.summary_path = self.declare_parameter('summary_path', '').value
-        live_hz = self.declare_parameter('live_rate_hz', 10.0).value
-        breakdown_hz = self.declare_parameter('breakdown_rate_hz', 2.0).value
-        self.grace_ns = int(self.declare_parameter('final_grace_s', 0.5).value * 1e9)
+        params = declare_parameters(self, PARAMETERS)
+        self.summary_path = params['summary_path']
+        self.grace_ns = int(params['final_grace_s'] * 1e9)
         self.keeper = ScoreKeeper(live_tally=True)
         self.ending_since_ns = None
+        self._create_endpoints()
+        self.create_timer(1.0 / POLL_HZ, self.poll)
+        self.create_timer(1.0 / params['live_rate_hz'], self.publish_total)
+        self.create_timer(1.0 / params['breakdown_rate_hz'], self.publish_breakdown)
+
+    def _create_endpoints(self):
         self.total_pub = self.create_publisher(Vector3Stamped, '/score/total', STREAM)
         self.breakdown_pub = self.create_publisher(JointState, '/score/breakdown', STREAM)
         self.penalty_pub = self.create_publisher(String, '/score/penalty_events', EVENTS)
@@ -61,9 +77,6 @@ class Analytics(GraphNode):
             kind, topic, never_called, EVENTS, callback_group=polled)
             for topic, kind in (*((t, PoseStamped) for t in MASTER_TOPICS),
                                 *((t, Joy) for t in PEDAL_TOPICS))}
-        self.create_timer(1.0 / POLL_HZ, self.poll)
-        self.create_timer(1.0 / live_hz, self.publish_total)
-        self.create_timer(1.0 / breakdown_hz, self.publish_breakdown)
 
     def now_ns(self):
         return self.get_clock().now().nanoseconds

@@ -17,7 +17,10 @@ from isle_academy_ros.input.vr_mapping import ViewerPlacement, gripper_from_trig
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_state, pose_stamped, pose_to_matrix
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.parameters import Parameter, declare_parameters, length, positive
 from isle_academy_ros.shell.qos import STREAM
+
+__all__ = ['MasterInput', 'PARAMETERS', 'MASTERS', 'GRIPPER_CLOSED_RAD', 'main']
 
 #: Controller side → master arm name (dVRK: MTMR is the right hand).
 MASTERS = {'right': 'MTMR', 'left': 'MTML'}
@@ -25,15 +28,22 @@ MASTERS = {'right': 'MTMR', 'left': 'MTML'}
 #: Below this opening (rad) the master gripper counts as closed.
 GRIPPER_CLOSED_RAD = 0.1
 
+PARAMETERS = (
+    Parameter('viewer_position_m', ViewerPlacement.position_m, length(3)),
+    Parameter('viewer_yaw_rad', ViewerPlacement.yaw_rad),
+    Parameter('gripper_open_rad', 1.0472, positive),
+)
+
 
 class MasterInput(GraphNode):
     def __init__(self):
         super().__init__('master_input')
-        default = ViewerPlacement()
-        position = self.declare_parameter('viewer_position_m', list(default.position_m)).value
-        yaw = self.declare_parameter('viewer_yaw_rad', default.yaw_rad).value
-        self.gripper_open_rad = self.declare_parameter('gripper_open_rad', 1.0472).value
-        self.viewer = ViewerPlacement(tuple(position), yaw)
+        params = declare_parameters(self, PARAMETERS)
+        self.gripper_open_rad = params['gripper_open_rad']
+        self.viewer = ViewerPlacement(params['viewer_position_m'], params['viewer_yaw_rad'])
+        self._create_endpoints()
+
+    def _create_endpoints(self):
         self.pose_pubs, self.gripper_pubs, self.closed_pubs = {}, {}, {}
         for side, arm in MASTERS.items():
             self.pose_pubs[side] = self.create_publisher(PoseStamped, f'/{arm}/measured_cp', STREAM)

@@ -15,34 +15,64 @@ camera on a prop, ``/ECM/measured_cp`` is sampled at ``camera_check_rate_hz``.
 """
 import json
 import sys
+from pathlib import Path
 
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import Joy
 from std_msgs.msg import String
 
-from isle_academy_ros.config import ConfigError, share_path
+from isle_academy_ros.config import ConfigError, ParameterError, share_path
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS, pedal_topic
-from isle_academy_ros.scenarios.definition import definition_to_json, load_scenario, \
-    scenario_menu, scenario_path
+from isle_academy_ros.scenarios.definition import definition_to_json, list_scenarios, \
+    load_scenario, scenario_menu, scenario_path
 from isle_academy_ros.scenarios.session import RESETTING, TERMINAL_STATES, WAITING, \
     ScenarioSession
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import pose_to_matrix
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.parameters import Parameter, declare_parameters, \
+    existing_directory, optional, positive, required
 from isle_academy_ros.shell.polled import Polled, never_called, take_latest
 from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED, STREAM
+
+__all__ = ['ScenarioManager', 'PARAMETERS', 'main']
+
+PARAMETERS = (
+    Parameter('scenario_dir', '', optional(existing_directory)),
+    Parameter('autostart', True),
+    Parameter('status_rate_hz', 2.0, positive),
+    Parameter('scenario', 'wrist_articulation_1', required),
+    Parameter('camera_check_rate_hz', 20.0, positive),
+)
 
 
 class ScenarioManager(GraphNode):
     def __init__(self):
         super().__init__('scenario_manager')
-        directory = self.declare_parameter('scenario_dir', '').value or str(
-            share_path('config', 'scenarios'))
-        self.directory = directory
-        self.autostart = self.declare_parameter('autostart', True).value
-        rate = self.declare_parameter('status_rate_hz', 2.0).value
-        name = self.declare_parameter('scenario', 'wrist_articulation_1').value
-        self.session = self._load(name)
+        params = declare_parameters(self, PARAMETERS)
+        self.directory = params['scenario_dir'] or str(share_path('config', 'scenarios'))
+        self.autostart = params['autostart']
+        self.session = self._first_session(params['scenario'])
+        self._create_endpoints()
+        self.create_timer(1.0 / params['camera_check_rate_hz'], self.check_camera)
+        self.ecm_tip, self.tip_subs = None, []
+        self.published = {}
+        self.pubs['list'].publish(String(data=json.dumps(scenario_menu(self.directory))))
+        self.publish_all()
+        self.create_timer(1.0 / params['status_rate_hz'], self.on_timer)
+        self.started_by_autostart = False
+
+    def _first_session(self, name):
+        """The session of the ``scenario`` parameter; a scenario that is not in
+        ``scenario_dir`` is a bad parameter (a file that does not load names the file)."""
+        if not (Path(self.directory) / f'{name}.yaml').is_file():
+            known = ', '.join(list_scenarios(self.directory)) or 'none'
+            raise ParameterError(self.get_name(), 'scenario',
+                                 f'no such scenario {name!r} in {self.directory} '
+                                 f'(known: {known})')
+        return self._load(name)
+
+    def _create_endpoints(self):
         self.pubs = {topic: self.create_publisher(String, f'/scenario/{topic}', LATCHED)
                      for topic in ('list', 'definition', 'scene', 'status', 'instruction')}
         self.events_pub = self.create_publisher(String, '/scenario/events', EVENT_LOG)
@@ -54,14 +84,6 @@ class ScenarioManager(GraphNode):
         self.create_subscription(String, '/ECM/scope', self.on_scope, LATCHED)
         self.camera_sub = self.create_subscription(
             PoseStamped, '/ECM/measured_cp', never_called, STREAM, callback_group=Polled())
-        self.create_timer(1.0 / self.declare_parameter('camera_check_rate_hz', 20.0).value,
-                          self.check_camera)
-        self.ecm_tip, self.tip_subs = None, []
-        self.published = {}
-        self.pubs['list'].publish(String(data=json.dumps(scenario_menu(directory))))
-        self.publish_all()
-        self.create_timer(1.0 / rate, self.on_timer)
-        self.started_by_autostart = False
 
     def _load(self, name):
         return ScenarioSession(load_scenario(scenario_path(name, self.directory)))
