@@ -41,8 +41,12 @@ from isle_academy_ros.pedals.trackers import PARAMETER_DEFAULTS, feet_trackers_c
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import pose_stamped, pose_to_matrix
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.parameters import Parameter, at_least, declare_parameters, \
+    existing_file, length, non_negative, one_of, optional, positive, unit_interval
 from isle_academy_ros.shell.polled import Polled, never_called, take_latest
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
+
+__all__ = ['TraineeNode', 'PARAMETERS', 'WATCHED_PEDALS', 'main']
 
 SHARED_PARAMETERS = ('console_pose_xyz_yaw', 'left_tracker_id', 'right_tracker_id',
                      'left_sole_offset_xyz', 'left_sole_offset_rpy', 'right_sole_offset_xyz',
@@ -51,46 +55,82 @@ SHARED_PARAMETERS = ('console_pose_xyz_yaw', 'left_tracker_id', 'right_tracker_i
 #: The pedals the trainee watches on the mini-map (the ones its steps use).
 WATCHED_PEDALS = ('clutch', 'camera', 'cam_minus', *ENERGY_PEDALS)
 
+#: The instruments the right hand can drive.
+INSTRUMENTS = ('PSM1', 'PSM2')
+
+_SKILL = Skill()
+#: The body and devices: every field of Skill that the level does not set.
+_BODY = tuple(name for name in _SKILL.__dataclass_fields__ if name not in TRAITS)
+_BODY_CHECKS = {'tracker_noise_m': non_negative, 'seed': None}  # the others: > 0
+
+
+def _shared_check(name):
+    default = PARAMETER_DEFAULTS[name]
+    return length(len(default)) if isinstance(default, list) else None
+
+
+PARAMETERS = (
+    Parameter('instrument', 'PSM1', one_of(*INSTRUMENTS)),
+    Parameter('rate_hz', 90.0, positive),
+    Parameter('viewer_position_m', ViewerPlacement.position_m, length(3)),
+    Parameter('viewer_yaw_rad', ViewerPlacement.yaw_rad),
+    # The console and foot-tracker geometry: the same parameters (config/console.yaml)
+    # and defaults as feet_trackers, so the emulated feet land where it expects them.
+    *(Parameter(name, PARAMETER_DEFAULTS[name], _shared_check(name))
+      for name in SHARED_PARAMETERS),
+    Parameter('layout_file', '', optional(existing_file)),
+    *(Parameter(f'skill.{name}', getattr(_SKILL, name), _BODY_CHECKS.get(name, positive))
+      for name in _BODY),
+    Parameter('skill.level', 1.0, unit_interval),
+    Parameter('practice.run', 1, at_least(1)),
+    Parameter('practice.learning_rate', 0.35, non_negative),
+    Parameter('right_hand_home_m', [0.35, -0.12, -0.25], length(3)),
+    Parameter('left_hand_home_m', [0.35, 0.12, -0.25], length(3)),
+    Parameter('feet.pedal_script', ''),
+    Parameter('faults.episodes', ''),
+)
+
 
 class TraineeNode(GraphNode):
     def __init__(self):
         super().__init__('trainee')
-        p = self.declare_parameter
-        self.instrument = p('instrument', 'PSM1').value
-        rate_hz = p('rate_hz', 90.0).value
-        self.dt = 1.0 / rate_hz
-        viewer = ViewerPlacement()
-        self.viewer = ViewerPlacement(tuple(p('viewer_position_m', list(viewer.position_m)).value),
-                                      p('viewer_yaw_rad', viewer.yaw_rad).value)
-        # The console and foot-tracker geometry: the same parameters (config/console.yaml)
-        # and defaults as feet_trackers, so the emulated feet land where it expects them.
-        shared = {name: p(name, PARAMETER_DEFAULTS[name]).value for name in SHARED_PARAMETERS}
-        trackers = feet_trackers_config(shared, source='trainee parameters')
+        params = declare_parameters(self, PARAMETERS)
+        self.instrument = params['instrument']
+        self.dt = 1.0 / params['rate_hz']
+        self.viewer = ViewerPlacement(params['viewer_position_m'], params['viewer_yaw_rad'])
+        self._build_person(params)
+        self.status, self.ecm_tip, self.tip = {}, None, None
+        self.view, self.prop_subs = SceneView(), {}
+        self.pedals_down, self.scope_deg = set(), 0
+        self._create_endpoints()
+        self.last_phase = None
+        self.create_timer(self.dt, self.on_tick)
+
+    def _build_person(self, params):
+        """The feet, the trackers and the person, from the checked parameters (the
+        cross-field checks of the tracker geometry, the script and the fault episodes
+        raise ConfigError naming the field)."""
+        source = f'{self.get_name()} parameters'
+        trackers = feet_trackers_config({name: params[name] for name in SHARED_PARAMETERS},
+                                        source=source)
         self.feet = {side: trackers.frames(side) for side in ('left', 'right')}
         self.tracker_ids = {side: trackers.tracker_id(side) for side in ('left', 'right')}
-        layout_file = p('layout_file', '').value or str(share_path('config', 'pedals.yaml'))
-        defaults = Skill()
-        body = Skill(**{name: type(getattr(defaults, name))(
-            p(f'skill.{name}', getattr(defaults, name)).value)
-            for name in defaults.__dataclass_fields__ if name not in TRAITS})
-        level = practised_level(float(p('skill.level', 1.0).value),
-                                int(p('practice.run', 1).value),
-                                float(p('practice.learning_rate', 0.35).value))
+        layout = load_pedal_layout(params['layout_file'] or share_path('config', 'pedals.yaml'))
+        script = parse_pedal_script(params['feet.pedal_script'], layout, source=source)
+        episodes = parse_fault_episodes(params['faults.episodes'], source=source)
+        body = Skill(**{name: params[f'skill.{name}'] for name in _BODY})
+        level = practised_level(params['skill.level'], params['practice.run'],
+                                params['practice.learning_rate'])
         skill = skill_for_level(level, body)
         self.get_logger().info(f'skill level {level:.2f}')
-        homes = {side: transform(None, p(f'{side}_hand_home_m', default).value)
-                 for side, default in (('right', [0.35, -0.12, -0.25]),
-                                       ('left', [0.35, 0.12, -0.25]))}
-        layout = load_pedal_layout(layout_file)
-        script = parse_pedal_script(p('feet.pedal_script', '').value, layout)
-        episodes = parse_fault_episodes(p('faults.episodes', '').value)
+        homes = {side: transform(None, params[f'{side}_hand_home_m'])
+                 for side in ('right', 'left')}
         self.trackers = {side: FaultyTracker(side, self.tracker_ids[side], episodes)
                          for side in ('left', 'right')}
         self.active_faults = {side: None for side in ('left', 'right')}
         self.person = Trainee(skill, layout, homes['right'], homes['left'], script)
-        self.status, self.ecm_tip, self.tip = {}, None, None
-        self.view, self.prop_subs = SceneView(), {}
-        self.pedals_down, self.scope_deg = set(), 0
+
+    def _create_endpoints(self):
         self.create_subscription(String, '/scenario/status', self.on_status, LATCHED)
         self.create_subscription(String, '/scenario/scene', self.on_scene, LATCHED)
         self.create_subscription(String, '/ECM/scope', self.on_scope, LATCHED)
@@ -116,8 +156,6 @@ class TraineeNode(GraphNode):
         self.tracker_pubs = {}
         for tracker in self.tracker_ids.values():
             self.tracker_publisher(tracker)
-        self.last_phase = None
-        self.create_timer(self.dt, self.on_tick)
 
     def tracker_publisher(self, tracker_id):
         if tracker_id not in self.tracker_pubs:
