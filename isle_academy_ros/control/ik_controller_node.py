@@ -20,48 +20,87 @@ from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Bool, Float64, String
 
-from isle_academy_ros.config import ConfigError
-from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
+from isle_academy_ros.config import ConfigError, ParameterError
 from isle_academy_ros.control.console import MASTERS, PEDALS, PSMS, Console, ConsoleConfig, \
     latest_commands
-from isle_academy_ros.control.kinematics import ECM_CHAIN, PSM_CHAIN
-from isle_academy_ros.control.teleop import FOLLOWING, WorkspaceLimits, resolve_scale
+from isle_academy_ros.control.kinematics import ECM_CHAIN, ECM_SCOPE_TIPS, PSM_CHAIN
+from isle_academy_ros.control.teleop import FOLLOWING, SCALE_PRESETS, WorkspaceLimits, \
+    resolve_scale
 from isle_academy_ros.geometry.frames import ECM_TIP
 from isle_academy_ros.shell.fixed_rate import FixedRateLoop
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_positions, joint_state, ns_to_stamp, \
     pose_stamped, pose_to_matrix, stamp_to_ns
+from isle_academy_ros.shell.cart_parameters import CART_PARAMETERS, cart_from_values
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.parameters import Parameter, all_of, declare_parameters, each, \
+    in_range, length, one_of, optional, positive
 from isle_academy_ros.shell.polled import Polled, never_called, take_latest
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
+
+__all__ = ['IKController', 'PARAMETERS', 'main']
+
+
+_DEFAULTS = ConsoleConfig
+
+PARAMETERS = (
+    *CART_PARAMETERS,
+    Parameter('scale_preset', '', optional(one_of(*SCALE_PRESETS))),
+    Parameter('scale', _DEFAULTS.scale, in_range(0.0, 1.0, low_open=True)),
+    Parameter('rate_hz', _DEFAULTS.rate_hz, positive),
+    Parameter('input_timeout_s', _DEFAULTS.input_timeout_s, positive),
+    Parameter('max_stamp_age_s', _DEFAULTS.max_stamp_age_s, positive),
+    Parameter('max_joint_velocity', list(_DEFAULTS.max_joint_velocity),
+              all_of(length(PSM_CHAIN.dof), each(positive))),
+    Parameter('hold_publish_rate_hz', _DEFAULTS.hold_publish_rate_hz, positive),
+    Parameter('mtmr_drives', _DEFAULTS.mtmr_drives, one_of(*PSMS)),
+    Parameter('scope_angle_deg', _DEFAULTS.scope_angle_deg, one_of(*sorted(ECM_SCOPE_TIPS))),
+    Parameter('workspace_lower_m', list(WorkspaceLimits.lower_m), length(3)),
+    Parameter('workspace_upper_m', list(WorkspaceLimits.upper_m), length(3)),
+    Parameter('camera_gain', _DEFAULTS.camera_gain, positive),
+)
 
 
 class IKController(GraphNode):
     def __init__(self):
         super().__init__('ik_controller')
         self.lock = threading.Lock()        # the console is shared by callbacks and the loop
-        for name, default in CART_PARAMETER_DEFAULTS.items():
-            self.declare_parameter(name, default)
-        p = lambda name, default: self.declare_parameter(name, default).value  # noqa: E731
-        preset, number = p('scale_preset', ''), p('scale', 0.2)
+        self.console = Console(self._console_config(declare_parameters(self, PARAMETERS)))
+        self._create_endpoints()
+        self.send(self.console.announcements())
+        self.create_timer(0.5, self.drop_measured_subscriptions)
+        # A short GIL switch interval lets the loop thread in soon after it wakes, rather
+        # than up to 5 ms later while the executor thread deserialises messages.
+        sys.setswitchinterval(1e-3)
+        self.loop = FixedRateLoop(self.get_clock(), self.console.config.rate_hz, self.on_periods,
+                                  self.on_loop_error, name='ik_cycle')
+        self.last_report, self.solves_reported = time.monotonic(), 0
+        self.loop.start()
+
+    def _console_config(self, params):
+        name = self.get_name()
         try:
-            scale = resolve_scale(preset if preset else number)
-            d = ConsoleConfig
-            self.console = Console(ConsoleConfig(
-                bases=cart_from_parameters(lambda n: self.get_parameter(n).value).bases,
-                rate_hz=float(p('rate_hz', d.rate_hz)), scale=scale,
-                input_timeout_s=p('input_timeout_s', d.input_timeout_s),
-                max_stamp_age_s=p('max_stamp_age_s', d.max_stamp_age_s),
-                max_joint_velocity=tuple(p('max_joint_velocity', list(d.max_joint_velocity))),
-                hold_publish_rate_hz=p('hold_publish_rate_hz', d.hold_publish_rate_hz),
-                mtmr_drives=p('mtmr_drives', d.mtmr_drives),
-                scope_angle_deg=int(p('scope_angle_deg', d.scope_angle_deg)),
-                workspace=WorkspaceLimits(
-                    tuple(p('workspace_lower_m', list(WorkspaceLimits.lower_m))),
-                    tuple(p('workspace_upper_m', list(WorkspaceLimits.upper_m)))),
-                camera_gain=float(p('camera_gain', d.camera_gain))))
+            workspace = WorkspaceLimits(params['workspace_lower_m'], params['workspace_upper_m'])
+        except ValueError as err:
+            raise ParameterError(name, 'workspace_upper_m', str(err)) from None
+        try:
+            return ConsoleConfig(
+                bases=cart_from_values(name, params).bases,
+                rate_hz=params['rate_hz'],
+                scale=resolve_scale(params['scale_preset'] or params['scale']),
+                input_timeout_s=params['input_timeout_s'],
+                max_stamp_age_s=params['max_stamp_age_s'],
+                max_joint_velocity=params['max_joint_velocity'],
+                hold_publish_rate_hz=params['hold_publish_rate_hz'],
+                mtmr_drives=params['mtmr_drives'],
+                scope_angle_deg=params['scope_angle_deg'],
+                workspace=workspace, camera_gain=params['camera_gain'])
+        except ParameterError:
+            raise
         except ValueError as err:
             raise ConfigError(f'ik_controller: {err}') from None
+
+    def _create_endpoints(self):
         self.pubs = {}
         polled = Polled()
         self.sampled = []                   # (subscription, handler, key), read by the loop
@@ -105,15 +144,6 @@ class IKController(GraphNode):
         for pedal in PEDALS:
             self.create_subscription(Joy, f'/footpedals/{pedal}',
                                      self.locked(self.on_pedal, pedal), EVENTS)
-        self.send(self.console.announcements())
-        self.create_timer(0.5, self.drop_measured_subscriptions)
-        # A short GIL switch interval lets the loop thread in soon after it wakes, rather
-        # than up to 5 ms later while the executor thread deserialises messages.
-        sys.setswitchinterval(1e-3)
-        self.loop = FixedRateLoop(self.get_clock(), self.console.config.rate_hz, self.on_periods,
-                                  self.on_loop_error, name='ik_cycle')
-        self.last_report, self.solves_reported = time.monotonic(), 0
-        self.loop.start()
 
     def close(self):
         self.loop.stop()
