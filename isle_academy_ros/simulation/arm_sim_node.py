@@ -12,11 +12,18 @@ On simulated time the physics can outrun the rest of the graph on a small machin
 ``publish_clock`` the loop therefore holds while the newest stamp on any of
 ``pace_topics`` (heard within the last 0.5 s of wall time) lags the simulation by more
 than ``pace_max_lead_s``, so every node keeps up and a session plays out as on wall time.
+
+The PyBullet world module is imported only once the parameters have passed their checks:
+importing pybullet prints its build time on stderr, which would spoil the one-line error
+of a bad parameter.
 """
+from __future__ import annotations
+
 import json
 import sys
 import threading
 import time
+from typing import TYPE_CHECKING
 
 from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
@@ -24,19 +31,25 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Bool, String
 from visualization_msgs.msg import MarkerArray
 
-from isle_academy_ros.config import share_path
-from isle_academy_ros.control.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
+from isle_academy_ros.config import ConfigError, ParameterError, share_path
 from isle_academy_ros.control.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.geometry import inverse
 from isle_academy_ros.geometry.frames import ECM_TIP, WORLD, base_frame
+from isle_academy_ros.shell.cart_parameters import CART_PARAMETERS, cart_from_values
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_positions, joint_state, ns_to_stamp, \
     pose_stamped, rgb_image, stamp_to_ns
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.parameters import Parameter, declare_parameters, in_range, length, \
+    non_negative, positive
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
 from isle_academy_ros.simulation.camera import CameraModel
 from isle_academy_ros.simulation.markers import camera_info, marker_array
-from isle_academy_ros.simulation.world import PSM_ARMS, World, WorldConfig
+
+if TYPE_CHECKING:
+    from isle_academy_ros.simulation.world import World
+
+__all__ = ['ArmSim', 'SimLoop', 'PARAMETERS', 'main']
 
 
 class SimLoop(threading.Thread):
@@ -111,41 +124,75 @@ class SimLoop(threading.Thread):
                 time.sleep(0)  # let the executor thread take the commands
 
 
+PARAMETERS = (
+    *CART_PARAMETERS,
+    Parameter('physics_rate_hz', 1000.0, positive),
+    Parameter('publish_rate_hz', 250.0, positive),
+    Parameter('scene_rate_hz', 10.0, positive),
+    Parameter('real_time_factor', 1.0, non_negative),
+    Parameter('publish_clock', False),
+    Parameter('clock_rate_hz', 100.0, positive),
+    Parameter('gui', False),
+    Parameter('psm_home_joint_positions', [0.0, 0.0, 0.12, 0.0, 0.0, 0.0], length(6)),
+    Parameter('grasp_release_force_n', 8.0, positive),
+    Parameter('endoscope.enabled', True),
+    Parameter('endoscope.width', 320, positive),
+    Parameter('endoscope.height', 240, positive),
+    Parameter('endoscope.rate_hz', 15.0, positive),
+    Parameter('endoscope.fov_y_deg', 60.0, in_range(0.0, 180.0, low_open=True, high_open=True)),
+    Parameter('endoscope.near_m', 0.002, positive),
+    Parameter('endoscope.far_m', 1.0, positive),
+    Parameter('pace_topics', ['/PSM1/servo_jp', '/MTMR/measured_cp', '/feet/left/pose']),
+    Parameter('pace_max_lead_s', 0.05, positive),
+)
+
+
+def _urdf(name):
+    """A URDF of the package's share directory, which must be there."""
+    path = share_path('urdf', name)
+    if not path.is_file():
+        raise ConfigError(f'{path}: no such URDF file (is the package installed? '
+                          'run `make venv`)')
+    return path
+
+
 class ArmSim(GraphNode):
     def __init__(self):
         super().__init__('arm_sim')
-        for name, default in CART_PARAMETER_DEFAULTS.items():
-            self.declare_parameter(name, default)
-        p = {name: self.declare_parameter(name, default).value for name, default in (
-            ('physics_rate_hz', 1000.0), ('publish_rate_hz', 250.0), ('scene_rate_hz', 10.0),
-            ('real_time_factor', 1.0), ('publish_clock', False), ('clock_rate_hz', 100.0),
-            ('gui', False),
-            ('psm_home_joint_positions', [0.0, 0.0, 0.12, 0.0, 0.0, 0.0]),
-            ('grasp_release_force_n', 8.0), ('endoscope.enabled', True),
-            ('endoscope.width', 320), ('endoscope.height', 240), ('endoscope.rate_hz', 15.0),
-            ('endoscope.fov_y_deg', 60.0), ('endoscope.near_m', 0.002),
-            ('endoscope.far_m', 1.0),
-            ('pace_topics', ['/PSM1/servo_jp', '/MTMR/measured_cp', '/feet/left/pose']),
-            ('pace_max_lead_s', 0.05))}
-        cart = cart_from_parameters(lambda n: self.get_parameter(n).value)
+        p = declare_parameters(self, PARAMETERS)
+        if not p['endoscope.far_m'] > p['endoscope.near_m']:
+            raise ParameterError(self.get_name(), 'endoscope.far_m',
+                                 f"must be > endoscope.near_m ({p['endoscope.near_m']}), "
+                                 f"got {p['endoscope.far_m']}")
+        cart = cart_from_values(self.get_name(), p)
         self.bases = cart.bases
         self.camera = CameraModel(p['endoscope.width'], p['endoscope.height'],
                                   p['endoscope.fov_y_deg'], p['endoscope.near_m'],
                                   p['endoscope.far_m'])
         self.sim_clock = p['publish_clock']
-        config = WorldConfig(psm_urdf=share_path('urdf', 'psm.urdf'),
-                             ecm_urdf=share_path('urdf', 'ecm.urdf'), bases=cart.bases,
-                             psm_home=tuple(p['psm_home_joint_positions']),
+        from isle_academy_ros.simulation import world as physics  # see the module docstring
+        self.psm_arms = physics.PSM_ARMS
+        config = physics.WorldConfig(psm_urdf=_urdf('psm.urdf'), ecm_urdf=_urdf('ecm.urdf'),
+                             bases=cart.bases,
+                             psm_home=p['psm_home_joint_positions'],
                              ecm_joint_positions=cart.ecm_joint_positions,
                              physics_rate_hz=p['physics_rate_hz'],
                              grasp_release_force_n=p['grasp_release_force_n'])
-        self.world = World(config, gui=p['gui'])
+        self.world = physics.World(config, gui=p['gui'])
 
         def steps(rate_hz):
-            return max(1, int(round(p['physics_rate_hz'] / rate_hz))) if rate_hz > 0 else 0
+            return max(1, int(round(p['physics_rate_hz'] / rate_hz)))
         every = {'state': steps(p['publish_rate_hz']), 'scene': steps(p['scene_rate_hz']),
                  'clock': steps(p['clock_rate_hz']) if p['publish_clock'] else 0,
                  'image': steps(p['endoscope.rate_hz']) if p['endoscope.enabled'] else 0}
+        self._pace_subscriptions(p)
+        self.loop = SimLoop(self.world, self, every, p['real_time_factor'],
+                            self.may_advance if self.sim_clock else None)
+        self._create_endpoints(every)
+        self.create_timer(0.5, self.check_loop)
+        self.loop.start()
+
+    def _pace_subscriptions(self, p):
         self.pace = {}
         self.max_lead_ns = int(p['pace_max_lead_s'] * 1e9)
         # A pace topic this node takes anyway (a servo_jp) is timed in its own callback.
@@ -154,8 +201,8 @@ class ArmSim(GraphNode):
         for topic in self.pace_topics - own:
             kind = JointState if topic.endswith(('servo_jp', '_js')) else PoseStamped
             self.create_subscription(kind, topic, lambda m, t=topic: self.on_pace(t, m), STREAM)
-        self.loop = SimLoop(self.world, self, every, max(0.0, p['real_time_factor']),
-                            self.may_advance if self.sim_clock else None)
+
+    def _create_endpoints(self, every):
         self.pubs = {}
         for arm in self.world.arms:
             for topic, kind in (('measured_js', JointState), ('setpoint_js', JointState),
@@ -163,7 +210,7 @@ class ArmSim(GraphNode):
                 self.pubs[arm, topic] = self.create_publisher(kind, f'/{arm}/{topic}', STREAM)
             self.create_subscription(JointState, f'/{arm}/servo_jp',
                                      lambda msg, a=arm: self.on_servo_jp(a, msg), STREAM)
-        for arm in PSM_ARMS:
+        for arm in self.psm_arms:
             self.pubs[arm, 'jaw'] = self.create_publisher(JointState, f'/{arm}/jaw/measured_js',
                                                           STREAM)
             self.pubs[arm, 'in_view'] = self.create_publisher(Bool, f'/{arm}/in_view', EVENTS)
@@ -183,8 +230,6 @@ class ArmSim(GraphNode):
         self.scope_tip = ECM_SCOPE_TIPS[0]
         self.create_subscription(String, '/scenario/scene', self.on_scene, LATCHED)
         self.create_subscription(String, '/ECM/scope', self.on_scope, LATCHED)
-        self.create_timer(0.5, self.check_loop)
-        self.loop.start()
 
     # -- commands (executor thread) ---------------------------------------------------
     def on_servo_jp(self, arm, msg):
@@ -268,7 +313,7 @@ class ArmSim(GraphNode):
         for name, T in props.items():
             if name in self.prop_pubs:
                 self.prop_pubs[name].publish(pose_stamped(T, WORLD, stamp))
-        self.last_tips = (states['ECM'].tip_world, {a: states[a].tip_world for a in PSM_ARMS})
+        self.last_tips = (states['ECM'].tip_world, {a: states[a].tip_world for a in self.psm_arms})
 
     def publish_clock(self, sim_ns):
         self.clock_pub.publish(Clock(clock=ns_to_stamp(sim_ns)))
