@@ -16,7 +16,6 @@ from functools import partial
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -27,12 +26,25 @@ from isle_academy_ros.pedals.trackers import (PARAMETER_DEFAULTS, RejectedSample
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import pose_stamped
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.parameters import Parameter, declare_parameters, length, positive
 from isle_academy_ros.shell.qos import EVENTS, STREAM
 
-__all__ = ['FeetTrackersNode', 'main']
+__all__ = ['FeetTrackersNode', 'PARAMETERS', 'TRACKER_QOS', 'main']
 
 #: Tracker input: best effort matches both reliable and best-effort publishers.
 TRACKER_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+_CHECKS = {'timeout_s': positive, 'stuck_timeout_s': positive, 'check_rate_hz': positive,
+           'diagnostics_period_s': positive}
+
+#: Read once (read-only); vectors have their defaults' lengths. The upper limits, the
+#: tracker id syntax and the two different ids are checked by ``feet_trackers_config``.
+PARAMETERS = tuple(
+    Parameter(name, default,
+              length(len(default)) if isinstance(default, list) else _CHECKS.get(name),
+              read_only=True)
+    for name, default in PARAMETER_DEFAULTS.items())
 
 
 class FeetTrackersNode(GraphNode):
@@ -40,16 +52,18 @@ class FeetTrackersNode(GraphNode):
 
     def __init__(self) -> None:
         super().__init__('feet_trackers')
-        # Read once; numbers dynamically typed (`-p timeout_s:=1` is fine), then validated.
-        for name, default in PARAMETER_DEFAULTS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(
-                read_only=True, dynamic_typing=not isinstance(default, str)))
-        params = {name: _plain(self.get_parameter(name).value) for name in PARAMETER_DEFAULTS}
+        params = declare_parameters(self, PARAMETERS)
         config = feet_trackers_config(params, source=f'{self.get_name()} parameters')
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._monitors = {foot: TrackerMonitor.for_foot(config, foot) for foot in FOOT_NAMES}
         self._frames = {foot: config.frames(foot) for foot in FOOT_NAMES}
         self._reported: dict[str, tuple] = {}
+        self._create_endpoints(config)
+        self._publish_diagnostics()
+        self.get_logger().info(
+            f'feet trackers: left {config.left_tracker_id!r}, right {config.right_tracker_id!r}')
+
+    def _create_endpoints(self, config) -> None:
         self._pose_pubs = {foot: self.create_publisher(PoseStamped, foot_topic(foot), STREAM)
                            for foot in FOOT_NAMES}
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', EVENTS)
@@ -58,9 +72,6 @@ class FeetTrackersNode(GraphNode):
                                      partial(self._on_tracker, foot), TRACKER_QOS)
         self.create_timer(1.0 / config.check_rate_hz, self._check)
         self.create_timer(config.diagnostics_period_s, self._publish_diagnostics)
-        self._publish_diagnostics()
-        self.get_logger().info(
-            f'feet trackers: left {config.left_tracker_id!r}, right {config.right_tracker_id!r}')
 
     def _now_s(self) -> float:
         return self._steady.now().nanoseconds * 1e-9
@@ -114,11 +125,6 @@ def _status(h: TrackerHealth) -> DiagnosticStatus:
     return DiagnosticStatus(level=bytes([int(h.level)]), name=status_name(h.foot),
                             message=h.reason, hardware_id=h.tracker_id,
                             values=[KeyValue(key=k, value=v) for k, v in values.items()])
-
-
-def _plain(value):
-    """Parameter values as plain Python (arrays as lists)."""
-    return value if isinstance(value, (str, bool, int, float)) else list(value)
 
 
 def main(args=None):

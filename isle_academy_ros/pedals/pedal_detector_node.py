@@ -33,14 +33,14 @@ from functools import partial
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import Image, Joy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
-from isle_academy_ros.config import ConfigError, number, share_path
+from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.pedals.detection import (CalibrationError, DetectorConfig, PedalDetector,
                                                PedalEvent, PedalValue, detector_config)
 from isle_academy_ros.pedals.layout import pedal_topic, CONSOLE_FRAME, FOOT_NAMES, load_pedal_layout
@@ -50,9 +50,11 @@ from isle_academy_ros.pedals.trackers import foot_topic, status_name
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import pose_to_matrix, rgb_image
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.parameters import Parameter, declare_parameters, existing_file, \
+    in_range, length, non_negative, optional, positive
 from isle_academy_ros.shell.qos import EVENTS, STREAM
 
-__all__ = ['PedalDetectorNode', 'main', 'parse_block_offset', 'CLICK_TOPIC',
+__all__ = ['PedalDetectorNode', 'PARAMETERS', 'main', 'parse_block_offset', 'CLICK_TOPIC',
            'MINIMAP_IMAGE_TOPIC', 'MINIMAP_MARKERS_TOPIC']
 
 CLICK_TOPIC = '/footpedals/click'
@@ -68,6 +70,18 @@ MAX_BLOCK_OFFSET_M = 0.5
 #: Parameters that configure the core (the fields of DetectorConfig), run-time settable.
 _CORE_PARAMS = tuple(f.name for f in fields(DetectorConfig))
 _USABLE_LEVELS = (DiagnosticStatus.OK, DiagnosticStatus.WARN)
+
+#: The layout and the rates are read once (read-only); the block offset and the core's
+#: timing are settable at run time (checked again by ``_validate_parameters``).
+PARAMETERS = (
+    Parameter('layout_file', '', optional(existing_file), read_only=True),
+    Parameter('rate_hz', 10.0, in_range(0.1, 1000.0), read_only=True),
+    Parameter('minimap.rate_hz', 10.0, in_range(0.0, 60.0), read_only=True),
+    Parameter('minimap.pixels_per_m', 300.0, positive, read_only=True),
+    Parameter('pedal_block_offset', [0.0, 0.0, 0.0], length(3)),
+    *(Parameter(name, float(getattr(DetectorConfig(), name)), non_negative)
+      for name in _CORE_PARAMS),
+)
 
 
 def parse_block_offset(value, *, source: str = 'parameters') -> tuple[float, float, float]:
@@ -86,31 +100,25 @@ class PedalDetectorNode(GraphNode):
 
     def __init__(self) -> None:
         super().__init__('pedal_detector')
-        # Numbers are dynamically typed so that `-p debounce_s:=0` (an int) is accepted;
-        # the validation below checks every value.
-        fixed = ParameterDescriptor(read_only=True, dynamic_typing=True)
-        settable = ParameterDescriptor(dynamic_typing=True)
-        self.declare_parameter('layout_file', '', ParameterDescriptor(read_only=True))
-        self.declare_parameter('rate_hz', 10.0, fixed)
-        self.declare_parameter('minimap.rate_hz', 10.0, fixed)
-        self.declare_parameter('minimap.pixels_per_m', 300.0, fixed)
-        self.declare_parameter('pedal_block_offset', [0.0, 0.0, 0.0], settable)
-        for name in _CORE_PARAMS:
-            self.declare_parameter(name, float(getattr(DetectorConfig(), name)), settable)
+        params = declare_parameters(self, PARAMETERS)
         source = f'{self.get_name()} parameters'
-        layout_file = self.get_parameter('layout_file').value
-        layout = load_pedal_layout(layout_file or share_path('config', 'pedals.yaml'))
-        rate_hz = number({'rate_hz': self.get_parameter('rate_hz').value}, 'rate_hz',
-                         source=source, minimum=0.1, maximum=1000.0)
+        layout = load_pedal_layout(params['layout_file'] or share_path('config', 'pedals.yaml'))
         self._core = PedalDetector(
             layout, self._core_config({}, source),
-            parse_block_offset(self.get_parameter('pedal_block_offset').value, source=source))
-        minimap_hz = number({'minimap.rate_hz': self.get_parameter('minimap.rate_hz').value},
-                            'minimap.rate_hz', source=source, minimum=0.0, maximum=60.0)
+            parse_block_offset(params['pedal_block_offset'], source=source))
         self._minimap = Minimap(layout, minimap_style(
-            {'pixels_per_m': self.get_parameter('minimap.pixels_per_m').value},
-            source=f'{source} minimap'))
+            {'pixels_per_m': params['minimap.pixels_per_m']}, source=f'{source} minimap'))
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._create_endpoints(layout)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.create_timer(1.0 / params['rate_hz'], self._publish_all)
+        self.create_timer(WATCHDOG_PERIOD_S, self._watchdog)
+        if params['minimap.rate_hz'] > 0.0:
+            self.create_timer(1.0 / params['minimap.rate_hz'], self._publish_minimap)
+        self.get_logger().info(f'pedal layout {layout.source}: {", ".join(layout.names)}')
+
+    def _create_endpoints(self, layout) -> None:
         self._pubs = {name: self.create_publisher(Joy, pedal_topic(name), EVENTS)
                       for name in layout.names}
         for foot in FOOT_NAMES:
@@ -122,13 +130,6 @@ class PedalDetectorNode(GraphNode):
         self._markers = self.create_publisher(MarkerArray, MINIMAP_MARKERS_TOPIC, STREAM)
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, EVENTS)
         self.create_service(Trigger, '~/calibrate_floor', self._on_calibrate)
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
-        self.create_timer(1.0 / rate_hz, self._publish_all)
-        self.create_timer(WATCHDOG_PERIOD_S, self._watchdog)
-        if minimap_hz > 0.0:
-            self.create_timer(1.0 / minimap_hz, self._publish_minimap)
-        self.get_logger().info(f'pedal layout {layout.source}: {", ".join(layout.names)}')
 
     # ----- inputs -------------------------------------------------------------------
     def _now_s(self) -> float:

@@ -361,4 +361,4 @@ def test_a_missing_layout_file_stops_the_detector_with_a_message(launcher, obser
     process = launcher.start('pedal_detector', params=['layout_file:=/nowhere/pedals.yaml'])
     assert observer.wait_for(lambda: not process.running(), 15.0)
     assert process.returncode() == 2
-    assert '/nowhere/pedals.yaml: cannot read' in process.log_tail()
+    assert "parameter 'layout_file': no such file: /nowhere/pedals.yaml" in process.log_tail()
