@@ -30,26 +30,40 @@ from isle_academy_ros.recording.bag_writer import BagWriter
 from isle_academy_ros.recording.definitions import DefinitionCache, MessageDefinition
 from isle_academy_ros.recording.errors import (BagExistsError, BagWriteError,
                                                DefinitionNotFoundError, RecordingError)
-from isle_academy_ros.recording.rclpy_bridge import (declare_string_list, message_class,
-                                                     offered_from_rclpy, rclpy_from_offered,
-                                                     string_list)
+from isle_academy_ros.recording.rclpy_bridge import (message_class, offered_from_rclpy,
+                                                     rclpy_from_offered)
 from isle_academy_ros.recording.recorder_core import (DEFAULT_EXCLUDE, TopicSelection,
                                                       default_session_name, session_facts,
                                                       status_json)
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.parameters import Parameter, declare_parameters, non_negative, \
+    positive
 from isle_academy_ros.shell.polled import Polled, never_called, take_all
 from isle_academy_ros.shell.qos import LATCHED
 
-__all__ = ['RecorderNode', 'main']
+__all__ = ['RecorderNode', 'PARAMETERS', 'main']
 
 STATUS_PERIOD_S = 0.5
-PARAMETERS = ('bag_root', 'session_name', 'include_topics', 'exclude_topics',
-              'session.scenario', 'session.trainee_id', 'discovery_period_s', 'flush_period_s',
-              'chunk_size_kib', 'subscription_depth', 'metadata_period_s',
-              'max_bagfile_size_mib', 'max_bagfile_duration_s', 'drain_period_s')
 #: Most messages taken from one subscription per poll.
 DRAIN_LIMIT = 1000
+
+PARAMETERS = (
+    Parameter('bag_root', 'bags'),
+    Parameter('session_name', ''),
+    Parameter('include_topics', []),
+    Parameter('exclude_topics', list(DEFAULT_EXCLUDE)),
+    Parameter('session.scenario', ''),
+    Parameter('session.trainee_id', ''),
+    Parameter('discovery_period_s', 0.5, positive),
+    Parameter('flush_period_s', 0.5, positive),
+    Parameter('chunk_size_kib', 256, positive),
+    Parameter('subscription_depth', 100, positive),
+    Parameter('metadata_period_s', 5.0, positive),
+    Parameter('max_bagfile_size_mib', 0.0, non_negative),     # 0: no split
+    Parameter('max_bagfile_duration_s', 0.0, non_negative),   # 0: no split
+    Parameter('drain_period_s', 0.02, positive),
+)
 
 
 class RecorderNode(GraphNode):
@@ -57,65 +71,31 @@ class RecorderNode(GraphNode):
 
     def __init__(self) -> None:
         super().__init__('recorder')
-        self.declare_parameter('bag_root', 'bags')
-        self.declare_parameter('session_name', '')
-        declare_string_list(self, 'include_topics', [])
-        declare_string_list(self, 'exclude_topics', list(DEFAULT_EXCLUDE))
-        self.declare_parameter('session.scenario', '')
-        self.declare_parameter('session.trainee_id', '')
-        self.declare_parameter('discovery_period_s', 0.5)
-        self.declare_parameter('flush_period_s', 0.5)
-        self.declare_parameter('chunk_size_kib', 256)
-        self.declare_parameter('subscription_depth', 100)
-        self.declare_parameter('metadata_period_s', 5.0)
-        self.declare_parameter('max_bagfile_size_mib', 0.0)
-        self.declare_parameter('max_bagfile_duration_s', 0.0)
-        self.declare_parameter('drain_period_s', 0.02)
-
-        discovery_period_s = self._positive('discovery_period_s')
-        flush_period_s = self._positive('flush_period_s')
-        chunk_size_kib = self._positive('chunk_size_kib')
-        self._metadata_period_s = self._positive('metadata_period_s')
-        self._depth = int(self._positive('subscription_depth'))
-        drain_period_s = self._positive('drain_period_s')
+        params = declare_parameters(self, PARAMETERS)
+        self._depth = params['subscription_depth']
         self._polled = Polled()
         self._status_pub = self.create_publisher(String, '~/status', LATCHED)
         try:
             self._selection = TopicSelection.of(
-                string_list(self, 'include_topics'), string_list(self, 'exclude_topics'),
+                list(params['include_topics']), list(params['exclude_topics']),
                 always_exclude=[self._status_pub.topic_name])
         except ValueError as err:
             raise ConfigError(f'recorder parameters: {err}') from err
 
-        start_ns = time.time_ns()
-        self._bag = self._open_bag(start_ns, chunk_size_kib, flush_period_s)
+        self._bag = self._open_bag(time.time_ns(), params)
         self._definitions = DefinitionCache()
         self._recording_subs: dict[str, object] = {}
         self._skipped: set[str] = set()
         self._failed = False
         self.get_logger().info(f'recording into {self._bag.path}')
         self._discover()
-        self.create_timer(discovery_period_s, self._discover)
+        self.create_timer(params['discovery_period_s'], self._discover)
         self.create_timer(STATUS_PERIOD_S, self._on_status_timer)
-        self.create_timer(drain_period_s, self._drain)
+        self.create_timer(params['drain_period_s'], self._drain)
 
-    def _not_negative(self, name: str) -> float:
-        value = float(self.get_parameter(name).value)
-        if not value >= 0.0:
-            raise ConfigError(f'recorder parameter {name} must be >= 0 (0: no split), got {value}')
-        return value
-
-    def _positive(self, name: str) -> float:
-        value = self.get_parameter(name).value
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-            raise ConfigError(f"recorder parameter '{name}': must be a number > 0, "
-                              f'got {value!r}')
-        return float(value)
-
-    def _open_bag(self, start_ns: int, chunk_size_kib: float,
-                  flush_period_s: float) -> BagWriter:
-        root = Path(self.get_parameter('bag_root').value).expanduser().absolute()
-        chosen = str(self.get_parameter('session_name').value).strip()
+    def _open_bag(self, start_ns: int, params) -> BagWriter:
+        root = Path(params['bag_root']).expanduser().absolute()
+        chosen = params['session_name'].strip()
         name = chosen or default_session_name(datetime.fromtimestamp(start_ns / 1e9))
         path = root / name
         if not chosen:  # an automatic name gets a suffix rather than failing
@@ -123,19 +103,19 @@ class RecorderNode(GraphNode):
             while path.exists():
                 suffix += 1
                 path = root / f'{name}_{suffix}'
-        parameters = {name: self.get_parameter(name).value for name in PARAMETERS}
+        # As given (not as checked): the bag's session record keeps what rcl passed on.
+        given = {p.name: self.get_parameter(p.name).value for p in PARAMETERS}
         facts = session_facts(
             session_name=path.name, start_time_ns=start_ns,
-            scenario=str(self.get_parameter('session.scenario').value),
-            trainee_id=str(self.get_parameter('session.trainee_id').value),
-            parameters=parameters)
-        writer = BagWriter(path, session=facts, chunk_size_bytes=int(chunk_size_kib * 1024),
-                           flush_period_s=flush_period_s,
-                           metadata_period_s=self._metadata_period_s,
-                           max_file_size_bytes=int(self._not_negative('max_bagfile_size_mib')
+            scenario=params['session.scenario'], trainee_id=params['session.trainee_id'],
+            parameters=given)
+        writer = BagWriter(path, session=facts,
+                           chunk_size_bytes=int(params['chunk_size_kib'] * 1024),
+                           flush_period_s=params['flush_period_s'],
+                           metadata_period_s=params['metadata_period_s'],
+                           max_file_size_bytes=int(params['max_bagfile_size_mib']
                                                    * 1024 * 1024),
-                           max_file_duration_ns=int(
-                               self._not_negative('max_bagfile_duration_s') * 1e9))
+                           max_file_duration_ns=int(params['max_bagfile_duration_s'] * 1e9))
         try:
             return writer.open()
         except (BagExistsError, BagWriteError) as err:

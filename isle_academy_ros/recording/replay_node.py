@@ -17,27 +17,54 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from pathlib import Path
 
 import rclpy
 from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from isle_academy_ros.config import ConfigError
+from isle_academy_ros.config import ConfigError, ParameterError
 from isle_academy_ros.recording.bag_qos import offer_for_replay
 from isle_academy_ros.recording.bag_reader import BagMessage, BagReader
 from isle_academy_ros.recording.errors import BagReadError, DefinitionNotFoundError
-from isle_academy_ros.recording.rclpy_bridge import (declare_string_list, message_class,
-                                                     rclpy_from_offered, string_list)
+from isle_academy_ros.recording.rclpy_bridge import message_class, rclpy_from_offered
 from isle_academy_ros.recording.recorder_core import TopicSelection
 from isle_academy_ros.recording.replay_core import (PlaybackClock, parse_remaps, remapped,
-                                                    run_replay, validate_rate)
+                                                    run_replay)
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import ns_to_stamp
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.parameters import Parameter, declare_parameters, non_negative, \
+    positive, required
 from isle_academy_ros.shell.qos import STREAM
 
-__all__ = ['ReplayNode', 'main']
+__all__ = ['ReplayNode', 'PARAMETERS', 'main']
+
+
+def _bag_path(value: str) -> str:
+    """A bag folder or ``.mcap`` file that is there (required)."""
+    path = Path(required(value)).expanduser()
+    if not path.exists():
+        raise ValueError(f'no such bag folder or file: {path}')
+    return str(path)
+
+
+PARAMETERS = (
+    Parameter('bag', '', _bag_path),
+    Parameter('rate', 1.0, positive),
+    Parameter('start_offset_s', 0.0, non_negative),
+    Parameter('duration_s', 0.0, non_negative),               # 0: all
+    Parameter('loop', False),
+    Parameter('include_topics', []),
+    Parameter('exclude_topics', []),
+    Parameter('remap', [], parse_remaps),                     # -> {"/old": "/new"}
+    Parameter('start_paused', False),
+    Parameter('publish_clock', False),
+    Parameter('clock_rate_hz', 100.0, positive),
+    Parameter('wait_for_subscribers_s', 0.0, non_negative),
+    Parameter('start_delay_s', 0.0, non_negative),
+)
 
 
 class ReplayNode(GraphNode):
@@ -45,49 +72,43 @@ class ReplayNode(GraphNode):
 
     def __init__(self) -> None:
         super().__init__('replay')
-        self.declare_parameter('bag', '')
-        self.declare_parameter('rate', 1.0)
-        self.declare_parameter('start_offset_s', 0.0)
-        self.declare_parameter('duration_s', 0.0)
-        self.declare_parameter('loop', False)
-        declare_string_list(self, 'include_topics', [])
-        declare_string_list(self, 'exclude_topics', [])
-        declare_string_list(self, 'remap', [])
-        self.declare_parameter('start_paused', False)
-        self.declare_parameter('publish_clock', False)
-        self.declare_parameter('clock_rate_hz', 100.0)
-        self.declare_parameter('wait_for_subscribers_s', 0.0)
-        self.declare_parameter('start_delay_s', 0.0)
-
-        bag = str(self.get_parameter('bag').value).strip()
-        if not bag:
-            raise ConfigError("replay parameter 'bag': required (a bag folder or .mcap file)")
+        params = declare_parameters(self, PARAMETERS)
+        bag = params['bag']
+        self._rate = params['rate']
+        self._offset_ns = _ns(params['start_offset_s'])
+        self._duration_ns = _ns(params['duration_s'])
+        self._wait_subscribers_ns = _ns(params['wait_for_subscribers_s'])
+        self._delay_ns = _ns(params['start_delay_s'])
+        self._clock_period_ns = int(1e9 / params['clock_rate_hz'])
+        self._loop = params['loop']
         try:
-            self._rate = validate_rate(self.get_parameter('rate').value)
-            self._offset_ns = self._seconds_ns('start_offset_s')
-            self._duration_ns = self._seconds_ns('duration_s')
-            remaps = parse_remaps(string_list(self, 'remap'))
-            self._wait_subscribers_ns = self._seconds_ns('wait_for_subscribers_s')
-            self._delay_ns = self._seconds_ns('start_delay_s')
-            clock_rate_hz = validate_rate(self.get_parameter('clock_rate_hz').value)
-            selection = TopicSelection.of(string_list(self, 'include_topics'),
-                                          string_list(self, 'exclude_topics'))
-        except (TypeError, ValueError) as err:
+            selection = TopicSelection.of(list(params['include_topics']),
+                                          list(params['exclude_topics']))
+        except ValueError as err:
             raise ConfigError(f'replay parameters: {err}') from err
-        self._clock_period_ns = int(1e9 / clock_rate_hz)
-        self._loop = bool(self.get_parameter('loop').value)
         try:
             self._reader = BagReader(bag, strict=False)
         except BagReadError as err:
-            raise ConfigError(str(err)) from err
+            raise ParameterError(self.get_name(), 'bag', str(err)) from err
         for problem in self._reader.problems:
             self.get_logger().warning(problem)
+        self._create_publishers(selection, params['remap'], params['publish_clock'])
+        self._stop = threading.Event()
+        self._clock = PlaybackClock(paused=params['start_paused'])
+        self.create_service(Trigger, '~/pause', self._on_pause)
+        self.create_service(Trigger, '~/resume', self._on_resume)
+        self.create_service(Trigger, '~/step', self._on_step)
+        self._thread = threading.Thread(target=self._run, name='replay', daemon=True)
+        self.get_logger().info(f'replaying {bag}: {len(self._topic_pubs)} topics '
+                               f'at rate {self._rate}{" (loop)" if self._loop else ""}')
+        self._thread.start()
 
+    def _create_publishers(self, selection, remaps, publish_clock) -> None:
         selected = [name for name in self._reader.topics if selection.accepts(name)]
         try:
             targets = remapped(selected, remaps)
         except ValueError as err:
-            raise ConfigError(f'replay parameters: {err}') from err
+            raise ParameterError(self.get_name(), 'remap', str(err)) from err
         self._topic_pubs = {}
         for name in selected:
             info = self._reader.topics[name]
@@ -99,22 +120,7 @@ class ReplayNode(GraphNode):
             qos = rclpy_from_offered(offer_for_replay(info.offered_qos_profiles))
             self._topic_pubs[name] = self.create_publisher(msg_type, targets[name], qos)
         self._clock_pub = (self.create_publisher(Clock, '/clock', STREAM)
-                           if self.get_parameter('publish_clock').value else None)
-        self._stop = threading.Event()
-        self._clock = PlaybackClock(paused=bool(self.get_parameter('start_paused').value))
-        self.create_service(Trigger, '~/pause', self._on_pause)
-        self.create_service(Trigger, '~/resume', self._on_resume)
-        self.create_service(Trigger, '~/step', self._on_step)
-        self._thread = threading.Thread(target=self._run, name='replay', daemon=True)
-        self.get_logger().info(f'replaying {bag}: {len(self._topic_pubs)} topics '
-                               f'at rate {self._rate}{" (loop)" if self._loop else ""}')
-        self._thread.start()
-
-    def _seconds_ns(self, name: str) -> int:
-        value = self.get_parameter(name).value
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
-            raise ValueError(f"'{name}' must be a number >= 0, got {value!r}")
-        return int(value * 1e9)
+                           if publish_clock else None)
 
     # ------------------------------------------------------------------ worker thread
     def _run(self) -> None:
@@ -192,6 +198,10 @@ class ReplayNode(GraphNode):
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join(timeout=5.0)
         self._reader.close()
+
+
+def _ns(seconds: float) -> int:
+    return int(seconds * 1e9)
 
 
 def main(args=None):
