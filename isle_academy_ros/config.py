@@ -10,8 +10,8 @@ import yaml
 
 from isle_academy_ros.errors import IsleError
 
-__all__ = ['ConfigError', 'ParameterError', 'load_yaml', 'field', 'number', 'vector', 'script_entries',
-           'package_share', 'share_path']
+__all__ = ['ConfigError', 'ParameterError', 'load_yaml', 'field', 'number', 'vector',
+           'script_entries', 'package_share', 'share_path']
 
 
 class ConfigError(IsleError, ValueError):

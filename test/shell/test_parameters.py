@@ -109,7 +109,8 @@ def test_a_switch_takes_true_or_false_only():
 
 
 def test_a_string_parameter_refuses_a_number():
-    with pytest.raises(ParameterError, match="parameter 'instrument': expected a string, got int 5"):
+    with pytest.raises(ParameterError,
+                       match="parameter 'instrument': expected a string, got int 5"):
         read(Parameter('instrument', 'PSM1'), 5)
 
 
