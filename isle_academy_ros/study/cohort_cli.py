@@ -32,8 +32,7 @@ from pathlib import Path
 
 from isle_academy_ros.study.cohort import (SKILLS, CohortError, PlannedSession,
                                              cohort_csv, cohort_markdown, cohort_table,
-                                             plan_sessions, scenario_plot_png, session_record,
-                                             skill_levels, trainee_parameters)
+                                             plan_sessions, scenario_plot_png, skill_levels)
 
 __all__ = ['ENGINES', 'Engine', 'parse_args', 'run_study', 'write_outputs', 'main']
 

@@ -9,7 +9,7 @@ import pytest
 from isle_academy_ros.scenarios.definition import load_scenario
 from isle_academy_ros.scenarios.session import FAILED, PASSED, RESETTING, RUNNING, WAITING, \
     ScenarioSession
-from corridors import scenario_event as typed_scenario_event, sim_event as typed_sim_event
+from corridors import sim_event as typed_sim_event
 
 SCENARIO = Path(__file__).resolve().parents[2] / 'config/scenarios/wrist_articulation_1.yaml'
 S = 1_000_000_000
