@@ -21,6 +21,7 @@ from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Bool, String
 
+from isle_academy_ros.interfaces import FinalBreakdown, PenaltyEvent, decode, to_text
 from isle_academy_ros.analytics.score_keeper import IN_VIEW_TOPICS, INSTRUMENTS, \
     MASTER_TOPICS, PEDAL_TOPICS, ScoreKeeper
 from isle_academy_ros.shell.graph_node import GraphNode
@@ -99,7 +100,7 @@ class Analytics(GraphNode):
             self.get_logger().warn(f'score input ignored: {err}', throttle_duration_sec=1.0)
             return
         for penalty in self.keeper.take_penalty_events():
-            self.penalty_pub.publish(String(data=json.dumps(penalty)))
+            self.penalty_pub.publish(String(data=to_text(decode(PenaltyEvent, penalty))))
         if self.keeper.ending and self.ending_since_ns is None:
             self.ending_since_ns = self.now_ns()
         if len(self.keeper.finals) > finals:
@@ -112,7 +113,7 @@ class Analytics(GraphNode):
 
     def publish_final(self, final):
         self.ending_since_ns = None
-        self.final_pub.publish(String(data=json.dumps(final)))
+        self.final_pub.publish(String(data=to_text(decode(FinalBreakdown, final))))
         self.get_logger().info(f"final score {final['total']:.2f} ({final['state']})")
         if self.summary_path:
             path = Path(self.summary_path)

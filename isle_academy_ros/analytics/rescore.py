@@ -47,6 +47,7 @@ def score_bag(path: str | Path, progress: Progress | None = None) -> ScoreKeeper
 
 def main(argv: list[str] | None = None) -> None:
     from isle_academy_ros.analytics.breakdown import format_breakdown
+    from isle_academy_ros.interfaces import FinalBreakdown, decode
     from isle_academy_ros.environment import prepare_ros_environment
     parser = argparse.ArgumentParser(prog='score', description=__doc__.split('\n')[0])
     parser.add_argument('bag', type=Path, help='bag folder or .mcap file')
@@ -72,7 +73,7 @@ def main(argv: list[str] | None = None) -> None:
     result = scorer.finals if args.all else scorer.final
     if not args.quiet:
         for final in (scorer.finals if args.all else [scorer.final]):
-            print(format_breakdown(final))
+            print(format_breakdown(decode(FinalBreakdown, final)))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(result, indent=2) + '\n', encoding='utf-8')

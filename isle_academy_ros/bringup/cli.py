@@ -25,7 +25,8 @@ from isle_academy_ros.analytics.breakdown import format_breakdown
 from isle_academy_ros.bringup.composition import SIM_STATE_RATE_HZ
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.environment import prepare_ros_environment
-from isle_academy_ros.interfaces.codec import CorridorError, from_text
+from isle_academy_ros.interfaces.breakdown import FinalBreakdown
+from isle_academy_ros.interfaces.codec import CorridorError, decode, from_text
 from isle_academy_ros.interfaces.events import ScenarioEvent, ScenarioEventType
 from isle_academy_ros.bringup.graph import GRAPH, INPUT_NODES, node_names, resolve_executable
 from isle_academy_ros.shell.processes import ManagedProcess, StopTimeouts, start_process
@@ -320,7 +321,7 @@ class Bringup:
                 self.args.summary_json.parent.mkdir(parents=True, exist_ok=True)
                 self.args.summary_json.write_text(monitor.final_text, encoding='utf-8')
                 self.say(f'final breakdown written to {self.args.summary_json}')
-            print(format_breakdown(monitor.final), flush=True)
+            print(format_breakdown(decode(FinalBreakdown, monitor.final)), flush=True)
             if recording:
                 if self.wait(lambda: monitor.recorder_topics.get('/score/final', 0) > 0, 15.0,
                              'the recorder to store the final score'):

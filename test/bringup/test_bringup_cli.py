@@ -1,7 +1,10 @@
 """bringup's command line and how it starts each node."""
+import dataclasses
+
 import pytest
 
 from isle_academy_ros.analytics.breakdown import format_breakdown
+from isle_academy_ros.interfaces.breakdown import FinalBreakdown, MetricLine, PenaltyLine
 from isle_academy_ros.bringup.cli import Bringup, parse_args
 from isle_academy_ros.bringup.graph import GRAPH
 
@@ -68,13 +71,14 @@ def test_without_recording_analytics_writes_no_summary_and_summary_json_is_bring
 
 
 def test_the_final_breakdown_prints_every_metric_and_the_total():
-    final = {'title': 'T', 'state': 'passed', 'repetitions_completed': 3, 'repetitions': 3,
-             'metrics': [{'name': 'time', 'value': 12.5, 'unit': 's', 'points': 50.0,
-                          'max_points': 50.0}],
-             'penalties': [{'name': 'glass_contact', 'count': 2, 'points': 10.0}],
-             'efficiency_points': 50.0, 'penalty_points': 10.0, 'total': 40.0}
+    final = FinalBreakdown('t', 'T', 'passed', 'all repetitions completed', 3, 3,
+                           (MetricLine('time', 12.5, 's', 50.0, 50.0),),
+                           (PenaltyLine('glass_contact', 2, 5.0, 10.0),), 50.0, 10.0, 40.0)
     text = format_breakdown(final)
     assert 'time' in text and 'glass_contact' in text and '40.00' in text
+    failed = format_breakdown(dataclasses.replace(final, state='failed', total=0.0,
+                                                  reason='time limit exceeded'))
+    assert '(failed: time limit exceeded, 3/3 repetitions)' in failed
 
 
 @pytest.mark.graph
