@@ -30,7 +30,7 @@ from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, non_negative, \
     positive
 from isle_academy_ros.shell.polled import Polled, never_called, take_all
-from isle_academy_ros.shell.qos import EVENT_LOG, EVENTS, LATCHED, STREAM
+from isle_academy_ros.shell.qos import EVENT_LOG, EVENTS, LATCHED, SCORED_STREAM, STREAM
 
 __all__ = ['Analytics', 'PARAMETERS', 'POLL_HZ', 'main']
 
@@ -65,9 +65,7 @@ class Analytics(GraphNode):
         self.final_pub = self.create_publisher(String, '/score/final', LATCHED)
         for topic, kind, qos in (('/scenario/definition', String, LATCHED),
                                  ('/scenario/events', String, EVENT_LOG),
-                                 ('/sim/events', String, EVENTS),
-                                 *((f'/{arm}/measured_js', JointState, STREAM)
-                                   for arm in INSTRUMENTS)):
+                                 ('/sim/events', String, EVENTS)):
             self.create_subscription(kind, topic,
                                      lambda m, t=topic: self.fed(self.keeper.feed, t, m), qos)
         for topic in IN_VIEW_TOPICS:
@@ -75,9 +73,12 @@ class Analytics(GraphNode):
                 self.keeper.feed, t, m, self.sent_ns(info)), EVENTS)
         polled = Polled()
         self.polled_subs = {topic: self.create_subscription(
-            kind, topic, never_called, EVENTS, callback_group=polled)
-            for topic, kind in (*((t, PoseStamped) for t in MASTER_TOPICS),
-                                *((t, Joy) for t in PEDAL_TOPICS))}
+            kind, topic, never_called, qos, callback_group=polled)
+            for topic, kind, qos in (
+                *((t, PoseStamped, EVENTS) for t in MASTER_TOPICS),
+                *((t, Joy, EVENTS) for t in PEDAL_TOPICS),
+                # every arm state counts: taken in batches from a deep queue
+                *((f'/{arm}/measured_js', JointState, SCORED_STREAM) for arm in INSTRUMENTS))}
 
     def now_ns(self):
         return self.get_clock().now().nanoseconds

@@ -58,7 +58,7 @@ PARAMETERS = (
     Parameter('discovery_period_s', 0.5, positive),
     Parameter('flush_period_s', 0.5, positive),
     Parameter('chunk_size_kib', 256, positive),
-    Parameter('subscription_depth', 100, positive),
+    Parameter('subscription_depth', 1000, positive),
     Parameter('metadata_period_s', 5.0, positive),
     Parameter('max_bagfile_size_mib', 0.0, non_negative),     # 0: no split
     Parameter('max_bagfile_duration_s', 0.0, non_negative),   # 0: no split

@@ -1,12 +1,19 @@
 """The QoS profiles of the graph, named for what they carry."""
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ['STREAM', 'EVENTS', 'EVENT_LOG', 'LATCHED']
+__all__ = ['STREAM', 'SCORED_STREAM', 'EVENTS', 'EVENT_LOG', 'LATCHED']
 
 #: Streamed state and commands (poses, joint states): latest wins, reliable on loopback.
 STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                     reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.VOLATILE)
+
+#: A stream whose every sample counts (the arm states the score follows), for a subscriber
+#: that takes it in batches: 4 s of a 250 Hz stream wait in its queue, so a busy machine
+#: delays the score but never thins it (STREAM's 10 would drop samples the bag keeps).
+SCORED_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                           reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.VOLATILE)
 
 #: Discrete events (contacts, penalties, pedal changes): none may be lost.
 EVENTS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
