@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS
-from isle_academy_ros.scenarios.definition import MetricRule
+from isle_academy_ros.scenarios.model import MetricRule
 
 __all__ = ['COUNTED_SIM_EVENTS', 'COUNTED_SCENARIO_EVENTS', 'MASTERS',
            'WORKSPACE_RESOLUTION_M', 'metric_points',

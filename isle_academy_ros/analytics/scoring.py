@@ -21,7 +21,7 @@ from isle_academy_ros.analytics.penalty_metrics import COUNTED_SCENARIO_EVENTS, 
     COUNTED_SIM_EVENTS, TimedMetrics, WorkspaceBox, metric_points, workspace_box
 from isle_academy_ros.geometry import rotation_angle
 from isle_academy_ros.interfaces.events import ScenarioEvent, SimEvent
-from isle_academy_ros.scenarios.definition import PENALTY_METRICS, ScenarioDefinition
+from isle_academy_ros.scenarios.model import PENALTY_METRICS, ScenarioDefinition
 
 __all__ = ['MotionTally', 'SessionScorer', 'linear_points']
 

@@ -20,8 +20,8 @@ from isle_academy_ros.interfaces.events import TERMINAL_STATES, RunState, Scenar
 from isle_academy_ros.interfaces.scene import PropRole, Scene
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS
 from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
-from isle_academy_ros.scenarios.definition import ScenarioDefinition, Step, empty_scene, \
-    scene_for_repetition
+from isle_academy_ros.scenarios.model import ScenarioDefinition, Step
+from isle_academy_ros.scenarios.placement import empty_scene, scene_for_repetition
 
 __all__ = ['ScenarioSession', 'STATUS_RATE_HZ', 'CAMERA_CHECK_RATE_HZ', 'WAITING', 'RUNNING', 'RESETTING', 'PASSED', 'FAILED', 'ABORTED',
            'TERMINAL_STATES']

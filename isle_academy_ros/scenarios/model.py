@@ -1,0 +1,153 @@
+"""The scenario model: the frozen dataclasses of a scenario file (props, steps, penalties,
+scoring, the definition) and the constants naming its shapes, roles, step kinds, failure
+events and penalty metrics.
+
+Loaded by :mod:`isle_academy_ros.scenarios.loader`; placed in the world by
+:mod:`isle_academy_ros.scenarios.placement`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from isle_academy_ros.interfaces.scene import PropRole, PropShape
+
+__all__ = ['Prop', 'Step', 'Penalty', 'MetricRule', 'TimeScoring', 'EconomyScoring',
+           'ScenarioDefinition', 'SHAPES', 'ROLES', 'STEP_KINDS', 'FAILURE_EVENTS',
+           'PENALTY_METRICS']
+
+SHAPES = tuple(s.value for s in PropShape)
+ROLES = tuple(r.value for r in PropRole)
+#: What completes a step (see :class:`Step`).
+STEP_KINDS = ('touch', 'grasp', 'place', 'scope', 'centre')
+#: Simulation events (``/sim/events`` types) a scenario may declare as failing at once.
+FAILURE_EVENTS = ('tower_detached', 'glass_broken', 'object_fell')
+#: The penalty metrics of the da Vinci Skills Simulator, each scored per scenario file
+#: (``scoring.penalties.<name>``) from a measured value in its unit.
+PENALTY_METRICS = {
+    'instrument_collisions': 'count',     # instrument against instrument
+    'excessive_force': 'count',           # instrument contacts over the prop's force limit
+    'instruments_out_of_view': 's',       # time an instrument is outside the endoscope view
+    'master_workspace_range': 'm',        # the largest master's motion-box diagonal
+    'drops': 'count',                     # objects released away from a goal
+    'missed_targets': 'count',            # targets touched out of turn or with the wrong energy
+    'misapplied_energy': 's',             # energy pedal down while not touching a target
+}
+
+
+@dataclass(frozen=True)
+class Prop:
+    """A body of the scene. ``size_m`` (box), ``radius_m`` (sphere, cylinder; a ring's
+    centre-line radius; a wire's radius), ``length_m`` (cylinder, along its z axis) and
+    ``thickness_m`` (a ring's tube, the ring lies in its x-y plane); ``pose`` is in the
+    fixture frame.
+
+    A ``mesh`` takes its collision and visual geometry from the Wavefront OBJ file
+    ``mesh_path`` (absolute; vertices in m in the prop frame, each axis multiplied by
+    ``scale``). Static, it collides as the exact (concave) triangle mesh; movable, as
+    the mesh's convex hull, its centre of mass at the prop frame's origin (so model a
+    movable mesh around its mass centre). A ``wire`` is a static polyline of capsules of
+    radius ``radius_m`` through ``points_m`` (m, prop frame), e.g. a rail a ring rides.
+
+    Physics (all optional): ``mass_kg`` > 0 makes the body movable (dynamic);
+    ``break_force_n``: it breaks (and disappears) when an instrument pushes on it harder
+    (glass); ``excessive_force_n``: an instrument contact above this normal force is an
+    ``excessive_force`` event; ``attach_force_n``: the body is held where it was placed by
+    a fixed constraint (to the world, or to the prop ``attach_to``) that breaks above
+    this force (a tower); ``contact_stiffness_n_m``: a compliant contact (N/m, with
+    critical-ish damping) instead of a rigid one; ``rgba``: its colour."""
+    name: str
+    role: str
+    shape: str
+    pose: tuple[tuple[float, ...], tuple[float, ...]]  # (xyz m, rpy rad)
+    size_m: tuple[float, float, float] | None = None
+    radius_m: float | None = None
+    length_m: float | None = None
+    mass_kg: float = 0.0
+    thickness_m: float | None = None
+    break_force_n: float | None = None
+    excessive_force_n: float | None = None
+    attach_force_n: float | None = None
+    attach_to: str | None = None
+    contact_stiffness_n_m: float | None = None
+    rgba: tuple[float, float, float, float] | None = None
+    mesh_path: str | None = None
+    scale: tuple[float, float, float] | None = None
+    points_m: tuple[tuple[float, float, float], ...] | None = None
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step of a repetition, completed by (``kind``):
+
+    - ``touch``: the instrument touches a prop of ``role`` or the prop ``body``; with
+      ``energy_pedal`` the touch counts only while that pedal is down (and with a
+      different energy pedal down it is a missed target);
+    - ``grasp``: the instrument grasps ``body``;
+    - ``place``: ``body`` is released onto (placed near) the prop ``onto``;
+    - ``scope``: the camera uses the ``scope_deg`` scope;
+    - ``centre``: the camera's view axis points within ``within_deg`` of ``body``.
+
+    ``clutch_required``: the step counts only once the clutch was pressed during it."""
+    instruction: str
+    kind: str = 'touch'
+    role: str | None = None
+    body: str | None = None
+    onto: str | None = None
+    scope_deg: int | None = None
+    within_deg: float | None = None
+    energy_pedal: str | None = None
+    clutch_required: bool = False
+
+
+@dataclass(frozen=True)
+class Penalty:
+    """Each instrument contact with a prop of ``contact_role`` costs ``points``."""
+    name: str
+    contact_role: str
+    points: float
+
+
+@dataclass(frozen=True)
+class MetricRule:
+    """A penalty metric (:data:`PENALTY_METRICS`): ``points_per_unit`` for every unit of
+    its measured value above ``threshold`` (in the metric's unit)."""
+    name: str
+    threshold: float
+    points_per_unit: float
+
+
+@dataclass(frozen=True)
+class TimeScoring:
+    start_points: float
+    threshold_s: float
+    points_per_s: float
+
+
+@dataclass(frozen=True)
+class EconomyScoring:
+    start_points: float
+    threshold: float
+    points_per_unit: float
+    rotation_weight_m_per_rad: float
+
+
+@dataclass(frozen=True)
+class ScenarioDefinition:
+    name: str
+    title: str
+    instrument: str
+    time_limit_s: float
+    props: tuple[Prop, ...]
+    approach_xyz: tuple[float, float, float]
+    fixture_poses: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...]
+    steps: tuple[Step, ...]
+    penalties: tuple[Penalty, ...]
+    time_scoring: TimeScoring
+    economy_scoring: EconomyScoring
+    metrics: tuple[MetricRule, ...] = ()
+    failure_events: tuple[str, ...] = ()
+    scope_deg: int = 0
+
+    @property
+    def repetitions(self) -> int:
+        return len(self.fixture_poses)
