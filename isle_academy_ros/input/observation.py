@@ -13,7 +13,7 @@ from isle_academy_ros.interfaces.scene import Scene
 from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.geometry import quaternion_to_rotation, transform
 from isle_academy_ros.geometry.frames import T_TIP_VIEW
-from isle_academy_ros.input.trainee import Observation
+from isle_academy_ros.input.trainee_io import Observation
 
 __all__ = ['SceneView', 'WITHDRAW_HEIGHT_M']
 

@@ -1,0 +1,49 @@
+"""The trainee's senses and devices: what the person sees (:class:`Observation`), what
+their devices report (:class:`Devices`), the device rate and the pedals they work by name.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ['Observation', 'Devices', 'DEVICE_RATE_HZ', 'SCOPE_PEDAL', 'CAMERA_PEDAL',
+           'CLUTCH_PEDAL']
+
+#: How often (Hz) the person's devices report (a VR runtime's rate).
+DEVICE_RATE_HZ = 90.0
+
+#: The scope pedal (toggles 0°/30°) and the camera pedal.
+SCOPE_PEDAL, CAMERA_PEDAL, CLUTCH_PEDAL = 'cam_minus', 'camera', 'clutch'
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the person sees, in ``world`` (m). ``step``: the awaited step (as in
+    ``/scenario/status`` ``current_step``), ``step_id`` changes with every new step;
+    ``tip``/``view``: 4×4 poses of the instrument tip and of ``camera_view`` (through
+    the scope in use), None until seen; ``props``: name → scene prop (live positions);
+    ``approach``/``withdraw``: the fixture's way in and the point to withdraw to between
+    repetitions; ``pedals``: the pedals shown pressed."""
+    state: str
+    step: dict | None = None
+    step_id: tuple = ()
+    tip: np.ndarray | None = None
+    view: np.ndarray | None = None
+    props: dict = field(default_factory=dict)
+    approach: np.ndarray | None = None
+    withdraw: np.ndarray | None = None
+    pedals: frozenset = frozenset()
+    scope_deg: int = 0
+
+
+@dataclass(frozen=True)
+class Devices:
+    right_hand: np.ndarray      # 4×4 in HRSV
+    left_hand: np.ndarray       # 4×4 in HRSV
+    right_trigger: float        # 0 released (jaws open) .. 1 squeezed (closed)
+    left_trigger: float
+    left_sole: np.ndarray       # 4×4 in console
+    right_sole: np.ndarray      # 4×4 in console
+    phase: str
+
