@@ -1,6 +1,6 @@
 """The scene of a repetition: the props a scenario places in ``world``.
 
-Made by :func:`isle_academy_ros.scenarios.definition.scene_for_repetition`, latched on
+Made by :func:`isle_academy_ros.scenarios.placement.scene_for_repetition`, latched on
 ``/scenario/scene`` as JSON, built by the simulator, drawn by front ends and looked at by
 the trainee.
 """
@@ -35,7 +35,7 @@ class PropShape(enum.StrEnum):
 class PlacedProp:
     """A prop of the scenario file at its pose in ``world`` (m; quaternion x, y, z, w).
     The geometry and physics fields are those of
-    :class:`isle_academy_ros.scenarios.definition.Prop` (None where the file sets none);
+    :class:`isle_academy_ros.scenarios.model.Prop` (None where the file sets none);
     ``points_m`` (a wire's centre line) stays in the prop's own frame."""
     name: str
     role: PropRole
