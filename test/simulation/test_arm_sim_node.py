@@ -15,6 +15,8 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Bool
 from visualization_msgs.msg import MarkerArray
 
+from corridors import scene_of
+from isle_academy_ros.interfaces.codec import to_text
 from isle_academy_ros.scenarios.definition import load_scenario, scene_for_repetition
 from isle_academy_ros.shell.messages import joint_state, pose_to_matrix, stamp_to_ns
 from isle_academy_ros.shell.qos import EVENTS, LATCHED
@@ -74,7 +76,7 @@ def ramp(observer, servo, states, start, goal, speed_m_s, extra_s=0.5):
 def wrist_scene(observer):
     scene = scene_for_repetition(load_scenario(CONFIG / 'scenarios' / 'wrist_articulation_1.yaml'),
                                  0)
-    observer.publisher(String, '/scenario/scene', LATCHED).publish(String(data=json.dumps(scene)))
+    observer.publisher(String, '/scenario/scene', LATCHED).publish(String(data=to_text(scene)))
     return scene
 
 
@@ -113,7 +115,7 @@ def test_touching_a_prop_is_reported_with_its_role(observer, sim):
         {'name': 'probe_ball', 'role': 'target', 'shape': 'sphere', 'size_m': None,
          'radius_m': 0.006, 'length_m': None, 'mass_kg': 0.0, 'position_m': ball.tolist(),
          'orientation_xyzw': [0, 0, 0, 1]}]}
-    scene_pub.publish(String(data=json.dumps(scene)))
+    scene_pub.publish(String(data=to_text(scene_of(scene))))
     servo = observer.publisher(JointState, '/PSM1/servo_jp')
 
     def touched():
@@ -196,7 +198,8 @@ def test_a_movable_prop_pose_is_published_as_it_falls(observer, sim):
     scene = {'repetition': 0, 'props': [
         {'name': 'cube', 'role': 'movable', 'shape': 'box', 'size_m': [0.01] * 3,
          'mass_kg': 0.01, 'position_m': [0.1, 0.1, 0.05], 'orientation_xyzw': [0, 0, 0, 1]}]}
-    observer.publisher(String, '/scenario/scene', LATCHED).publish(String(data=json.dumps(scene)))
+    observer.publisher(String, '/scenario/scene', LATCHED).publish(
+        String(data=to_text(scene_of(scene))))
     assert observer.wait_for(lambda: poses and poses[-1][1].pose.position.z < 0.006, 10.0), \
         'the cube falls onto the table'
     assert poses[-1][1].header.frame_id == 'world'
