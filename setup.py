@@ -22,6 +22,9 @@ EXECUTABLES = {
     'score': 'analytics.rescore',
     'report': 'reports.report_cli',
     'cohort': 'study.cohort_cli',
+    'ingest': 'store.ingest',
+    'portal': 'portal.portal_cli',
+    'admin': 'portal.admin_cli',
 }
 
 setup(
@@ -38,6 +41,9 @@ setup(
         (f'share/{PACKAGE}/launch', glob('launch/*.py')),
         (f'share/{PACKAGE}/sounds', glob('sounds/*.wav')),
     ],
+    package_data={PACKAGE: ['store/migrations/*.py', 'store/migrations/*.mako',
+                            'store/migrations/versions/*.py', 'portal/templates/*.html',
+                            'portal/static/*']},
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='Isle Academy ROS team',

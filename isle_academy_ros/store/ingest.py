@@ -84,8 +84,12 @@ def _utc(ns: int) -> datetime:
 
 
 def _mcap_files(path: Path) -> list[Path]:
+    from isle_academy_ros.recording.errors import RecordingError
     from isle_academy_ros.recording.repair import mcap_files_on_disk
-    return [f for f in mcap_files_on_disk(path) if f.is_file()]
+    try:
+        return [f for f in mcap_files_on_disk(path) if f.is_file()]
+    except RecordingError:      # metadata.yaml names files that are not there
+        return []
 
 
 def bag_checksum(path: str | Path) -> str:

@@ -182,6 +182,7 @@ def group_table(store: Store, viewer: UserRecord, group_id: int) -> GroupTable:
         raise AccessDenied(f'no group {group_id} for {viewer.username}')
     with store.reading() as db:
         group = db.get(Group, group_id)
+        group = GroupRecord(group.id, group.name)
         trainees = [user_record(u) for u in db.scalars(
             select(User).join(Membership, Membership.user_id == User.id)
             .where(Membership.group_id == group_id, User.role == 'trainee')
@@ -202,7 +203,7 @@ def group_table(store: Store, viewer: UserRecord, group_id: int) -> GroupTable:
     cells = {(names[t], s): GroupCell(float(best), float(newest[(t, s)]), int(n))
              for t, s, best, n in stats}
     scenarios = tuple(sorted({s for _, s in cells}))
-    return GroupTable(GroupRecord(group.id, group.name), tuple(trainees), scenarios, cells)
+    return GroupTable(group, tuple(trainees), scenarios, cells)
 
 
 def sessions_csv(rows: list[SessionRecord]) -> str:
