@@ -43,3 +43,54 @@ def sqlite_store(tmp_path):
     opened = open_store(f'sqlite:///{tmp_path}/portal.db')
     yield opened
     opened.close()
+
+
+CSRF = __import__('re').compile(r'name="csrf_token" value="([^"]+)"')
+
+
+def csrf_of(html: str) -> str:
+    match = CSRF.search(html)
+    assert match, 'no CSRF token in the page'
+    return match.group(1)
+
+
+class PortalClient:
+    """A Starlette TestClient with login helpers."""
+
+    def __init__(self, client) -> None:
+        self.http = client
+
+    def token(self, path='/login') -> str:
+        return csrf_of(self.http.get(path).text)
+
+    def login(self, username, password=None):
+        from populate import PASSWORD
+        return self.http.post('/login', data={
+            'username': username, 'password': PASSWORD if password is None else password,
+            'csrf_token': self.token()}, follow_redirects=False)
+
+
+@pytest.fixture
+def centre_store(store):
+    from populate import centre
+    ids = centre(store)
+    return store, ids
+
+
+@pytest.fixture
+def portal(centre_store):
+    """A portal app over the filled store: (client factory, session ids, store)."""
+    from starlette.testclient import TestClient
+
+    from isle_academy_ros.portal.app import PortalConfig, create_app
+    store, ids = centre_store
+    app = create_app(PortalConfig(store, 'test-secret-key'))
+    clients = []
+
+    def new_client():
+        client = TestClient(app, base_url='http://127.0.0.1')
+        clients.append(client)
+        return PortalClient(client)
+    yield new_client, ids, store
+    for client in clients:
+        client.close()
