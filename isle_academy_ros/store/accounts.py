@@ -22,7 +22,7 @@ from isle_academy_ros.store.schema import ROLES, Group, Membership, User
 
 __all__ = ['MAX_FAILURES', 'LOCK_S', 'MIN_PASSWORD_LENGTH', 'AccountError', 'utc_now',
            'valid_username', 'create_user', 'ensure_trainee', 'set_password', 'authenticate',
-           'get_user', 'list_users', 'create_group', 'add_member', 'groups_of', 'user_record']
+           'get_user', 'list_users', 'use_hasher', 'create_group', 'add_member', 'groups_of', 'user_record']
 
 MAX_FAILURES = 5
 LOCK_S = 300
@@ -31,6 +31,14 @@ _USERNAME = re.compile(r'[A-Za-z0-9][A-Za-z0-9_.-]{0,63}')
 _HASHER = PasswordHasher()
 #: Verified against when the user does not exist, so both refusals take as long.
 _DUMMY_HASH = _HASHER.hash('not a password of anyone')
+
+
+def use_hasher(hasher: PasswordHasher) -> None:
+    """Hash new passwords with ``hasher`` (e.g. lighter Argon2id parameters in tests);
+    existing hashes keep verifying and are re-hashed at the next login."""
+    global _HASHER, _DUMMY_HASH
+    _HASHER = hasher
+    _DUMMY_HASH = hasher.hash('not a password of anyone')
 
 
 class AccountError(StoreError):

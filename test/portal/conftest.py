@@ -15,6 +15,18 @@ from isle_academy_ros.store.database import open_store  # noqa: E402
 _names = itertools.count()
 
 
+@pytest.fixture(autouse=True, scope='session')
+def light_argon2():
+    """Argon2id with small parameters: the suite logs in hundreds of times on 2 cores."""
+    from argon2 import PasswordHasher
+
+    from isle_academy_ros.store import accounts
+    default = accounts._HASHER
+    accounts.use_hasher(PasswordHasher(time_cost=1, memory_cost=8192, parallelism=1))
+    yield
+    accounts.use_hasher(default)
+
+
 @pytest.fixture(scope='session')
 def postgres_server():
     server = PostgresServer().start()
