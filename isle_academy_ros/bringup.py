@@ -82,7 +82,20 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                              '(default 100; 250 is the wall-time rate). Every state message '
                              'costs each of its subscribers, so on a small machine the batch '
                              'rate decides whether the graph outruns wall time')
+    parser.add_argument('--trainee', default='', metavar='ID',
+                        help='the trainee id recorded with the session; the finished session '
+                             'is then registered in the portal store (see --store)')
+    parser.add_argument('--store', default=None, metavar='URL',
+                        help='with --trainee: database URL of the portal store (default '
+                             '$ISLE_PORTAL_DB or sqlite:///data/portal.db)')
     args = parser.parse_args(argv)
+    if args.trainee:
+        from isle_academy_ros.store.accounts import valid_username
+        if not valid_username(args.trainee):
+            parser.error('--trainee: 1-64 letters, digits, _ . - (starting with a letter or '
+                         'digit)')
+        if args.no_record:
+            parser.error('--trainee: a session is registered from its bag; drop --no-record')
     if not args.sim_state_rate > 0:
         parser.error('--sim-state-rate must be > 0')
     args.without = [n for n in args.without.split(',') if n]
@@ -194,6 +207,8 @@ class Bringup:
             argv += ['-p', f'bag_root:={self.args.bag_root}', '-p',
                      f'session_name:={self.session}', '-p',
                      f'session.scenario:={self.args.scenario}']
+            if self.args.trainee:   # quoted: an id of digits stays a string
+                argv += ['-p', f"session.trainee_id:='{self.args.trainee}'"]
         # The recorder keeps wall time: its bag times are DDS receive times either way.
         if self.args.sim_time is not None and node.executable != 'recorder':
             argv += ['-p', 'use_sim_time:=true']
@@ -249,7 +264,20 @@ class Bringup:
         Ctrl-C or SIGTERM, 2 on a configuration error, 3 (``EXIT_SESSION_TIMEOUT``) when
         it did not end within ``--timeout-s``, 1 otherwise."""
         code = self._run_session()
-        return 130 if self.stopping.is_set() else code
+        if self.stopping.is_set():
+            return 130
+        if code == 0 and self.args.trainee:
+            code = self.register_session()
+        return code
+
+    def register_session(self) -> int:
+        """The finished bag into the portal store for ``--trainee`` (0, or 1 if it was
+        refused)."""
+        from isle_academy_ros.store.register import register_bag
+        stored, line = register_bag(Path(self.args.bag_root) / self.session, self.args.trainee,
+                                    self.args.store)
+        self.say(line)
+        return 0 if stored else 1
 
     def _run_session(self) -> int:
         env = prepare_ros_environment(dict(os.environ))

@@ -8,9 +8,12 @@ sha256 of its ``.mcap`` files, so importing it again (also from a copy) is a no-
 whose recorder died is first made whole with :func:`~isle_academy_ros.recording.repair.
 repair_bag` (original kept as ``.orig``; ``--no-repair`` refuses it instead). The stored
 score is recomputed from the bag with :func:`~isle_academy_ros.analytics.rescore.score_bag`
-(the ``score`` command) and must equal the session's live final (``score.json`` the
-analytics node wrote into the bag folder, else the last ``/score/final`` recorded):
-otherwise, or when no run ended in the bag, the bag is refused with the reason.
+(the ``score`` command) and its state and total must equal the session's live final
+(``score.json`` the analytics node wrote into the bag folder, else the last
+``/score/final`` recorded): otherwise, or when no run ended in the bag, the bag is refused
+with the reason. Whether the whole breakdown is identical is stored too: metric values
+(path length, ...) can differ a little when the live node missed samples the recorder
+got, or the reverse, on a loaded machine.
 
 Exit 0 when every bag is stored (new or already), 1 if any was refused, 2 if the store
 cannot be opened or nothing was named.
@@ -43,6 +46,8 @@ __all__ = ['IngestRefused', 'BagSummary', 'IngestOutcome', 'SUMMARY_FILE', 'bag_
 #: The live final breakdown the analytics node writes into the bag folder.
 SUMMARY_FILE = 'score.json'
 _TERMINAL = ('passed', 'failed', 'aborted')
+#: Totals are rounded to 1e-6 by the scorer; live and recomputed must agree to that.
+TOTAL_TOLERANCE = 1e-6
 
 
 class IngestRefused(StoreError):
@@ -62,6 +67,8 @@ class BagSummary:
     state: str
     total: float
     breakdown: dict
+    live_total: float
+    live_breakdown_equal: bool
     software_version: str
     checksum: str
     repaired: bool
@@ -176,9 +183,15 @@ def read_bag(path: str | Path, *, trainee: str = '', repair: bool = True) -> Bag
     if final is None:
         raise IngestRefused('no run ended in this bag: nothing to score')
     live = _live_final(path, recorded_final)
-    if live != final:
-        raise IngestRefused(f'the score recomputed from the bag (total {final["total"]:.6f}) '
-                            f'differs from the live final (total {live.get("total")})')
+    try:
+        same = (live['state'] == final['state']
+                and abs(float(live['total']) - float(final['total'])) <= TOTAL_TOLERANCE)
+    except (KeyError, TypeError, ValueError) as err:
+        raise IngestRefused(f'the live final is not a score breakdown: {err!r}') from err
+    if not same:
+        raise IngestRefused(f'the score recomputed from the bag ({final["state"]}, total '
+                            f'{final["total"]:.6f}) differs from the live final '
+                            f'({live.get("state")}, total {live.get("total")})')
     who = facts.get('trainee_id', '')
     if trainee and who and trainee != who:
         raise IngestRefused(f'the bag belongs to trainee {who!r}, not {trainee!r}')
@@ -197,7 +210,8 @@ def read_bag(path: str | Path, *, trainee: str = '', repair: bool = True) -> Bag
         path=path.resolve(), name=facts.get('session_name') or path.name, trainee=who,
         scenario=final['scenario'], title=final.get('title', ''), started_at=_utc(started_ns),
         ended_at=_utc(max(ended_ns, started_ns)), state=final['state'],
-        total=float(final['total']), breakdown=final,
+        total=float(final['total']), breakdown=final, live_total=float(live['total']),
+        live_breakdown_equal=live == final,
         software_version=facts.get('package_version') or '', checksum=bag_checksum(path),
         repaired=repaired,
         penalties=tuple(PenaltyRecord(float(p.get('elapsed_s', 0.0)), str(p.get('penalty', '')),
@@ -219,7 +233,8 @@ def store_summary(store: Store, summary: BagSummary) -> IngestOutcome:
             row = Session(
                 trainee_id=user.id, name=summary.name, scenario=summary.scenario,
                 title=summary.title, started_at=summary.started_at, ended_at=summary.ended_at,
-                state=summary.state, total=summary.total,
+                state=summary.state, total=summary.total, live_total=summary.live_total,
+                live_breakdown_equal=summary.live_breakdown_equal,
                 breakdown_json=json.dumps(summary.breakdown, sort_keys=True),
                 software_version=summary.software_version, bag_path=str(summary.path),
                 checksum=summary.checksum, repaired=summary.repaired, ingested_at=utc_now(),

@@ -54,7 +54,8 @@ class SessionFilter:
 def _record(row: Session, trainee: str) -> SessionRecord:
     return SessionRecord(row.id, trainee, row.name, row.scenario, row.title, row.started_at,
                          row.ended_at, row.state, row.total, row.software_version,
-                         row.bag_path, row.checksum, row.repaired)
+                         row.bag_path, row.checksum, row.repaired, row.live_total,
+                         row.live_breakdown_equal)
 
 
 def _visible_ids_query(viewer: UserRecord):

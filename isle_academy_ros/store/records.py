@@ -39,6 +39,8 @@ class SessionRecord:
     bag_path: str
     checksum: str
     repaired: bool
+    live_total: float = 0.0
+    live_breakdown_equal: bool = True
 
 
 @dataclass(frozen=True)

@@ -68,6 +68,11 @@ class Session(Base):
     total: Mapped[float] = mapped_column(Float, nullable=False)
     #: The full final breakdown as JSON text (what ``score`` prints).
     breakdown_json: Mapped[str] = mapped_column(Text, nullable=False)
+    #: The live final's total (equal to ``total``: the ingest refuses a bag otherwise).
+    live_total: Mapped[float] = mapped_column(Float, nullable=False)
+    #: Whether the whole live breakdown equals the recomputed one (metric values can differ
+    #: slightly when the live node missed samples the recorder got, or the reverse).
+    live_breakdown_equal: Mapped[bool] = mapped_column(Boolean, nullable=False, default=True)
     software_version: Mapped[str] = mapped_column(String(64), nullable=False, default='')
     bag_path: Mapped[str] = mapped_column(Text, nullable=False)
     #: sha256 over the bag's .mcap files (names and bytes): a bag is imported once.

@@ -29,7 +29,7 @@ def summary(trainee: str, scenario: str, total: float, started: datetime,
     return BagSummary(Path(bag_path), f'{trainee}_{scenario}_{started:%Y%m%d_%H%M%S}', trainee,
                       scenario, scenario.replace('_', ' ').title(), started,
                       started + timedelta(seconds=30), 'passed', total,
-                      breakdown(scenario, total), '0.1.0', checksum.hexdigest(), False,
+                      breakdown(scenario, total), total, True, '0.1.0', checksum.hexdigest(), False,
                       (PenaltyRecord(3.5, 'glass_contact', 'PSM1', 'glass_cube', 5.0),))
 
 
@@ -82,7 +82,8 @@ def many_sessions(store, trainees=100, scenarios=4, runs=25) -> int:
                     db.add(Session(
                         trainee_id=user.id, name=item.name, scenario=scenario,
                         title=item.title, started_at=started, ended_at=item.ended_at,
-                        state='passed', total=total,
+                        state='passed', total=total, live_total=total,
+                        live_breakdown_equal=True,
                         breakdown_json=json.dumps(item.breakdown), software_version='0.1.0',
                         bag_path=str(item.path), checksum=item.checksum, repaired=False,
                         ingested_at=utc_now(),

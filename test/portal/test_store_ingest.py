@@ -116,6 +116,17 @@ def test_a_bag_that_cannot_be_trusted_is_refused_and_nothing_is_stored(store, tm
     assert counts(store) == (0, 0, 0)
 
 
+def test_a_live_breakdown_differing_only_in_metric_values_is_stored_and_flagged(store,
+                                                                               tmp_path):
+    bag = tmp_path / 'run'
+    final = write_scored_bag(bag, 'alice')
+    final['metrics'][1]['value'] += 0.01          # a sample the live node did not get
+    (bag / 'score.json').write_text(json.dumps(final))
+    outcome = ingest_bag(store, bag)
+    assert outcome.status == 'imported', outcome.reason
+    assert outcome.summary.total == final['total'] and not outcome.summary.live_breakdown_equal
+
+
 def test_ingest_of_a_folder_of_bags_reports_each(store, tmp_path):
     for k in range(3):
         write_scored_bag(tmp_path / 'bags' / f'run{k}', 'bob', t0=T0 + k * 10**11,

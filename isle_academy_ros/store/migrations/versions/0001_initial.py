@@ -48,6 +48,8 @@ def upgrade() -> None:
         sa.Column('state', sa.String(32), nullable=False),
         sa.Column('total', sa.Float, nullable=False),
         sa.Column('breakdown_json', sa.Text, nullable=False),
+        sa.Column('live_total', sa.Float, nullable=False),
+        sa.Column('live_breakdown_equal', sa.Boolean, nullable=False),
         sa.Column('software_version', sa.String(64), nullable=False),
         sa.Column('bag_path', sa.Text, nullable=False),
         sa.Column('checksum', sa.String(64), nullable=False, unique=True),
