@@ -15,7 +15,7 @@ export AMENT_PREFIX_PATH := $(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PAT
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export PYTHONUNBUFFERED := 1
 
-.PHONY: venv demo test bench clean
+.PHONY: venv demo test bench clean system-deps portal
 
 venv: $(STAMP)
 
@@ -34,6 +34,13 @@ demo: venv
 
 test: venv
 	$(VPY) -m pytest
+
+# Debian packages of the portal tests (chromium, postgresql), installed only when missing.
+system-deps:
+	tools/install-system-deps.sh
+
+portal: venv
+	$(VENV)/bin/portal
 
 bench: venv
 	$(VPY) bench/bench.py

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Debian packages the test suite needs beyond the venv: chromium (the portal's browser
+# tests) and postgresql (the store tests start a throwaway server from its binaries).
+# Idempotent: installs only what is missing; run as root (CI) or with sudo available.
+set -euo pipefail
+
+missing=()
+command -v chromium >/dev/null 2>&1 || [ -x /usr/bin/chromium ] || missing+=(chromium)
+compgen -G '/usr/lib/postgresql/*/bin/initdb' >/dev/null || missing+=(postgresql)
+command -v runuser >/dev/null 2>&1 || missing+=(util-linux)
+
+if [ ${#missing[@]} -eq 0 ]; then
+    echo "system-deps: chromium and postgresql are installed"
+    exit 0
+fi
+echo "system-deps: installing ${missing[*]}"
+run=()
+if [ "$(id -u)" -ne 0 ]; then
+    if command -v sudo >/dev/null 2>&1; then
+        run=(sudo)
+    else
+        echo "system-deps: need root (or sudo) to install ${missing[*]}" >&2
+        exit 1
+    fi
+fi
+export DEBIAN_FRONTEND=noninteractive
+"${run[@]}" apt-get -o DPkg::Lock::Timeout=600 update
+"${run[@]}" apt-get -o DPkg::Lock::Timeout=600 install -y --no-install-recommends "${missing[@]}"
