@@ -21,6 +21,11 @@ same run on the same machine (absolute numbers drift with load; ratios much less
 - simulated-time demo: the whole demo through bringup on wall time and with
   ``--sim-time``, wall seconds of each as a ratio (>1: faster than real time), and both
   final totals.
+- portal: the trainee dashboard of a real ``portal`` process over 10,000 stored sessions
+  in pages/s against a static file of the same server, and ingest throughput in
+  sessions/s against scoring the same bags alone (``bench/portal_bench.py``).
+
+``bench.py NAME ...`` runs only the entries whose name starts with one of the NAMEs.
 """
 import json
 import math
@@ -546,14 +551,25 @@ def headless_session(scenario='wrist_articulation_1'):
     return result
 
 
+def portal():
+    from portal_bench import portal as run
+    result = run()
+    _write('portal', result)
+    return result
+
+
 def main():
+    only = [a for a in sys.argv[1:] if not a.startswith('-')]
     for name, bench in (('physics', physics), ('inverse kinematics', inverse_kinematics),
                         ('IK vs pybullet and ikpy', ik_comparison),
                         ('teleop latency', teleop_latency),
                         ('scoring', scoring), ('offline score', offline_score),
                         ('replay timing', replay_timing),
                         ('simulated-time demo', simulated_time_demo),
-                        ('headless session (cohort engine)', headless_session)):
+                        ('headless session (cohort engine)', headless_session),
+                        ('portal', portal)):
+        if only and not any(name.startswith(o) for o in only):
+            continue
         print(f'== {name}')
         for key, value in bench().items():
             print(f'  {key:<44} {value:12.3f}')
