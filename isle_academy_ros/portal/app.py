@@ -273,9 +273,7 @@ def create_app(config: PortalConfig) -> Starlette:
 
     async def groups_page(request: Request):
         viewer = require(request, 'instructor', 'admin')
-        groups = visible_groups(store, viewer)
-        live = config.live.snapshot() if config.live is not None else None
-        return page(request, 'groups.html', {'groups': groups, 'live': live})
+        return page(request, 'groups.html', {'groups': visible_groups(store, viewer)})
 
     async def group_page(request: Request):
         viewer = require(request, 'instructor', 'admin')
@@ -283,7 +281,8 @@ def create_app(config: PortalConfig) -> Starlette:
             table = group_table(store, viewer, int(request.path_params['group_id']))
         except AccessDenied as err:
             raise HTTPException(404, 'no such group') from err
-        return page(request, 'group.html', {'table': table})
+        live = config.live.snapshot() if config.live is not None else None
+        return page(request, 'group.html', {'table': table, 'live': live})
 
     async def admin_page(request: Request, message: str = '', error: str = '',
                          status_code: int = 200):

@@ -224,34 +224,42 @@ def _stored(store: Store, checksum: str) -> int | None:
         return db.scalar(select(Session.id).where(Session.checksum == checksum))
 
 
-def store_summary(store: Store, summary: BagSummary) -> IngestOutcome:
+def store_summary(store: Store, summary: BagSummary, *, attempts: int = 2) -> IngestOutcome:
     """Insert one summarized bag in one transaction (``duplicate`` if its checksum is
-    stored already, also when another ingest stored it a moment ago)."""
-    try:
-        with store.transaction() as db:
-            user = ensure_trainee(db, summary.trainee)
-            row = Session(
-                trainee_id=user.id, name=summary.name, scenario=summary.scenario,
-                title=summary.title, started_at=summary.started_at, ended_at=summary.ended_at,
-                state=summary.state, total=summary.total, live_total=summary.live_total,
-                live_breakdown_equal=summary.live_breakdown_equal,
-                breakdown_json=json.dumps(summary.breakdown, sort_keys=True),
-                software_version=summary.software_version, bag_path=str(summary.path),
-                checksum=summary.checksum, repaired=summary.repaired, ingested_at=utc_now(),
-                penalties=[PenaltyEvent(elapsed_s=p.elapsed_s, penalty=p.penalty,
-                                        instrument=p.instrument, body=p.body, points=p.points)
-                           for p in summary.penalties])
-            db.add(row)
-            db.flush()
-            session_id = row.id
-    except IntegrityError:
-        known = _stored(store, summary.checksum)
-        if known is None:
-            raise
-        return IngestOutcome(summary.path, 'duplicate', known, summary=summary)
-    except AccountError as err:
-        return IngestOutcome(summary.path, 'refused', reason=str(err))
-    return IngestOutcome(summary.path, 'imported', session_id, summary=summary)
+    stored already, also when another ingest stored it a moment ago). A clash on a new
+    trainee's account (two consoles registering them at once) is retried."""
+    for attempt in range(attempts):
+        try:
+            return IngestOutcome(summary.path, 'imported', _insert(store, summary),
+                                 summary=summary)
+        except IntegrityError:
+            known = _stored(store, summary.checksum)
+            if known is not None:
+                return IngestOutcome(summary.path, 'duplicate', known, summary=summary)
+            if attempt + 1 == attempts:
+                raise
+        except AccountError as err:
+            return IngestOutcome(summary.path, 'refused', reason=str(err))
+    raise AssertionError('unreachable')
+
+
+def _insert(store: Store, summary: BagSummary) -> int:
+    with store.transaction() as db:
+        user = ensure_trainee(db, summary.trainee)
+        row = Session(
+            trainee_id=user.id, name=summary.name, scenario=summary.scenario,
+            title=summary.title, started_at=summary.started_at, ended_at=summary.ended_at,
+            state=summary.state, total=summary.total, live_total=summary.live_total,
+            live_breakdown_equal=summary.live_breakdown_equal,
+            breakdown_json=json.dumps(summary.breakdown, sort_keys=True),
+            software_version=summary.software_version, bag_path=str(summary.path),
+            checksum=summary.checksum, repaired=summary.repaired, ingested_at=utc_now(),
+            penalties=[PenaltyEvent(elapsed_s=p.elapsed_s, penalty=p.penalty,
+                                    instrument=p.instrument, body=p.body, points=p.points)
+                       for p in summary.penalties])
+        db.add(row)
+        db.flush()
+        return row.id
 
 
 def ingest_bag(store: Store, path: str | Path, *, trainee: str = '',

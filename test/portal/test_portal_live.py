@@ -52,6 +52,8 @@ def test_the_live_page_shows_the_score_topics_of_a_graph_on_the_domain(ros_domai
             page = http.get('/live').text
             table = page.split('id="live"')[1]
             assert 'peg_transfer' in table and '63.25' in table and 'repetition 2 of 3' in table
+            group = http.get('/groups/1').text.split('Live sessions now')[1]
+            assert '63.25' in group and 'peg_transfer' in group
             PortalClient(http).login('alice')
             assert http.get('/live').status_code == 403
     finally:

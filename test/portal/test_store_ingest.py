@@ -180,3 +180,15 @@ def test_killing_the_ingest_mid_way_loses_nothing_and_a_rerun_completes_it(store
         penalties = connection.execute(text('SELECT count(*) FROM penalty_events')).scalar()
     engine.dispose()
     assert orphans == 0 and penalties == bags           # every session whole, none twice
+
+
+def test_two_ingests_of_the_same_bag_at_once_store_it_once(store, tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from isle_academy_ros.store.ingest import read_bag, store_summary
+    write_scored_bag(tmp_path / 'run', 'newcomer')
+    summary = read_bag(tmp_path / 'run')
+    with ThreadPoolExecutor(4) as pool:
+        outcomes = list(pool.map(lambda _: store_summary(store, summary), range(4)))
+    assert sorted(o.status for o in outcomes) == ['duplicate'] * 3 + ['imported']
+    assert counts(store) == (1, 1, 1)
