@@ -80,7 +80,7 @@ def test_a_session_page_shows_the_report_from_its_bag_with_downloads(store, tmp_
     create_user(store, 'alice', 'trainee', PASSWORD)
     session_id = ingest_bag(store, tmp_path / 'bags' / 'alice_run').session_id
     with TestClient(create_app(PortalConfig(store, 'k')), base_url='http://127.0.0.1') as http:
-        from conftest import PortalClient
+        from portal_client import PortalClient
         client = PortalClient(http)
         client.login('alice')
         page = http.get(f'/sessions/{session_id}').text

@@ -3,7 +3,7 @@ the same domain shown on the page."""
 import json
 
 import pytest
-from conftest import PortalClient
+from portal_client import PortalClient
 from starlette.testclient import TestClient
 
 from isle_academy_ros.portal.app import PortalConfig, create_app

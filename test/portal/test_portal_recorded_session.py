@@ -43,7 +43,7 @@ def test_a_session_run_by_bringup_for_alice_appears_on_her_page_with_the_live_to
     assert len(rows) == 1 and rows[0].total == live['total'] and rows[0].state == live['state']
     assert rows[0].live_total == live['total'] and not rows[0].repaired
     with TestClient(create_app(PortalConfig(store, 'k')), base_url='http://127.0.0.1') as http:
-        from conftest import PortalClient
+        from portal_client import PortalClient
         PortalClient(http).login('alice')
         page = http.get('/trainees/alice').text
         assert f'<td class="n total">{live["total"]:.2f}</td>' in page

@@ -81,7 +81,7 @@ def test_a_bag_file_name_with_dots_slashes_or_an_absolute_path_is_refused(store,
     create_user(store, 'alice', 'trainee', PASSWORD)
     session_id = ingest_bag(store, tmp_path / 'bags' / 'run').session_id
     with TestClient(create_app(PortalConfig(store, 'k')), base_url='http://127.0.0.1') as http:
-        from conftest import PortalClient
+        from portal_client import PortalClient
         PortalClient(http).login('alice')
         base = f'/sessions/{session_id}/files/'
         for name in ('..%2F..%2Fsecret.txt', '../../secret.txt', '%2E%2E/secret.txt',
@@ -146,7 +146,7 @@ def test_the_session_cookie_is_httponly_samesite_strict_signed_and_secure_behind
             assert answer.headers['x-frame-options'] == 'DENY'
     app = create_app(PortalConfig(store, 'k'))
     with TestClient(app, base_url='http://127.0.0.1') as http:
-        from conftest import PortalClient
+        from portal_client import PortalClient
         client = PortalClient(http)
         client.login('alice')
         value = http.cookies[SESSION_COOKIE]
@@ -160,7 +160,7 @@ def test_logins_from_one_address_are_rate_limited(centre_store):
     store, _ = centre_store
     app = create_app(PortalConfig(store, 'k', login_attempts_per_min=3))
     with TestClient(app, base_url='http://127.0.0.1') as http:
-        from conftest import PortalClient
+        from portal_client import PortalClient
         client = PortalClient(http)
         codes = [client.login(f'user{k}', 'wrong password').status_code for k in range(5)]
         assert codes == [401, 401, 401, 429, 429]
