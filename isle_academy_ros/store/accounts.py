@@ -22,7 +22,8 @@ from isle_academy_ros.store.schema import ROLES, Group, Membership, User
 
 __all__ = ['MAX_FAILURES', 'LOCK_S', 'MIN_PASSWORD_LENGTH', 'AccountError', 'utc_now',
            'valid_username', 'create_user', 'ensure_trainee', 'set_password', 'authenticate',
-           'get_user', 'list_users', 'use_hasher', 'create_group', 'add_member', 'groups_of', 'user_record']
+           'get_user', 'get_user_by_id', 'list_users', 'use_hasher', 'create_group',
+           'add_member', 'groups_of', 'all_groups', 'user_record']
 
 MAX_FAILURES = 5
 LOCK_S = 300

@@ -22,7 +22,7 @@ from isle_academy_ros.store.database import Store
 from isle_academy_ros.store.records import (Curve, GroupCell, GroupRecord, GroupTable,
                                             PenaltyRecord, SessionDetail, SessionRecord,
                                             UserRecord)
-from isle_academy_ros.store.schema import Group, Membership, PenaltyEvent, Session, User
+from isle_academy_ros.store.schema import Group, Membership, Session, User
 
 __all__ = ['SessionFilter', 'visible_trainees', 'trainee_for', 'trainee_sessions',
            'count_sessions', 'session_detail', 'learning_curves', 'visible_groups',

@@ -63,7 +63,8 @@ def test_an_instructor_sees_the_group_table_of_best_and_latest(portal):
     client = new_client()
     client.login('ines')
     groups = client.http.get('/', follow_redirects=True)
-    assert groups.url.path == '/groups' and 'Group A' in groups.text and 'Group B' not in groups.text
+    assert groups.url.path == '/groups'
+    assert 'Group A' in groups.text and 'Group B' not in groups.text
     link = groups.text.split('href="/groups/')[1].split('"')[0]
     table = client.http.get(f'/groups/{link}').text
     assert 'alice' in table and 'bob' in table and 'carol' not in table

@@ -120,7 +120,8 @@ def test_an_instructor_logs_in_and_sees_the_group_table(server, page):
     text = table.inner_text()
     assert 'alice' in text and 'bob' in text and 'carol' not in text
     alice_row = page.locator('#group-table tr', has_text='alice')
-    assert alice_row.locator('td.best').all_inner_texts() == ['55.00', '95.00']   # the recorded run is the best
+    # best per scenario: peg_transfer 55, wrist_articulation_1 95 (the recorded run)
+    assert alice_row.locator('td.best').all_inner_texts() == ['55.00', '95.00']
 
 
 def test_a_wrong_password_is_refused(server, page):
