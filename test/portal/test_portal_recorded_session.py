@@ -16,7 +16,8 @@ from isle_academy_ros.store.accounts import create_user
 from isle_academy_ros.store.database import open_store
 from isle_academy_ros.store.queries import trainee_sessions
 
-pytestmark = [pytest.mark.graph, pytest.mark.slow]
+# a whole session on wall time: minutes when the 2 cores are shared with other graphs
+pytestmark = [pytest.mark.graph, pytest.mark.slow, pytest.mark.timeout(900)]
 
 BRINGUP = Path(sys.prefix) / 'bin' / 'bringup'
 
@@ -33,7 +34,7 @@ def test_a_session_run_by_bringup_for_alice_appears_on_her_page_with_the_live_to
              str(tmp_path / 'logs'), '--session-name', 'alice_session', '--summary-json',
              str(tmp_path / 'live_final.json')],
             cwd=ros_harness.REPO, env=ros_harness.ros_environment(lease.domain_id),
-            capture_output=True, text=True, timeout=300, start_new_session=True)
+            capture_output=True, text=True, timeout=780, start_new_session=True)
     finally:
         lease.release()
     assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-2000:]

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 import ros_harness
 
-pytestmark = [pytest.mark.graph, pytest.mark.slow]
+pytestmark = [pytest.mark.graph, pytest.mark.slow, pytest.mark.timeout(900)]
 
 BIN = Path(sys.prefix) / 'bin'
 
@@ -71,7 +71,7 @@ def test_the_live_score_and_the_ingest_work_across_a_veth_link(two_hosts, tmp_pa
     try:
         listener = subprocess.Popen(
             ['ip', 'netns', 'exec', portal_ns, str(BIN / 'python'),
-             str(Path(__file__).with_name('live_listener.py')), '280'],
+             str(Path(__file__).with_name('live_listener.py')), '780'],
             env=host_env(lease.domain_id, console_ip), stdout=subprocess.PIPE,
             stderr=subprocess.PIPE, text=True, cwd=ros_harness.REPO)
         try:
@@ -83,7 +83,7 @@ def test_the_live_score_and_the_ingest_work_across_a_veth_link(two_hosts, tmp_pa
                  str(tmp_path / 'logs'), '--session-name', 'two_hosts', '--summary-json',
                  str(tmp_path / 'live_final.json')],
                 env=host_env(lease.domain_id, portal_ip), capture_output=True, text=True,
-                timeout=300, cwd=ros_harness.REPO)
+                timeout=720, cwd=ros_harness.REPO)
             assert session.returncode == 0, session.stdout[-3000:] + session.stderr[-2000:]
             out, err = listener.communicate(timeout=60)
         finally:
