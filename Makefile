@@ -15,7 +15,13 @@ export AMENT_PREFIX_PATH := $(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PAT
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export PYTHONUNBUFFERED := 1
 
-.PHONY: venv demo test bench clean
+.PHONY: venv demo test bench clean console console-web chromium
+
+# The web console's page: npm packages pinned by package-lock.json (npm ci), bundled by
+# esbuild into $(WEB)/dist (served by the bridge; nothing comes from a CDN at run time).
+WEB := $(CURDIR)/isle_academy_ros/console/web
+WEB_STAMP := $(WEB)/node_modules/.isle_installed
+WEB_SOURCES := $(wildcard $(WEB)/src/*.js) $(WEB)/console.css $(WEB)/build.mjs
 
 venv: $(STAMP)
 
@@ -29,10 +35,28 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 	for exe in $(VENV)/lib/isle_academy_ros/*; do ln -sfn $$exe $(VENV)/bin/$$(basename $$exe); done
 	touch $(STAMP)
 
-demo: venv
-	$(VENV)/bin/bringup
+$(WEB_STAMP): $(WEB)/package.json $(WEB)/package-lock.json
+	cd $(WEB) && npm ci --no-audit --no-fund
+	touch $(WEB_STAMP)
 
-test: venv
+$(WEB)/dist/app.js: $(WEB_STAMP) $(WEB_SOURCES)
+	cd $(WEB) && node build.mjs
+
+console-web: $(WEB)/dist/app.js
+
+# Debian's Chromium for the browser tests (root; does nothing when it is installed).
+chromium:
+	scripts/install_chromium.sh
+
+# A person trains at the web console: the graph without the emulated trainee, plus the
+# bridge; open the printed URL (it carries this run's access token).
+console: venv console-web
+	$(VENV)/bin/bringup --console --timeout-s 86400 $(CONSOLE_ARGS)
+
+demo: venv console-web
+	$(VENV)/bin/bringup --watch
+
+test: venv console-web
 	$(VPY) -m pytest
 
 bench: venv

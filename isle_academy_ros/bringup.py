@@ -23,7 +23,8 @@ from std_msgs.msg import String
 
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.environment import prepare_ros_environment
-from isle_academy_ros.graph import GRAPH, INPUT_NODES, node_names, resolve_executable
+from isle_academy_ros.graph import (CONSOLE_NODE, CONSOLE_REPLACES, GRAPH, INPUT_NODES,
+                                    node_names, resolve_executable)
 from isle_academy_ros.processes import ManagedProcess, StopTimeouts, start_process
 from isle_academy_ros.shell.background import BackgroundNode
 from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED
@@ -82,7 +83,21 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                              '(default 100; 250 is the wall-time rate). Every state message '
                              'costs each of its subscribers, so on a small machine the batch '
                              'rate decides whether the graph outruns wall time')
+    parser.add_argument('--console', action='store_true',
+                        help='a person trains at the web console: start the bridge instead '
+                             'of the emulated trainee and its feet (implies --without '
+                             f'{",".join(CONSOLE_REPLACES)}), print its URL and wait for the '
+                             'person to start an exercise from the menu')
+    parser.add_argument('--watch', action='store_true',
+                        help='also start the bridge, so a browser can watch the session live')
+    parser.add_argument('--console-port', type=int, default=8780, metavar='PORT',
+                        help='the web console port on 127.0.0.1 (default 8780; 0: any free one)')
+    parser.add_argument('--console-https', action='store_true',
+                        help='serve the console over HTTPS/WSS with a self-signed certificate '
+                             'made on first use, on every interface (a headset on the LAN)')
     args = parser.parse_args(argv)
+    if args.console:
+        args.without = ','.join(n for n in [args.without, *CONSOLE_REPLACES] if n)
     if not args.sim_state_rate > 0:
         parser.error('--sim-state-rate must be > 0')
     args.without = [n for n in args.without.split(',') if n]
@@ -207,11 +222,25 @@ class Bringup:
         if node.executable == 'trainee':
             for override in self.args.trainee_param:
                 argv += ['-p', override]
+        if node.executable == CONSOLE_NODE.executable:
+            argv += ['-p', f'port:={self.args.console_port}', '-p',
+                     f'url_file:={self.console_url_file}']
+            if self.args.console_https:
+                argv += ['-p', 'https:=true', '-p', 'host:=0.0.0.0']
         return argv
+
+    @property
+    def console_url_file(self) -> Path:
+        return self.log_dir / 'console_url.txt'
+
+    def with_console(self) -> bool:
+        return self.args.console or self.args.watch
 
     def start_all(self, env: dict) -> None:
         self.log_dir.mkdir(parents=True, exist_ok=True)
-        for node in GRAPH:
+        self.console_url_file.unlink(missing_ok=True)
+        nodes = GRAPH + ((CONSOLE_NODE,) if self.with_console() else ())
+        for node in nodes:
             if node.executable in self.args.without or (
                     node.executable == 'recorder' and self.args.no_record):
                 continue
@@ -274,8 +303,16 @@ class Bringup:
             if not self.wait(lambda: monitor.command_pub.get_subscription_count() > 0, 30.0,
                              'the scenario manager'):
                 return 1
-            monitor.send_start(self.args.scenario)
-            self.say(f'sent start {self.args.scenario}')
+            if self.with_console():
+                if not self.wait(self.console_url_file.is_file, 30.0, 'the web console'):
+                    return 1
+                url = self.console_url_file.read_text(encoding='utf-8').strip()
+                self.say(f'web console: {url}')
+            if self.args.console:
+                self.say('choose an exercise in the console menu (Ctrl-C to stop)')
+            else:
+                monitor.send_start(self.args.scenario)
+                self.say(f'sent start {self.args.scenario}')
             if not self.wait(lambda: monitor.final is not None, self.args.timeout_s,
                              'the end of the session'):
                 # wait() gave up with every node alive: the session itself ran too long.

@@ -1,0 +1,131 @@
+"""What the bridge lets a browser publish and what it forwards to browsers.
+
+Client publishing is closed by default: a topic is accepted only if it is on
+``INPUT_TOPICS``, with the schema named there, at most at its rate. The arms' command
+topics (``/PSM*/servo_*``, ``/ECM/servo_jp``) and every ``/scenario/*`` topic but the
+menu command are never on it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+__all__ = ['InputKind', 'InputTopic', 'DisplayTopic', 'INPUT_TOPICS', 'DISPLAY_TOPICS',
+           'PEDALS', 'MAX_MESSAGE_BYTES', 'input_topic', 'PROP_POSE_RATE_HZ',
+           'prop_pose_topic']
+
+#: The pedals of the dVRK console (``/footpedals/<name>``), as pedal_detector names them.
+PEDALS = ('clutch', 'camera', 'cam_minus', 'cam_plus', 'arm_switch', 'coag', 'bicoag',
+          'coag_left', 'bicoag_left')
+
+#: A browser message larger than this (bytes of JSON) is refused unread.
+MAX_MESSAGE_BYTES = 4096
+
+
+class InputKind(Enum):
+    VR_POSE = 'vr_pose'            # /vr/<hand>_controller/pose, PoseStamped in vr_world
+    VR_JOY = 'vr_joy'              # /vr/<hand>_controller/joy, Joy (axes[0] trigger)
+    MASTER_POSE = 'master_pose'    # /MTM?/measured_cp, PoseStamped in HRSV
+    GRIPPER = 'gripper'            # /MTM?/gripper/measured_js, JointState 'gripper'
+    PEDAL = 'pedal'                # /footpedals/<name>, Joy buttons=[0|1|2]
+    COMMAND = 'command'            # /scenario/command, String 'start <name>' only
+
+
+@dataclass(frozen=True)
+class InputTopic:
+    """A topic a browser may publish: its kind, ROS type, frame stamped on it by the
+    bridge, and the sustained rate (Hz) and burst (messages) it is allowed."""
+    topic: str
+    kind: InputKind
+    ros_type: str
+    frame_id: str
+    rate_hz: float
+    burst: int
+
+
+def _inputs() -> dict[str, InputTopic]:
+    table: dict[str, InputTopic] = {}
+    for hand in ('left', 'right'):
+        table[f'/vr/{hand}_controller/pose'] = InputTopic(
+            f'/vr/{hand}_controller/pose', InputKind.VR_POSE, 'geometry_msgs/msg/PoseStamped',
+            'vr_world', 120.0, 30)
+        table[f'/vr/{hand}_controller/joy'] = InputTopic(
+            f'/vr/{hand}_controller/joy', InputKind.VR_JOY, 'sensor_msgs/msg/Joy', '',
+            120.0, 30)
+    for master in ('MTMR', 'MTML'):
+        table[f'/{master}/measured_cp'] = InputTopic(
+            f'/{master}/measured_cp', InputKind.MASTER_POSE, 'geometry_msgs/msg/PoseStamped',
+            'HRSV', 120.0, 30)
+        table[f'/{master}/gripper/measured_js'] = InputTopic(
+            f'/{master}/gripper/measured_js', InputKind.GRIPPER, 'sensor_msgs/msg/JointState',
+            '', 120.0, 30)
+    for pedal in PEDALS:
+        table[f'/footpedals/{pedal}'] = InputTopic(
+            f'/footpedals/{pedal}', InputKind.PEDAL, 'sensor_msgs/msg/Joy', '', 30.0, 10)
+    table['/scenario/command'] = InputTopic(
+        '/scenario/command', InputKind.COMMAND, 'std_msgs/msg/String', '', 1.0, 2)
+    return table
+
+
+#: Every topic a browser may publish, by name.
+INPUT_TOPICS: dict[str, InputTopic] = _inputs()
+
+
+def input_topic(topic: str) -> InputTopic | None:
+    """The allow-list entry of ``topic``, or None when a browser may not publish it."""
+    return INPUT_TOPICS.get(topic)
+
+
+@dataclass(frozen=True)
+class DisplayTopic:
+    """A topic forwarded to browsers: ROS type, QoS profile name (shell.qos) and the
+    highest rate it is forwarded at (0: every message, for events and latched state)."""
+    topic: str
+    ros_type: str
+    qos: str
+    max_rate_hz: float
+
+
+#: Prop poses (``/sim/props/<name>/pose``, 250 Hz in DDS) are forwarded at this rate.
+PROP_POSE_RATE_HZ = 30.0
+
+
+def prop_pose_topic(name: str) -> str:
+    return f'/sim/props/{name}/pose'
+
+
+def _display() -> tuple[DisplayTopic, ...]:
+    rows = [
+        ('/PSM1/measured_js', 'sensor_msgs/msg/JointState', 'STREAM', 60.0),
+        ('/PSM2/measured_js', 'sensor_msgs/msg/JointState', 'STREAM', 60.0),
+        ('/ECM/measured_js', 'sensor_msgs/msg/JointState', 'STREAM', 60.0),
+        ('/PSM1/jaw/measured_js', 'sensor_msgs/msg/JointState', 'STREAM', 30.0),
+        ('/PSM2/jaw/measured_js', 'sensor_msgs/msg/JointState', 'STREAM', 30.0),
+        ('/PSM1/measured_cp', 'geometry_msgs/msg/PoseStamped', 'STREAM', 60.0),
+        ('/PSM2/measured_cp', 'geometry_msgs/msg/PoseStamped', 'STREAM', 60.0),
+        ('/ECM/measured_cp', 'geometry_msgs/msg/PoseStamped', 'STREAM', 30.0),
+        ('/MTMR/measured_cp', 'geometry_msgs/msg/PoseStamped', 'STREAM', 60.0),
+        ('/ECM/scope', 'std_msgs/msg/String', 'LATCHED', 0.0),
+        ('/console/teleop/scale', 'std_msgs/msg/Float64', 'LATCHED', 0.0),
+        ('/MTMR/workspace_limited', 'std_msgs/msg/Bool', 'EVENTS', 0.0),
+        ('/MTML/workspace_limited', 'std_msgs/msg/Bool', 'EVENTS', 0.0),
+        ('/MTMR_PSM1/current_state', 'std_msgs/msg/String', 'EVENTS', 0.0),
+        ('/MTML_PSM2/current_state', 'std_msgs/msg/String', 'EVENTS', 0.0),
+        ('/sim/events', 'std_msgs/msg/String', 'EVENTS', 0.0),
+        ('/scenario/scene', 'std_msgs/msg/String', 'LATCHED', 0.0),
+        ('/scenario/status', 'std_msgs/msg/String', 'LATCHED', 0.0),
+        ('/scenario/list', 'std_msgs/msg/String', 'LATCHED', 0.0),
+        ('/scenario/events', 'std_msgs/msg/String', 'EVENT_LOG', 0.0),
+        ('/score/total', 'geometry_msgs/msg/Vector3Stamped', 'STREAM', 10.0),
+        ('/score/breakdown', 'sensor_msgs/msg/JointState', 'STREAM', 2.0),
+        ('/score/final', 'std_msgs/msg/String', 'LATCHED', 0.0),
+        ('/footpedals/click', 'std_msgs/msg/String', 'EVENTS', 0.0),
+        ('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'EVENTS', 2.0),
+        ('/console/bridge/refusals', 'std_msgs/msg/String', 'EVENTS', 0.0),
+    ]
+    rows += [(f'/footpedals/{p}', 'sensor_msgs/msg/Joy', 'EVENTS', 0.0) for p in PEDALS]
+    return tuple(DisplayTopic(*row) for row in rows)
+
+
+#: Every topic forwarded to browsers (prop poses are added per scene).
+DISPLAY_TOPICS: tuple[DisplayTopic, ...] = _display()

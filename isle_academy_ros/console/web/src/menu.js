@@ -1,0 +1,20 @@
+// The scenario menu: one button per entry of /scenario/list; choosing one sends
+// `start <name>` on /scenario/command.
+export class Menu {
+  constructor(element, onChoose) {
+    this.element = element;
+    this.onChoose = onChoose;
+  }
+
+  list(entries) {
+    this.element.replaceChildren();
+    for (const entry of entries) {
+      const button = document.createElement('button');
+      button.dataset.scenario = entry.name;
+      button.textContent = entry.error ? `${entry.name} (broken)` : entry.title;
+      button.disabled = Boolean(entry.error);
+      button.addEventListener('click', () => this.onChoose(entry.name));
+      this.element.appendChild(button);
+    }
+  }
+}
