@@ -45,7 +45,7 @@ class Browser:
         answer = json.loads(line)
         if not answer['ok']:
             raise BrowserError(f'{op}: {answer["error"]}')
-        return answer['value']
+        return answer.get('value')
 
     def goto(self, url: str) -> dict:
         return self.call('goto', url=url)

@@ -16,7 +16,7 @@ const browser = await chromium.launch({
     '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
     '--autoplay-policy=no-user-gesture-required'],
 });
-const context = await browser.newContext({ viewport: { width: 320, height: 240 } });
+const context = await browser.newContext({ viewport: { width: 960, height: 640 } });
 let page = null;
 const logs = [];
 

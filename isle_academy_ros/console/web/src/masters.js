@@ -17,6 +17,7 @@ export class Masters {
     this.pedals = Object.fromEntries(PEDALS.map((p) => [p, 0]));
     this.streaming = true;       // false while a VR session drives the controllers instead
     this.sent = 0;
+    this.gaps = [];       // ms between stream ticks (the bench reads them)
     this.timer = setInterval(() => this.tick(), 1000 / rateHz);
     this.pedalTimer = setInterval(() => this.publishPedals(), 100);
   }
@@ -46,6 +47,10 @@ export class Masters {
   publishPedals() { for (const name of PEDALS) this.publishPedal(name); }
 
   tick() {
+    const now = performance.now();
+    if (this.lastTick !== undefined) this.gaps.push(now - this.lastTick);
+    if (this.gaps.length > 600) this.gaps.shift();
+    this.lastTick = now;
     if (!this.streaming) return;
     for (const [name, m] of Object.entries(this.masters)) {
       this.connection.publish(`/${name}/measured_cp`, 'geometry_msgs/msg/PoseStamped',

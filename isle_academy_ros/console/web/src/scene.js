@@ -50,6 +50,7 @@ export class Scene {
     this.scene.add(this.rig);
     this.frames = 0;
     this.frameTimes = [];
+    this.renderTimes = [];
   }
 
   async loadArms(baseUrl) {
@@ -156,15 +157,24 @@ export class Scene {
 
   camera() { return this.thirdPerson ? this.overview : this.endoscope; }
 
-  start() {
+  // Renders on each animation frame, but on a slow (software) renderer leaves the main
+  // thread free most of the time: after a render that took d ms the next waits ~3 d, so
+  // the input devices keep streaming (a stalled stream makes the arms hold).
+  start(dutyFraction = 0.25) {
     let last = performance.now();
+    let nextAllowed = 0;
     this.renderer.setAnimationLoop(() => {
-      const now = performance.now();
-      this.frameTimes.push(now - last);
+      const begin = performance.now();
+      if (!this.renderer.xr.isPresenting && begin < nextAllowed) return;
+      this.frameTimes.push(begin - last);
       if (this.frameTimes.length > 120) this.frameTimes.shift();
-      last = now;
+      last = begin;
       this.#placeEndoscope();
       this.renderer.render(this.scene, this.renderer.xr.isPresenting ? this.endoscope : this.camera());
+      const took = performance.now() - begin;
+      this.renderTimes.push(took);
+      if (this.renderTimes.length > 120) this.renderTimes.shift();
+      nextAllowed = begin + took / dutyFraction;
       this.frames += 1;
     });
   }

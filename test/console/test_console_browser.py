@@ -1,0 +1,242 @@
+"""The web console in headless Chromium against the real graph on its own domain: the
+token, the 3D view, keyboard teleoperation by α, the clutch, the menu, the HUD, the
+mini-map, refusals (servo_jp, NaN) and a closed page (the arms hold)."""
+import json
+import time
+
+import numpy as np
+import pytest
+
+from browser import Browser
+from conftest import open_page
+from isle_academy_ros.geometry import inverse
+from isle_academy_ros.geometry.frames import T_TIP_VIEW
+from isle_academy_ros.shell.messages import pose_to_matrix
+from ros_harness import wait_until
+
+pytestmark = [pytest.mark.graph, pytest.mark.browser]
+
+ALPHA = 0.2
+STEP_M = 0.005   # desktop.js STEP_M: one arrow key press
+
+
+def tip_view(graph) -> np.ndarray:
+    """PSM1's tool tip in camera_view axes (those of HRSV), m."""
+    return (inverse(T_TIP_VIEW) @ pose_to_matrix(graph.tips[-1][1].pose))[:3, 3]
+
+
+def settle(graph, spread_m=1e-4, window_s=0.6, timeout_s=30.0) -> np.ndarray:
+    """The tip once it has stayed within ``spread_m`` for ``window_s``, counting only
+    samples from 0.3 s after the call on (input sent just before has reached the arm)."""
+    since = time.monotonic_ns() + int(0.3e9)
+
+    def still():
+        now = time.monotonic_ns()
+        if now - since < window_s * 1e9:
+            return False
+        recent = [pose_to_matrix(m.pose)[:3, 3] for t, m in list(graph.tips)[-400:]
+                  if now - t < window_s * 1e9 and t >= since]
+        return len(recent) > 10 and float(np.max(np.ptp(np.array(recent), axis=0))) < spread_m
+    assert wait_until(still, timeout_s), 'PSM1 did not settle'
+    return tip_view(graph)
+
+
+def press(page, key, times=1):
+    for _ in range(times):
+        page.call('press', key=key)
+
+
+def ensure_running(page, graph) -> None:
+    """Clutch 1 running (started from the page when it is not)."""
+    def state():
+        return json.loads(graph.status[-1][1].data).get('state') if graph.status else None
+    if state() != 'running':
+        page.evaluate("consoleApp.startScenario('clutch_1')")
+    assert wait_until(lambda: state() == 'running', 20.0)
+
+
+def move(page, graph, presses: list[tuple[str, int]], attempts: int = 8) -> np.ndarray:
+    """Press the keys and return how far the tip moved (camera view, m), when PSM1
+    followed until the graph had the page's final master pose. On a loaded machine the
+    page's stream can stall for longer than ik_controller's input_timeout_s: the arm then
+    holds and re-anchors (by design), losing the presses made meanwhile; such an attempt is
+    made again."""
+    for _ in range(attempts):
+        assert wait_until(lambda: following(graph) is True, 15.0), 'PSM1 is not following'
+        start = settle(graph)
+        mark = len(graph.following)
+        for key, times in presses:
+            press(page, key, times)
+        target = np.array(page.evaluate('consoleApp.masters.masters.MTMR.position'))
+
+        def arrived():
+            if not graph.masters:
+                return False
+            p = graph.masters[-1][1].pose.position
+            return np.linalg.norm(np.array([p.x, p.y, p.z]) - target) < 1e-6
+        assert wait_until(arrived, 10.0), 'the master pose never reached the graph'
+        time.sleep(0.05)
+        held = len(graph.following) != mark
+        end = settle(graph)
+        if not held:
+            return end - start
+        print('PSM1 held while the keys were pressed (stalled input); trying again')
+    raise AssertionError(f'PSM1 was held in each of {attempts} attempts')
+
+
+def following(graph) -> bool | None:
+    return graph.following[-1][1].data if graph.following else None
+
+
+def test_the_page_is_refused_without_the_token_and_loads_with_it(console_graph):
+    browser = Browser()
+    try:
+        assert browser.goto(console_graph.base + '/')['status'] == 403
+        assert browser.goto(console_graph.base + '/?token=wrong')['status'] == 403
+        assert browser.goto(console_graph.base + '/static/app.js')['status'] == 403
+        # The WebSocket without the token never opens.
+        outcome = browser.evaluate(f"""new Promise((done) => {{
+            const ws = new WebSocket('{console_graph.base.replace('http', 'ws')}/ws',
+                                     ['foxglove.sdk.v1']);
+            ws.onopen = () => done('open'); ws.onerror = () => done('refused');
+            setTimeout(() => done('timeout'), 5000); }})""")
+        assert outcome == 'refused'
+        open_page(browser, console_graph)
+        assert browser.evaluate('consoleApp.connection.channels.size') >= 20
+    finally:
+        browser.close()
+
+
+def test_choosing_clutch_1_in_the_menu_starts_it_and_the_hud_shows_instruction_and_live_score(
+        console_graph, page):
+    page.wait_for("document.querySelector('[data-scenario=clutch_1]') !== null", 20.0)
+    page.call('click', selector='[data-scenario=clutch_1]')
+
+    def running():
+        return any(json.loads(m.data).get('state') == 'running' and
+                   json.loads(m.data).get('scenario') == 'clutch_1'
+                   for _, m in list(console_graph.status))
+    assert wait_until(running, 20.0), 'clutch_1 did not start from the menu'
+    status = json.loads(console_graph.status[-1][1].data)
+    page.wait_for("document.getElementById('instruction').textContent.length > 0", 10.0)
+    assert page.evaluate("document.getElementById('instruction').textContent") == \
+        status['instruction']
+    page.wait_for("document.getElementById('score-total').textContent !== '–'", 15.0)
+    first = page.evaluate("document.getElementById('score-total').textContent")
+    # The coag pedal (key 1) held away from any target is Misapplied Energy: the live
+    # score drops once it passes the scenario's 1.5 s threshold.
+    page.call('keyDown', key='1')
+    try:
+        page.wait_for(f"document.getElementById('score-total').textContent !== '{first}'", 20.0)
+    finally:
+        page.call('keyUp', key='1')
+    assert float(page.evaluate("document.getElementById('score-total').textContent")) < \
+        float(first)
+
+
+PIXELS = """(() => {
+  const s = consoleApp.scene; const r = s.renderer; const gl = r.getContext();
+  const grab = () => { r.render(s.scene, s.camera());
+    const w = gl.drawingBufferWidth, h = gl.drawingBufferHeight;
+    const px = new Uint8Array(w * h * 4); gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    return px; };
+  const diff = (a, b) => { let n = 0; for (let i = 0; i < a.length; i += 4) {
+    if (Math.abs(a[i] - b[i]) + Math.abs(a[i + 1] - b[i + 1]) + Math.abs(a[i + 2] - b[i + 2]) > 30) n++; }
+    return n; };
+  const all = grab();
+  const arms = Object.values(s.arms); arms.forEach((a) => { a.visible = false; });
+  const noArms = grab(); arms.forEach((a) => { a.visible = true; });
+  s.propGroup.visible = false; const noProps = grab(); s.propGroup.visible = true;
+  const bg = new Uint8Array(all.length);
+  return { arms: diff(all, noArms), props: diff(all, noProps), props_count: s.props.size,
+           total: all.length / 4 };
+})()"""
+
+
+def test_the_3d_view_shows_the_arms_and_the_scenario_props(console_graph, page, tmp_path):
+    page.wait_for("consoleApp.latest['/scenario/status'] !== undefined", 10.0)
+    if page.evaluate('consoleApp.scene.props.size') == 0:   # waiting: no scene yet
+        page.evaluate("consoleApp.startScenario('clutch_1')")
+    page.wait_for('consoleApp.scene.props.size > 0', 20.0)
+    page.wait_for("consoleApp.latest['/PSM1/measured_js'] !== undefined", 10.0)
+    page.call('screenshot', path=str(tmp_path / 'endoscope.png'))
+    endoscope = page.evaluate(PIXELS)
+    page.evaluate('consoleApp.toggleView()')
+    third = page.evaluate(PIXELS)
+    page.call('screenshot', path=str(tmp_path / 'third_person.png'))
+    print('pixels (endoscope, third person):', endoscope, third)
+    assert endoscope['props'] > 200 and endoscope['arms'] > 50, endoscope
+    assert third['props'] > 50 and third['arms'] > 200, third
+
+
+def test_keys_move_psm1_by_alpha_times_the_master_and_the_clutch_holds_it_without_a_jump(
+        console_graph, page):
+    page.wait_for("consoleApp.latest['/PSM1/measured_cp'] !== undefined", 10.0)
+    ensure_running(page, console_graph)
+    # master +40 mm up (HRSV z), +20 mm left (HRSV y)
+    moved = move(page, console_graph, [('ArrowUp', 8), ('ArrowLeft', 4)])
+    expected = ALPHA * np.array([0.0, 4 * STEP_M, 8 * STEP_M])
+    print('tip moved', moved, 'expected', expected)
+    gaps = sorted(page.evaluate('consoleApp.masters.gaps'))
+    print(f'page stream gaps: p50 {gaps[len(gaps) // 2]:.1f} ms, max {gaps[-1]:.1f} ms')
+    assert np.linalg.norm(moved - expected) < 1.5e-3
+
+    held_from = settle(console_graph)
+    page.call('keyDown', key='f')
+    assert wait_until(lambda: console_graph.clutch and
+                      console_graph.clutch[-1][1].buttons[0] == 1, 5.0)
+    centre = page.evaluate("consoleApp.minimap.centre('clutch')")
+    page.wait_for("(() => { const [u, v] = consoleApp.minimap.centre('clutch');"
+                  " const d = consoleApp.minimap.context.getImageData(u, v, 1, 1).data;"
+                  " return d[0] === 0 && d[1] === 0 && d[2] === 0; })()", 5.0)
+    press(page, 'ArrowDown', 8)    # the hand comes back while clutched
+    time.sleep(0.5)
+    held = settle(console_graph)
+    assert np.linalg.norm(held - held_from) < 5e-4, 'the clutch did not hold PSM1'
+    page.call('keyUp', key='f')
+    assert wait_until(lambda: console_graph.clutch[-1][1].buttons[0] == 0, 5.0)
+    page.wait_for("(() => { const [u, v] = consoleApp.minimap.centre('clutch');"
+                  " return consoleApp.minimap.context.getImageData(u, v, 1, 1).data[0] > 150; })()",
+                  5.0)
+    released = settle(console_graph)
+    assert np.linalg.norm(released - held) < 5e-4, 'PSM1 jumped after the clutch'
+    assert centre is not None
+    after = move(page, console_graph, [('ArrowDown', 4)])   # following from the new anchor
+    assert np.linalg.norm(after - ALPHA * np.array([0.0, 0.0, -4 * STEP_M])) < 1.5e-3
+
+
+def test_the_browser_cannot_publish_servo_jp_and_nan_is_refused_while_the_arm_holds(
+        console_graph, page):
+    assert wait_until(lambda: following(console_graph) is True, 15.0)
+    before = settle(console_graph)
+    page.evaluate("""(() => { for (let i = 0; i < 20; i++) consoleApp.connection.publish(
+        '/PSM1/servo_jp', 'sensor_msgs/msg/JointState', {header: {stamp: {sec: 0, nanosec: 0},
+        frame_id: ''}, name: ['outer_yaw', 'outer_pitch', 'outer_insertion', 'outer_roll',
+        'outer_wrist_pitch', 'outer_wrist_yaw'], position: [0.8, 0.5, 0.2, 1, 1, 1],
+        velocity: [], effort: []}); })()""")
+    assert wait_until(lambda: console_graph.refused('/PSM1/servo_jp'), 5.0)
+    publishers = console_graph.observer.node.get_publishers_info_by_topic('/PSM1/servo_jp')
+    assert {p.node_name for p in publishers} == {'ik_controller'}
+    # NaN from the page instead of the master stream: refused, and the arm holds.
+    page.evaluate("consoleApp.masters.streaming = false")
+    page.evaluate("""new Promise((done) => { let n = 0; const t = setInterval(() => {
+        consoleApp.connection.publishText('/MTMR/measured_cp', 'geometry_msgs/msg/PoseStamped',
+          '{"pose": {"position": {"x": NaN, "y": 0, "z": 0}, ' +
+          '"orientation": {"x": 0, "y": 0, "z": 0, "w": 1}}}');
+        if (++n === 60) { clearInterval(t); done(n); } }, 16); })""")
+    assert console_graph.refused('/MTMR/measured_cp', 'not finite')
+    assert wait_until(lambda: following(console_graph) is False, 5.0)
+    assert np.linalg.norm(settle(console_graph) - before) < 5e-4
+    page.evaluate("consoleApp.masters.streaming = true")
+    assert wait_until(lambda: following(console_graph) is True, 10.0)
+
+
+def test_closing_the_page_makes_the_arm_hold(console_graph, page):
+    assert wait_until(lambda: following(console_graph) is True, 15.0)
+    press(page, 'ArrowRight', 4)
+    page.call('closePage')
+    assert wait_until(lambda: following(console_graph) is False, 5.0), \
+        'PSM1 kept following a closed page'
+    held = settle(console_graph)
+    time.sleep(1.0)
+    assert np.linalg.norm(tip_view(console_graph) - held) < 3e-4
