@@ -33,7 +33,7 @@ class ConsoleApp {
       if (code === 'KeyP') this.toggleView();
     });
     this.menu = new Menu(document.getElementById('menu-items'), (name) => this.startScenario(name));
-    this.xr = new Xr(this.scene.renderer, this.connection, this.masters, document.getElementById('xr-enter'));
+    this.xr = new Xr(this.scene, this.connection, this.masters, document.getElementById('xr-enter'));
     document.getElementById('view-toggle').addEventListener('click', () => this.toggleView());
     document.getElementById('keymap').textContent = KEYMAP;
     this.#subscribe();

@@ -5,6 +5,7 @@
 import * as THREE from 'three';
 import URDFLoader from 'urdf-loader';
 
+const EYE_HEIGHT_M = 1.2;
 const ROLE_COLOURS = {
   glass: [0.6, 0.8, 1.0, 0.35], target: [0.1, 0.8, 0.2, 1], environment: [0.55, 0.45, 0.35, 1],
   movable: [0.9, 0.6, 0.1, 1], ring: [0.9, 0.2, 0.6, 1], tower: [0.5, 0.5, 0.6, 1],
@@ -45,9 +46,14 @@ export class Scene {
     this.overview.up.set(0, 0, 1);
     this.overview.position.set(-0.45, -0.05, 0.4);
     this.overview.lookAt(0, 0, 0.03);
-    // The rig a WebXR session moves: the viewer stands at the endoscope tip.
+    // The endoscope camera rides a rig placed so that the viewer's eyes (HRSV, 1.2 m above
+    // the WebXR local-floor origin, config/console.yaml) are at the ECM tip: on the desktop
+    // the camera sits at that point, in a headset three puts the tracked head there.
     this.rig = new THREE.Group();
     this.scene.add(this.rig);
+    this.rig.add(this.endoscope);
+    this.endoscope.position.set(0, EYE_HEIGHT_M, 0);
+    this.onXrFrame = null;
     this.frames = 0;
     this.frameTimes = [];
     this.renderTimes = [];
@@ -149,10 +155,9 @@ export class Scene {
     if (!ecm) return;
     const tip = ecm.links[this.scope === '30deg' ? 'tip_30deg' : 'tip_0deg'] || ecm.links.tool_tip;
     tip.updateWorldMatrix(true, false);
-    const optical = tip.matrixWorld.clone().multiply(new THREE.Matrix4().makeRotationX(Math.PI));
-    optical.decompose(this.endoscope.position, this.endoscope.quaternion, new THREE.Vector3());
-    this.rig.position.copy(this.endoscope.position);
-    this.rig.quaternion.copy(this.endoscope.quaternion);
+    const optical = tip.matrixWorld.clone().multiply(new THREE.Matrix4().makeRotationX(Math.PI))
+      .multiply(new THREE.Matrix4().makeTranslation(0, -EYE_HEIGHT_M, 0));
+    optical.decompose(this.rig.position, this.rig.quaternion, new THREE.Vector3());
   }
 
   camera() { return this.thirdPerson ? this.overview : this.endoscope; }
@@ -163,7 +168,8 @@ export class Scene {
   start(dutyFraction = 0.25) {
     let last = performance.now();
     let nextAllowed = 0;
-    this.renderer.setAnimationLoop(() => {
+    this.renderer.setAnimationLoop((time, frame) => {
+      if (frame && this.onXrFrame) this.onXrFrame(frame);
       const begin = performance.now();
       if (!this.renderer.xr.isPresenting && begin < nextAllowed) return;
       this.frameTimes.push(begin - last);

@@ -11,8 +11,9 @@ const PINCH_CLOSED_M = 0.015;
 const PINCH_OPEN_M = 0.08;
 
 export class Xr {
-  constructor(renderer, connection, masters, button) {
-    this.renderer = renderer;
+  constructor(scene, connection, masters, button) {
+    this.scene = scene;
+    this.renderer = scene.renderer;
     this.connection = connection;
     this.masters = masters;
     this.button = button;
@@ -32,15 +33,13 @@ export class Xr {
     await this.renderer.xr.setSession(session);
     this.session = session;
     this.masters.streaming = false;
-    session.addEventListener('end', () => { this.session = null; this.masters.streaming = true; });
-    const loop = this.renderer.xr;
-    this.renderer.setAnimationLoop((time, frame) => {
-      if (frame) this.#frame(frame, loop.getReferenceSpace());
-      this.onFrame();
+    session.addEventListener('end', () => {
+      this.session = null;
+      this.scene.onXrFrame = null;
+      this.masters.streaming = true;
     });
+    this.scene.onXrFrame = (frame) => this.#frame(frame, this.renderer.xr.getReferenceSpace());
   }
-
-  onFrame() {}
 
   #frame(frame, space) {
     for (const source of frame.session.inputSources) {

@@ -3,5 +3,6 @@
 import { XRDevice, metaQuest3 } from 'iwer';
 
 const device = new XRDevice(metaQuest3);
-device.installRuntime();
+// Headless Chromium has a native navigator.xr without a device: replace it.
+device.installRuntime({ forceInstall: true });
 window.__iwerDevice = device;
