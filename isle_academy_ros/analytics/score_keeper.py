@@ -110,8 +110,11 @@ class ScoreKeeper:
     def on_scenario_event(self, text: str) -> None:
         """A ``/scenario/events`` payload (JSON)."""
         event = json.loads(text)
+        # An event of another scenario than the scorer's (a menu switched scenarios and its
+        # definition has not arrived yet) waits for that definition.
         if self.scorer is None or (self.scorer.outcome is not None and
-                                   event.get('type') == 'started'):
+                                   event.get('type') == 'started') or \
+                event.get('scenario') not in (None, self.scorer.definition.name):
             self._pending.append(event)
             return
         self._apply(event)

@@ -26,8 +26,8 @@ from isle_academy_ros.console.access import new_token
 from isle_academy_ros.console.core import Accepted, BridgeCore, Refused
 from isle_academy_ros.console.front import FrontConfig, FrontDoor
 from isle_academy_ros.console.limits import Throttle
-from isle_academy_ros.console.policy import (DISPLAY_TOPICS, PROP_POSE_RATE_HZ, DisplayTopic,
-                                             InputKind, prop_pose_topic)
+from isle_academy_ros.console.policy import (DISPLAY_TOPICS, INPUT_TOPICS, PROP_POSE_RATE_HZ,
+                                             DisplayTopic, InputKind, prop_pose_topic)
 from isle_academy_ros.console.setup_data import console_setup
 from isle_academy_ros.console.validation import (CommandInput, GripperInput, JoyInput,
                                                  PedalInput, PoseInput)
@@ -45,6 +45,16 @@ def _web_dir() -> Path:
 
 WEB_DIR = _web_dir()
 REFUSALS_TOPIC = '/console/bridge/refusals'
+
+
+_INPUT_TYPES = {
+    InputKind.VR_POSE: (PoseStamped, qos_profiles.STREAM),
+    InputKind.MASTER_POSE: (PoseStamped, qos_profiles.STREAM),
+    InputKind.VR_JOY: (Joy, qos_profiles.STREAM),
+    InputKind.GRIPPER: (JointState, qos_profiles.STREAM),
+    InputKind.PEDAL: (Joy, qos_profiles.EVENTS),
+    InputKind.COMMAND: (String, qos_profiles.EVENTS),
+}
 
 
 class _Listener(foxglove.websocket.ServerListener):
@@ -120,6 +130,12 @@ class BridgeNode(Node):
         self._forwards: dict[str, _Forward] = {}
         self._definitions = DefinitionCache()
         self._refusal_pub = self.create_publisher(String, REFUSALS_TOPIC, qos_profiles.EVENTS)
+        # Every input publisher up front: one made at a browser's first message would lose
+        # it (and the menu's start command) while DDS matches it with the subscribers.
+        for entry in INPUT_TOPICS.values():
+            msg_type, profile = _INPUT_TYPES[entry.kind]
+            self._publisher(entry.topic, msg_type, profile)
+        self._publisher('/footpedals/click', String, qos_profiles.EVENTS)
         for topic in DISPLAY_TOPICS:
             self._forward(topic)
         self.create_subscription(String, '/scenario/scene', self._on_scene, qos_profiles.LATCHED)
