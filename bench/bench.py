@@ -18,6 +18,10 @@ same run on the same machine (absolute numbers drift with load; ratios much less
 - replay timing: inter-message timing error (p50, p99, max) of the replay loop at rate
   1.0 publishing raw bytes with rclpy, 5 s of a 1.2 kHz topic mix, against a naive
   sleep-until-deadline loop.
+- console latency (bench/console_latency.py): in headless Chromium, a key event → the
+  right master → PSM1's pose back in the page, p50 / p99, against the bare WebSocket +
+  bridge echo of the master pose in the same run; the page's frame time; the bridge's and
+  Chromium's CPU.
 - simulated-time demo: the whole demo through bringup on wall time and with
   ``--sim-time``, wall seconds of each as a ratio (>1: faster than real time), and both
   final totals.
@@ -546,6 +550,15 @@ def headless_session(scenario='wrist_articulation_1'):
     return result
 
 
+def _console_latency():
+    sys.path.insert(0, str(REPO / 'bench'))
+    from console_latency import console_latency
+    result = console_latency()
+    if result:
+        _write('console_latency', result)
+    return result
+
+
 def main():
     for name, bench in (('physics', physics), ('inverse kinematics', inverse_kinematics),
                         ('IK vs pybullet and ikpy', ik_comparison),
@@ -553,7 +566,8 @@ def main():
                         ('scoring', scoring), ('offline score', offline_score),
                         ('replay timing', replay_timing),
                         ('simulated-time demo', simulated_time_demo),
-                        ('headless session (cohort engine)', headless_session)):
+                        ('headless session (cohort engine)', headless_session),
+                        ('console latency', _console_latency)):
         print(f'== {name}')
         for key, value in bench().items():
             print(f'  {key:<44} {value:12.3f}')

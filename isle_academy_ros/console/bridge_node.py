@@ -303,7 +303,7 @@ def _message_class(ros_type: str):
 
 
 def main(args=None) -> None:
-    raise SystemExit(run_node(BridgeNode, args, multithreaded=True))
+    raise SystemExit(run_node(BridgeNode, args))
 
 
 if __name__ == '__main__':

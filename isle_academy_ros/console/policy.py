@@ -102,6 +102,8 @@ def _display() -> tuple[DisplayTopic, ...]:
         ('/PSM1/jaw/measured_js', 'sensor_msgs/msg/JointState', 'STREAM', 30.0),
         ('/PSM2/jaw/measured_js', 'sensor_msgs/msg/JointState', 'STREAM', 30.0),
         ('/PSM1/measured_cp', 'geometry_msgs/msg/PoseStamped', 'STREAM', 60.0),
+        # the master as the graph has it (the bench's echo floor, the HUD's workspace view)
+        ('/MTMR/measured_cp', 'geometry_msgs/msg/PoseStamped', 'STREAM', 60.0),
         ('/ECM/scope', 'std_msgs/msg/String', 'LATCHED', 0.0),
         ('/console/teleop/scale', 'std_msgs/msg/Float64', 'LATCHED', 0.0),
         ('/MTMR/workspace_limited', 'std_msgs/msg/Bool', 'EVENTS', 0.0),

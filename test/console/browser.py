@@ -31,8 +31,9 @@ def browser_available() -> str | None:
 
 
 class Browser:
-    def __init__(self) -> None:
-        env = dict(os.environ, ISLE_CONSOLE_WEB=str(WEB))
+    def __init__(self, viewport: tuple[int, int] = (960, 640)) -> None:
+        env = dict(os.environ, ISLE_CONSOLE_WEB=str(WEB),
+                   ISLE_VIEWPORT=f'{viewport[0]}x{viewport[1]}')
         self.process = subprocess.Popen(['node', str(DRIVER)], stdin=subprocess.PIPE,
                                         stdout=subprocess.PIPE, text=True, env=env)
 

@@ -16,7 +16,8 @@ const browser = await chromium.launch({
     '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
     '--autoplay-policy=no-user-gesture-required'],
 });
-const context = await browser.newContext({ viewport: { width: 960, height: 640 } });
+const [width, height] = (process.env.ISLE_VIEWPORT || '960x640').split('x').map(Number);
+const context = await browser.newContext({ viewport: { width, height } });
 let page = null;
 const logs = [];
 

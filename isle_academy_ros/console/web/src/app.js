@@ -49,6 +49,7 @@ class ConsoleApp {
     for (const arm of ['PSM1', 'PSM2', 'ECM']) keep(`/${arm}/measured_js`, (m) => this.scene.setJoints(arm, m));
     for (const arm of ['PSM1', 'PSM2']) keep(`/${arm}/jaw/measured_js`, (m) => this.scene.setJaw(arm, m));
     keep('/PSM1/measured_cp');
+    keep('/MTMR/measured_cp');
     keep('/ECM/scope', (m) => { this.scene.scope = m.data; });
     keep('/scenario/scene', (m) => {
       const scene = JSON.parse(m.data);
