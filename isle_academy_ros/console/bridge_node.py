@@ -25,7 +25,7 @@ from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.console.access import new_token
 from isle_academy_ros.console.core import Accepted, BridgeCore, Refused
 from isle_academy_ros.console.front import FrontConfig, FrontDoor
-from isle_academy_ros.console.limits import Throttle
+from isle_academy_ros.console.limits import LatestSlots, Throttle
 from isle_academy_ros.console.policy import (DISPLAY_TOPICS, INPUT_TOPICS, PROP_POSE_RATE_HZ,
                                              DisplayTopic, InputKind, prop_pose_topic)
 from isle_academy_ros.console.setup_data import console_setup
@@ -45,6 +45,8 @@ def _web_dir() -> Path:
 
 WEB_DIR = _web_dir()
 REFUSALS_TOPIC = '/console/bridge/refusals'
+STREAM_MIN_INTERVAL_S = 0.005
+_STREAMED = (InputKind.VR_POSE, InputKind.VR_JOY, InputKind.MASTER_POSE, InputKind.GRIPPER)
 
 
 _INPUT_TYPES = {
@@ -129,6 +131,10 @@ class BridgeNode(Node):
         self._input_pubs: dict[str, object] = {}
         self._forwards: dict[str, _Forward] = {}
         self._definitions = DefinitionCache()
+        # Streamed input (poses, triggers, grippers) at most every 5 ms per topic, latest
+        # wins; pedals and commands pass one by one.
+        self._slots = LatestSlots(STREAM_MIN_INTERVAL_S)
+        self.create_timer(0.01, self._flush_slots)
         self._refusal_pub = self.create_publisher(String, REFUSALS_TOPIC, qos_profiles.EVENTS)
         # Every input publisher up front: one made at a browser's first message would lose
         # it (and the menu's start command) while DDS matches it with the subscribers.
@@ -214,7 +220,18 @@ class BridgeNode(Node):
             decision = self._core.message(client_id, channel_id, data, time.monotonic())
         if isinstance(decision, Refused):
             self._refuse(decision)
-        else:
+            return
+        if decision.entry.kind in _STREAMED:
+            with self._core_lock:
+                decision = self._slots.offer(decision.entry.topic, decision, time.monotonic())
+            if decision is None:
+                return
+        self._publish(decision)
+
+    def _flush_slots(self) -> None:
+        with self._core_lock:
+            due = self._slots.due(time.monotonic())
+        for decision in due:
             self._publish(decision)
 
     def _refuse(self, refused: Refused) -> None:

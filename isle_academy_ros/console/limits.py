@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ['TokenBucket', 'Throttle', 'DriverSeat']
+__all__ = ['TokenBucket', 'Throttle', 'DriverSeat', 'LatestSlots']
 
 
 @dataclass
@@ -70,3 +70,31 @@ class DriverSeat:
     def leave(self, client_id: int) -> None:
         if self.driver == client_id:
             self.driver = None
+
+
+@dataclass
+class LatestSlots:
+    """Latest wins per key: an item offered less than ``min_interval_s`` after the last
+    one passed waits in its key's slot (replacing what waited there) until ``due``. A
+    browser's stream that stalled and then arrives as a burst goes on as one message, as
+    a device streaming at a steady rate would have sent it."""
+    min_interval_s: float
+    _last_s: dict = field(default_factory=dict, repr=False)
+    _waiting: dict = field(default_factory=dict, repr=False)
+
+    def offer(self, key, item, now_s: float):
+        """``item`` when it may go now, else None (it waits)."""
+        if now_s - self._last_s.get(key, float('-inf')) >= self.min_interval_s:
+            self._last_s[key] = now_s
+            self._waiting.pop(key, None)
+            return item
+        self._waiting[key] = item
+        return None
+
+    def due(self, now_s: float) -> list:
+        """The waiting items whose interval has passed (they leave their slots)."""
+        ready = [k for k in self._waiting
+                 if now_s - self._last_s.get(k, float('-inf')) >= self.min_interval_s]
+        for key in ready:
+            self._last_s[key] = now_s
+        return [self._waiting.pop(k) for k in ready]

@@ -124,3 +124,13 @@ def test_the_token_comes_from_the_query_or_the_cookie_and_must_match():
     assert token_of_target('/') is None
     assert token_matches('abc', 'abc') and not token_matches('abc', 'abd')
     assert not token_matches('abc', None) and not token_matches('abc', '')
+
+
+def test_a_burst_of_streamed_input_goes_on_as_its_latest_item():
+    from isle_academy_ros.console.limits import LatestSlots
+    slots = LatestSlots(0.005)
+    assert slots.offer('/MTMR/measured_cp', 1, 0.0) == 1
+    assert [slots.offer('/MTMR/measured_cp', k, 0.0001 * k) for k in (2, 3, 4)] == [None] * 3
+    assert slots.due(0.002) == []
+    assert slots.due(0.006) == [4] and slots.due(0.02) == []
+    assert slots.offer('/MTMR/measured_cp', 5, 0.03) == 5
