@@ -109,6 +109,7 @@ def console_latency(steps: int = 40) -> dict:
         browser.wait_for("window.consoleApp && consoleApp.ready && "
                          "consoleApp.connection.state === 'ready' && "
                          "consoleApp.latest['/PSM1/measured_cp'] !== undefined", 60.0)
+        browser.call('press', key='h')     # the first input: the page starts streaming
         time.sleep(2.0)
         chromium = _descendants(browser.process.pid)
         cpu0 = (_cpu_s([bridge.pid]), _cpu_s(chromium), time.monotonic())

@@ -71,11 +71,16 @@ def console_graph(tmp_path_factory):
     assert not unclean, f'processes that ignored SIGINT: {unclean}'
 
 
-def open_page(browser: Browser, graph: ConsoleGraph, size=(320, 240)) -> None:
+def open_page(browser: Browser, graph: ConsoleGraph, size=(320, 240), drive=True) -> None:
+    """Load the page; with ``drive`` press H (home the hand), the user's first input,
+    after which the page streams its masters (a page only watches until then)."""
     answer = browser.goto(f'{graph.url}&width={size[0]}&height={size[1]}')
     assert answer['status'] == 200, answer
     browser.wait_for("window.consoleApp && consoleApp.ready && "
                      "consoleApp.connection.state === 'ready'", 30.0)
+    if drive:
+        browser.call('press', key='h')
+        browser.wait_for('consoleApp.masters.sent > 5', 10.0)
 
 
 @pytest.fixture

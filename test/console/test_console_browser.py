@@ -88,6 +88,19 @@ def following(graph) -> bool | None:
     return graph.following[-1][1].data if graph.following else None
 
 
+def test_a_page_only_watches_until_its_user_gives_input(console_graph):
+    browser = Browser()
+    try:
+        open_page(browser, console_graph, drive=False)
+        time.sleep(1.0)
+        assert browser.evaluate('consoleApp.masters.sent') == 0
+        assert browser.evaluate('consoleApp.connection.outgoing.size') == 0
+        browser.call('press', key='ArrowUp')
+        browser.wait_for('consoleApp.masters.sent > 5', 10.0)
+    finally:
+        browser.close()
+
+
 def test_the_page_is_refused_without_the_token_and_loads_with_it(console_graph):
     browser = Browser()
     try:

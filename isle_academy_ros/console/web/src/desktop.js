@@ -40,6 +40,7 @@ export class Desktop {
     window.addEventListener('pointermove', (e) => this.#drag(e));
     target.addEventListener('wheel', (e) => {
       e.preventDefault();
+      this.masters.engage();
       this.masters.move(this.hand, [-e.deltaY * WHEEL_M_PER_UNIT, 0, 0]);
     }, { passive: false });
     this.gamepadTimer = setInterval(() => this.#pollGamepads(), 1000 / 60);
@@ -47,6 +48,7 @@ export class Desktop {
 
   #drag(e) {
     if (!this.dragging) return;
+    this.masters.engage();
     const [x0, y0] = this.dragging;
     this.dragging = [e.clientX, e.clientY];
     this.masters.move(this.hand, [0, -(e.clientX - x0) * DRAG_M_PER_PX, -(e.clientY - y0) * DRAG_M_PER_PX]);
@@ -59,6 +61,9 @@ export class Desktop {
       e.preventDefault();
       if (!e.repeat) this.masters.setPedal(pedal, down ? 1 : 0);
       return;
+    }
+    if (down && (MOVE_KEYS[e.code] || TURN_KEYS[e.code] || ['Space', 'Tab', 'KeyH'].includes(e.code))) {
+      this.masters.engage();
     }
     if (!down) {
       if (e.code === 'Space') this.masters.setGripper(this.hand, OPEN_RAD);
@@ -90,6 +95,8 @@ export class Desktop {
     const dead = (v) => (Math.abs(v) < 0.15 ? 0 : v);
     const speed = 0.1 / 60;   // m per poll at full deflection
     const [lx, ly, rx, ry] = pad.axes.map(dead);
+    if ([lx, ly, rx, ry].some((v) => v !== 0) || pad.buttons.some((b) => b.pressed)) this.masters.engage();
+    if (!this.masters.engaged) return;
     this.masters.move('MTMR', [0, -rx * speed, -ry * speed]);
     this.masters.move('MTML', [0, -lx * speed, -ly * speed]);
     const trigger = (i) => (pad.buttons[i] ? pad.buttons[i].value : 0);

@@ -16,11 +16,16 @@ export class Masters {
     }
     this.pedals = Object.fromEntries(PEDALS.map((p) => [p, 0]));
     this.streaming = true;       // false while a VR session drives the controllers instead
+    // A page only watches until its user gives input (a key, the mouse, a gamepad): a
+    // watching browser (e.g. during `make demo`) never sends the masters or pedals.
+    this.engaged = false;
     this.sent = 0;
     this.gaps = [];       // ms between stream ticks (the bench reads them)
     this.timer = setInterval(() => this.tick(), 1000 / rateHz);
     this.pedalTimer = setInterval(() => this.publishPedals(), 100);
   }
+
+  engage() { this.engaged = true; }
 
   home(name) { this.masters[name].position = [...HOME[name]]; this.masters[name].orientation = [0, 0, 0, 1]; }
 
@@ -35,6 +40,7 @@ export class Masters {
 
   setPedal(name, value) {
     if (this.pedals[name] === value) return;
+    this.engage();
     this.pedals[name] = value;
     this.publishPedal(name);
   }
@@ -44,14 +50,14 @@ export class Masters {
       { header: { stamp: { sec: 0, nanosec: 0 }, frame_id: '' }, axes: [], buttons: [this.pedals[name]] });
   }
 
-  publishPedals() { for (const name of PEDALS) this.publishPedal(name); }
+  publishPedals() { if (this.engaged) for (const name of PEDALS) this.publishPedal(name); }
 
   tick() {
     const now = performance.now();
     if (this.lastTick !== undefined) this.gaps.push(now - this.lastTick);
     if (this.gaps.length > 600) this.gaps.shift();
     this.lastTick = now;
-    if (!this.streaming) return;
+    if (!this.streaming || !this.engaged) return;
     for (const [name, m] of Object.entries(this.masters)) {
       this.connection.publish(`/${name}/measured_cp`, 'geometry_msgs/msg/PoseStamped',
         poseMessage(m.position, m.orientation));
