@@ -164,7 +164,8 @@ class BridgeNode(Node):
         self.url = f'{scheme}://{host}:{self._front.port}/?token={token}'
         self.get_logger().info(f'web console at {self.url} (Foxglove protocol on '
                                f'{scheme.replace("http", "ws")}://{host}:{self._front.port}'
-                               f'/ws?token=...)')
+                               f'/ws?token=...; foxglove-sdk itself on loopback port '
+                               f'{self._server.port}, unauthenticated, never given out)')
         print(f'[bridge] open the console: {self.url}', flush=True)
         url_file = str(self.get_parameter('url_file').value)
         if url_file:
