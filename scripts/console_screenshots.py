@@ -13,7 +13,7 @@ from isle_academy_ros.environment import prepare_ros_environment  # noqa: E402
 prepare_ros_environment()
 
 from browser import Browser  # noqa: E402
-from conftest import ConsoleGraph  # noqa: E402
+from console_graph import ConsoleGraph  # noqa: E402
 
 SIZE = (960, 600)
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from browser import Browser
-from conftest import open_page
+from console_graph import open_page
 from isle_academy_ros.geometry import inverse
 from isle_academy_ros.geometry.frames import T_TIP_VIEW
 from isle_academy_ros.shell.messages import pose_to_matrix

@@ -8,7 +8,7 @@ import pytest
 from std_msgs.msg import String
 
 from browser import Browser, browser_available
-from conftest import open_page
+from console_graph import open_page
 from isle_academy_ros.analytics.rescore import score_bag
 from isle_academy_ros.processes import StopTimeouts, start_process
 from isle_academy_ros.shell.qos import EVENTS, LATCHED

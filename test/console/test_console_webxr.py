@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from browser import WEB, Browser
-from conftest import open_page
+from console_graph import open_page
 from ros_harness import wait_until
 from test_console_browser import ALPHA, ensure_running, following, settle, tip_view
 
