@@ -19,7 +19,7 @@ from foxglove.websocket import Capability
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState, Joy
-from std_msgs.msg import String
+from std_msgs.msg import Float64, String
 
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.console.access import new_token
@@ -30,7 +30,7 @@ from isle_academy_ros.console.policy import (DISPLAY_TOPICS, INPUT_TOPICS, PROP_
                                              DisplayTopic, InputKind, prop_pose_topic)
 from isle_academy_ros.console.setup_data import console_setup
 from isle_academy_ros.console.validation import (CommandInput, GripperInput, JoyInput,
-                                                 PedalInput, PoseInput)
+                                                 PedalInput, PoseInput, ScaleInput)
 from isle_academy_ros.recording.definitions import DefinitionCache
 from isle_academy_ros.shell import qos as qos_profiles
 from isle_academy_ros.shell.node_main import run_node
@@ -56,6 +56,7 @@ _INPUT_TYPES = {
     InputKind.GRIPPER: (JointState, qos_profiles.STREAM),
     InputKind.PEDAL: (Joy, qos_profiles.EVENTS),
     InputKind.COMMAND: (String, qos_profiles.EVENTS),
+    InputKind.SCALE: (Float64, qos_profiles.EVENTS),
 }
 
 
@@ -277,6 +278,9 @@ class BridgeNode(Node):
             msg = Joy(axes=list(value.axes), buttons=list(value.buttons))
             msg.header.stamp = stamp
             self._publisher(entry.topic, Joy, qos_profiles.STREAM).publish(msg)
+        elif isinstance(value, ScaleInput):
+            self._publisher(entry.topic, Float64, qos_profiles.EVENTS).publish(
+                Float64(data=value.scale))
         elif isinstance(value, CommandInput):
             self._publisher(entry.topic, String, qos_profiles.EVENTS).publish(
                 String(data=f'start {value.scenario}'))

@@ -29,6 +29,7 @@ class InputKind(Enum):
     GRIPPER = 'gripper'            # /MTM?/gripper/measured_js, JointState 'gripper'
     PEDAL = 'pedal'                # /footpedals/<name>, Joy buttons=[0|1|2]
     COMMAND = 'command'            # /scenario/command, String 'start <name>' only
+    SCALE = 'scale'                # /console/teleop/set_scale, Float64 α (the tablet's presets)
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,8 @@ def _inputs() -> dict[str, InputTopic]:
     for pedal in PEDALS:
         table[f'/footpedals/{pedal}'] = InputTopic(
             f'/footpedals/{pedal}', InputKind.PEDAL, 'sensor_msgs/msg/Joy', '', 30.0, 10)
+    table['/console/teleop/set_scale'] = InputTopic(
+        '/console/teleop/set_scale', InputKind.SCALE, 'std_msgs/msg/Float64', '', 2.0, 3)
     table['/scenario/command'] = InputTopic(
         '/scenario/command', InputKind.COMMAND, 'std_msgs/msg/String', '', 1.0, 2)
     return table

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from isle_academy_ros.console.policy import MAX_MESSAGE_BYTES, InputKind, InputTopic
 
 __all__ = ['InputRefused', 'PoseInput', 'JoyInput', 'GripperInput', 'PedalInput',
-           'CommandInput', 'parse_input', 'UNIT_QUATERNION_TOLERANCE', 'MAX_POSITION_M']
+           'CommandInput', 'ScaleInput', 'parse_input', 'UNIT_QUATERNION_TOLERANCE', 'MAX_POSITION_M']
 
 #: | |q| − 1 | above this is a non-unit quaternion.
 UNIT_QUATERNION_TOLERANCE = 1e-3
@@ -55,11 +55,20 @@ class PedalInput:
 
 
 @dataclass(frozen=True)
+class ScaleInput:
+    scale: float    # motion scale α
+
+
+#: The motion scales the tablet may set (ik_controller takes α in (0, 1]).
+SCALE_RANGE = (0.05, 1.0)
+
+
+@dataclass(frozen=True)
 class CommandInput:
     scenario: str   # the command is 'start <scenario>'
 
 
-Input = PoseInput | JoyInput | GripperInput | PedalInput | CommandInput
+Input = PoseInput | JoyInput | GripperInput | PedalInput | CommandInput | ScaleInput
 
 
 def _number(value, what: str) -> float:
@@ -140,9 +149,18 @@ def _command(msg: dict) -> CommandInput:
     return CommandInput(name)
 
 
+def _scale(msg: dict) -> ScaleInput:
+    value = _number(_field(msg, 'data', 'message'), 'data')
+    low, high = SCALE_RANGE
+    if not low <= value <= high:
+        raise InputRefused(f'motion scale {value:g} is outside {low}..{high}')
+    return ScaleInput(value)
+
+
 _PARSERS = {
     InputKind.VR_POSE: _pose, InputKind.MASTER_POSE: _pose, InputKind.VR_JOY: _joy,
     InputKind.GRIPPER: _gripper, InputKind.PEDAL: _pedal, InputKind.COMMAND: _command,
+    InputKind.SCALE: _scale,
 }
 
 

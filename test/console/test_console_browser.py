@@ -253,3 +253,18 @@ def test_closing_the_page_makes_the_arm_hold(console_graph, page):
     held = settle(console_graph)
     time.sleep(1.0)
     assert np.linalg.norm(tip_view(console_graph) - held) < 3e-4
+
+
+def test_the_tablet_sets_the_motion_scale(console_graph, page):
+    from std_msgs.msg import Float64
+
+    from isle_academy_ros.shell.qos import LATCHED
+    scales = console_graph.observer.collect(Float64, '/console/teleop/scale', LATCHED)
+    assert wait_until(lambda: bool(scales), 10.0)
+    try:
+        page.call('click', selector='[data-scale="0.4"]')
+        assert wait_until(lambda: scales[-1][1].data == pytest.approx(0.4), 10.0)
+        page.wait_for("document.getElementById('scale-now').textContent === 'α = 0.40'", 10.0)
+    finally:
+        page.call('click', selector='[data-scale="0.2"]')
+        assert wait_until(lambda: scales[-1][1].data == pytest.approx(0.2), 10.0)

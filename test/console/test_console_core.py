@@ -134,3 +134,11 @@ def test_a_burst_of_streamed_input_goes_on_as_its_latest_item():
     assert slots.due(0.002) == []
     assert slots.due(0.006) == [4] and slots.due(0.02) == []
     assert slots.offer('/MTMR/measured_cp', 5, 0.03) == 5
+
+
+def test_the_tablet_sets_only_a_motion_scale_in_range():
+    entry = INPUT_TOPICS['/console/teleop/set_scale']
+    assert parse_input(entry, b'{"data": 0.4}').scale == 0.4
+    for bad in (b'{"data": 0}', b'{"data": 3}', b'{"data": NaN}', b'{"data": "0.2"}'):
+        with pytest.raises(InputRefused):
+            parse_input(entry, bad)

@@ -36,6 +36,9 @@ class ConsoleApp {
     this.xr = new Xr(this.scene, this.connection, this.masters, document.getElementById('xr-enter'));
     document.getElementById('view-toggle').addEventListener('click', () => this.toggleView());
     document.getElementById('keymap').textContent = KEYMAP;
+    for (const button of document.querySelectorAll('[data-scale]')) {
+      button.addEventListener('click', () => this.setScale(Number(button.dataset.scale)));
+    }
     this.#subscribe();
     this.#loadClick();
     this.connection.open();
@@ -51,6 +54,9 @@ class ConsoleApp {
     keep('/PSM1/measured_cp');
     keep('/MTMR/measured_cp');
     keep('/ECM/scope', (m) => { this.scene.scope = m.data; });
+    keep('/console/teleop/scale', (m) => {
+      document.getElementById('scale-now').textContent = `α = ${m.data.toFixed(2)}`;
+    });
     keep('/scenario/scene', (m) => {
       const scene = JSON.parse(m.data);
       this.scene.setScene(scene);
@@ -96,6 +102,11 @@ class ConsoleApp {
 
   startScenario(name) {
     this.connection.publish('/scenario/command', 'std_msgs/msg/String', { data: `start ${name}` });
+  }
+
+  // The console tablet's motion scale presets (ik_controller re-anchors: nothing jumps).
+  setScale(alpha) {
+    this.connection.publish('/console/teleop/set_scale', 'std_msgs/msg/Float64', { data: alpha });
   }
 
   toggleView() {
