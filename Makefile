@@ -15,7 +15,13 @@ export AMENT_PREFIX_PATH := $(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PAT
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export PYTHONUNBUFFERED := 1
 
-.PHONY: venv demo check test bench clean system-deps portal
+.PHONY: venv demo check test bench clean system-deps portal console console-web chromium
+
+# The web console's page: npm packages pinned by package-lock.json (npm ci), bundled by
+# esbuild into $(WEB)/dist (served by the bridge; nothing comes from a CDN at run time).
+WEB := $(CURDIR)/isle_academy_ros/console/web
+WEB_STAMP := $(WEB)/node_modules/.isle_installed
+WEB_SOURCES := $(wildcard $(WEB)/src/*.js) $(WEB)/console.css $(WEB)/build.mjs
 
 venv: $(STAMP)
 
@@ -29,15 +35,33 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 	for exe in $(VENV)/lib/isle_academy_ros/*; do ln -sfn $$exe $(VENV)/bin/$$(basename $$exe); done
 	touch $(STAMP)
 
-demo: venv
-	$(VENV)/bin/bringup
+$(WEB_STAMP): $(WEB)/package.json $(WEB)/package-lock.json
+	cd $(WEB) && npm ci --no-audit --no-fund
+	touch $(WEB_STAMP)
 
-# The fast inner loop: the cores' unit tests, no node process, no DDS (under a minute).
+$(WEB)/dist/app.js: $(WEB_STAMP) $(WEB_SOURCES)
+	cd $(WEB) && node build.mjs
+
+console-web: $(WEB)/dist/app.js
+
+# Debian's Chromium for the browser tests (an alias: system-deps installs it).
+chromium: system-deps
+
+# A person trains at the web console: the graph without the emulated trainee, plus the
+# bridge; open the printed URL (it carries this run's access token).
+console: venv console-web
+	$(VENV)/bin/bringup --console --timeout-s 86400 $(CONSOLE_ARGS)
+
+demo: venv console-web
+	$(VENV)/bin/bringup --watch
+
+# The fast inner loop: the cores' unit tests, no node process, no DDS (about a minute).
 check: venv
 	$(VPY) -m pytest -m "not graph and not slow"
 
-# The whole suite (what .ci/run calls): unit, graph, browser and system tests.
-test: venv
+# The whole suite (what .ci/run calls): unit, graph, browser and system tests; the Debian
+# packages it needs (chromium, postgresql) are installed first when missing (as root).
+test: venv console-web system-deps
 	$(VPY) -m pytest
 
 # Debian packages of the portal tests (chromium, postgresql), installed only when missing.

@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
-# Debian packages the test suite needs beyond the venv: chromium (the portal's browser
-# tests) and postgresql (the store tests start a throwaway server from its binaries).
+# Debian packages the test suite needs beyond the venv: chromium (the console's and the
+# portal's browser tests, with fonts for the page's text) and postgresql (the store tests
+# start a throwaway server from its binaries).
 # Idempotent: installs only what is missing; run as root (CI) or with sudo available.
 set -euo pipefail
 
 missing=()
 command -v chromium >/dev/null 2>&1 || [ -x /usr/bin/chromium ] || missing+=(chromium)
+[ -d /usr/share/fonts/truetype/dejavu ] || missing+=(fonts-dejavu-core)
 compgen -G '/usr/lib/postgresql/*/bin/initdb' >/dev/null || missing+=(postgresql)
 command -v runuser >/dev/null 2>&1 || missing+=(util-linux)
 

@@ -111,8 +111,11 @@ class ScoreKeeper:
 
     def on_scenario_event(self, event: ScenarioEvent) -> None:
         """A scenario event (``/scenario/events``)."""
+        # An event of another scenario than the scorer's (a menu switched scenarios and its
+        # definition has not arrived yet) waits for that definition.
         if self.scorer is None or (self.scorer.outcome is not None and
-                                   event.type == ScenarioEventType.STARTED):
+                                   event.type == ScenarioEventType.STARTED) or \
+                event.scenario != self.scorer.definition.name:
             self._pending.append(event)
             return
         self._apply(event)
