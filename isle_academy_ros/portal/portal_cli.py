@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> None:
     live = None
     if args.live:
         from isle_academy_ros.environment import prepare_ros_environment
-        from isle_academy_ros.portal.live import LiveScores
+        from isle_academy_ros.portal.live_node import LiveScores
         prepare_ros_environment()
         live = LiveScores()
     if args.host not in ('127.0.0.1', 'localhost', '::1'):

@@ -1,5 +1,5 @@
 """Run inside the second "host" of the two-namespace test: the portal's live subscriber
-(:class:`~isle_academy_ros.portal.live.LiveScores`) on ROS_DOMAIN_ID until it has seen a
+(:class:`~isle_academy_ros.portal.live_node.LiveScores`) on ROS_DOMAIN_ID until it has seen a
 final score, printed as JSON on stdout (exit 1 after ``argv[1]`` seconds without)."""
 import dataclasses
 import json
@@ -7,7 +7,7 @@ import os
 import sys
 import time
 
-from isle_academy_ros.portal.live import LiveScores
+from isle_academy_ros.portal.live_node import LiveScores
 
 
 def main() -> None:

@@ -7,7 +7,8 @@ from portal_client import PortalClient
 from starlette.testclient import TestClient
 
 from isle_academy_ros.portal.app import PortalConfig, create_app
-from isle_academy_ros.portal.live import LiveBoard, LiveScores
+from isle_academy_ros.portal.live import LiveBoard
+from isle_academy_ros.portal.live_node import LiveScores
 
 
 def test_the_board_keeps_the_latest_total_and_freezes_it_at_the_final():
