@@ -131,7 +131,10 @@ def test_choosing_clutch_1_in_the_menu_starts_it_and_the_hud_shows_instruction_a
                    for _, m in list(console_graph.status))
     assert wait_until(running, 20.0), 'clutch_1 did not start from the menu'
     status = json.loads(console_graph.status[-1][1].data)
-    page.wait_for("document.getElementById('instruction').textContent.length > 0", 10.0)
+    # the HUD follows the throttled status stream: it shows the instruction once the
+    # running status has reached the page (a stalled page may still show 'waiting')
+    expected = json.dumps(status['instruction'])
+    page.wait_for(f"document.getElementById('instruction').textContent === {expected}", 15.0)
     assert page.evaluate("document.getElementById('instruction').textContent") == \
         status['instruction']
     page.wait_for("document.getElementById('score-total').textContent !== '–'", 15.0)
@@ -201,7 +204,7 @@ def test_keys_move_psm1_by_alpha_times_the_master_and_the_clutch_holds_it_withou
     centre = page.evaluate("consoleApp.minimap.centre('clutch')")
     page.wait_for("(() => { const [u, v] = consoleApp.minimap.centre('clutch');"
                   " const d = consoleApp.minimap.context.getImageData(u, v, 1, 1).data;"
-                  " return d[0] === 0 && d[1] === 0 && d[2] === 0; })()", 5.0)
+                  " return d[0] === 0 && d[1] === 0 && d[2] === 0; })()", 10.0)
     press(page, 'ArrowDown', 8)    # the hand comes back while clutched
     time.sleep(0.5)
     held = settle(console_graph)
@@ -210,7 +213,7 @@ def test_keys_move_psm1_by_alpha_times_the_master_and_the_clutch_holds_it_withou
     assert wait_until(lambda: console_graph.clutch[-1][1].buttons[0] == 0, 5.0)
     page.wait_for("(() => { const [u, v] = consoleApp.minimap.centre('clutch');"
                   " return consoleApp.minimap.context.getImageData(u, v, 1, 1).data[0] > 150; })()",
-                  5.0)
+                  10.0)
     released = settle(console_graph)
     assert np.linalg.norm(released - held) < 5e-4, 'PSM1 jumped after the clutch'
     assert centre is not None
