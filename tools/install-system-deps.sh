@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Debian packages the test suite needs beyond the venv: chromium (the console's and the
 # portal's browser tests, with fonts for the page's text) and postgresql (the store tests
-# start a throwaway server from its binaries).
+# start a throwaway server from its binaries), and iproute2 for the two-host test.
 # Idempotent: installs only what is missing; run as root (CI) or with sudo available.
 set -euo pipefail
 
@@ -10,6 +10,8 @@ command -v chromium >/dev/null 2>&1 || [ -x /usr/bin/chromium ] || missing+=(chr
 [ -d /usr/share/fonts/truetype/dejavu ] || missing+=(fonts-dejavu-core)
 compgen -G '/usr/lib/postgresql/*/bin/initdb' >/dev/null || missing+=(postgresql)
 command -v runuser >/dev/null 2>&1 || missing+=(util-linux)
+# the two-host test: network namespaces and a veth pair
+command -v ip >/dev/null 2>&1 || [ -x /usr/sbin/ip ] || missing+=(iproute2)
 
 if [ ${#missing[@]} -eq 0 ]; then
     echo "system-deps: chromium and postgresql are installed"
