@@ -21,7 +21,6 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Float64, String
 
-from isle_academy_ros.interfaces.codec import CorridorError, from_text
 from isle_academy_ros.interfaces.scene import Scene
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.console.access import new_token
@@ -35,6 +34,7 @@ from isle_academy_ros.console.validation import (CommandInput, GripperInput, Joy
                                                  PedalInput, PoseInput, ScaleInput)
 from isle_academy_ros.recording.definitions import DefinitionCache
 from isle_academy_ros.shell import qos as qos_profiles
+from isle_academy_ros.shell.corridor_edge import received
 from isle_academy_ros.shell.node_main import run_node
 
 __all__ = ['BridgeNode', 'main']
@@ -187,10 +187,8 @@ class BridgeNode(Node):
                                  getattr(qos_profiles, topic.qos), raw=True)
 
     def _on_scene(self, msg: String) -> None:
-        try:
-            scene = from_text(Scene, msg.data)
-        except CorridorError as err:
-            self.get_logger().warn(f'/scenario/scene ignored: {err}')
+        scene = received(self, Scene, msg, '/scenario/scene')
+        if scene is None:
             return
         for prop in scene.props:
             if prop.movable:

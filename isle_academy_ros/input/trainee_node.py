@@ -31,7 +31,6 @@ from std_msgs.msg import String
 from isle_academy_ros.config import share_path
 from isle_academy_ros.geometry.frames import VR_WORLD
 from isle_academy_ros.input.observation import SceneView
-from isle_academy_ros.interfaces.codec import CorridorError, from_text
 from isle_academy_ros.interfaces.scene import Scene
 from isle_academy_ros.input.skill import PRACTICE_DEFAULTS, TRAITS, Skill, \
     skill_from_parameters
@@ -48,6 +47,7 @@ from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, at_least, declare_parameters, \
     existing_file, length, non_negative, one_of, optional, positive, unit_interval
 from isle_academy_ros.shell.polled import Polled, never_called, take_latest
+from isle_academy_ros.shell.corridor_edge import received
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
 
 __all__ = ['TraineeNode', 'PARAMETERS', 'WATCHED_PEDALS', 'main']
@@ -180,10 +180,8 @@ class TraineeNode(GraphNode):
         self.status = json.loads(msg.data)
 
     def on_scene(self, msg):
-        try:
-            scene = from_text(Scene, msg.data)
-        except CorridorError as err:
-            self.get_logger().warn(f'/scenario/scene ignored: {err}')
+        scene = received(self, Scene, msg, '/scenario/scene')
+        if scene is None:
             return
         for name in self.view.set_scene(scene):
             if name not in self.prop_subs:

@@ -24,7 +24,7 @@ from std_msgs.msg import String
 
 from isle_academy_ros.config import ConfigError, ParameterError, share_path
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS, pedal_topic
-from isle_academy_ros.interfaces.codec import CorridorError, from_text, to_text
+from isle_academy_ros.interfaces.codec import to_text
 from isle_academy_ros.interfaces.events import SimEvent
 from isle_academy_ros.scenarios.definition import definition_to_json, list_scenarios, \
     load_scenario, scenario_menu, scenario_path
@@ -36,6 +36,7 @@ from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, \
     existing_directory, non_negative, optional, positive, required
 from isle_academy_ros.shell.polled import Polled, never_called, take_latest
+from isle_academy_ros.shell.corridor_edge import received
 from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED, STREAM
 
 __all__ = ['ScenarioManager', 'PARAMETERS', 'main']
@@ -160,11 +161,8 @@ class ScenarioManager(GraphNode):
             self.get_logger().warn(f'unknown scenario command {msg.data!r} (start [name] | abort)')
 
     def on_sim_event(self, msg):
-        try:
-            event = from_text(SimEvent, msg.data)
-        except CorridorError as err:
-            self.get_logger().warn(f'malformed /sim/events message dropped: {err}',
-                                   throttle_duration_sec=1.0)
+        event = received(self, SimEvent, msg, '/sim/events')
+        if event is None:
             return
         self.emit(self.session.on_contact(event, self.now_ns()))
 

@@ -35,7 +35,7 @@ from visualization_msgs.msg import MarkerArray
 from isle_academy_ros.config import ConfigError, ParameterError, share_path
 from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.geometry import inverse
-from isle_academy_ros.interfaces.codec import CorridorError, from_text, to_text
+from isle_academy_ros.interfaces.codec import to_text
 from isle_academy_ros.interfaces.scene import Scene
 from isle_academy_ros.geometry.frames import ECM_TIP, WORLD, base_frame
 from isle_academy_ros.shell.cart_parameters import CART_PARAMETERS, cart_from_values
@@ -45,6 +45,7 @@ from isle_academy_ros.shell.messages import joint_positions, joint_state, ns_to_
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, in_range, length, \
     non_negative, positive
+from isle_academy_ros.shell.corridor_edge import received
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
 from isle_academy_ros.simulation.camera import CameraModel, camera_from_parameters
 from isle_academy_ros.simulation.markers import camera_info, marker_array
@@ -254,10 +255,8 @@ class ArmSim(GraphNode):
         self.loop.command(('jaw', arm), float(jaw))
 
     def on_scene(self, msg):
-        try:
-            scene = from_text(Scene, msg.data)
-        except CorridorError as err:
-            self.get_logger().warn(f'/scenario/scene ignored: {err}')
+        scene = received(self, Scene, msg, '/scenario/scene')
+        if scene is None:
             return
         for prop in scene.props:
             if prop.movable and prop.name not in self.prop_pubs:
