@@ -20,7 +20,9 @@
       near_m: 0.002
       far_m: 1.0
     # With publish_clock: hold the physics while any of these topics (heard within the
-    # last 0.5 s) is stamped more than pace_max_lead_s behind it (JointState for *servo_jp
-    # / *_js, else PoseStamped), so the whole graph keeps up on simulated time.
+    # last pace_silence_s of wall time) is stamped more than pace_max_lead_s behind it
+    # (JointState for *servo_jp / *_js, else PoseStamped), so the whole graph keeps up on
+    # simulated time; a topic silent longer (its node gone) no longer holds it.
     pace_topics: ['/PSM1/servo_jp', '/MTMR/measured_cp', '/feet/left/pose']
     pace_max_lead_s: 0.05
+    pace_silence_s: 2.0

@@ -132,3 +132,12 @@ class Observer:
 
     def close(self) -> None:
         self.background.close()
+
+
+def logs_tail(log_dir, lines=15):
+    """The last lines of every node's log under ``log_dir``, for a failure message."""
+    parts = []
+    for log in sorted(Path(log_dir).rglob('*.log')):
+        tail = log.read_text(errors='replace').splitlines()[-lines:]
+        parts.append(f'\n--- {log.name}\n' + '\n'.join(tail))
+    return ''.join(parts)

@@ -8,10 +8,24 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ['Observation', 'Devices', 'DEVICE_RATE_HZ', 'SCOPE_PEDAL', 'CAMERA_PEDAL',
-           'CLUTCH_PEDAL']
+           'CLUTCH_PEDAL', 'MAX_TICK_S', 'tick_seconds']
 
 #: How often (Hz) the person's devices report (a VR runtime's rate).
 DEVICE_RATE_HZ = 90.0
+
+#: The longest step one device tick advances the person by (s): after a longer stall
+#: the person resumes from where they were rather than jump.
+MAX_TICK_S = 0.1
+
+
+def tick_seconds(last_ns: int | None, now_ns: int, nominal_s: float) -> float:
+    """How far a tick at ``now_ns`` advances the person: the time since the last tick
+    (a timer that is late fires once, and the person keeps moving through the ticks it
+    missed), at most :data:`MAX_TICK_S`; ``nominal_s`` for the first tick or when the
+    clock did not advance (or went back, a simulation restarted)."""
+    if last_ns is None or now_ns <= last_ns:
+        return nominal_s
+    return min((now_ns - last_ns) / 1e9, MAX_TICK_S)
 
 #: The scope pedal (toggles 0°/30°) and the camera pedal.
 SCOPE_PEDAL, CAMERA_PEDAL, CLUTCH_PEDAL = 'cam_minus', 'camera', 'clutch'

@@ -37,6 +37,7 @@ from isle_academy_ros.input.skill import PRACTICE_DEFAULTS, TRAITS, Skill, \
 from isle_academy_ros.input.tracker_faults import FaultyTracker, parse_fault_episodes
 from isle_academy_ros.input.trainee import DEVICE_RATE_HZ, HAND_HOMES_M, Trainee, \
     hand_homes_from_parameters, parse_pedal_script
+from isle_academy_ros.input.trainee_io import tick_seconds
 from isle_academy_ros.input.vr_mapping import ViewerPlacement, controller_from_master
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS, load_pedal_layout, pedal_topic
 from isle_academy_ros.pedals.trackers import PARAMETER_DEFAULTS, feet_trackers_config
@@ -109,6 +110,7 @@ class TraineeNode(GraphNode):
         self.pedals_down, self.scope_deg = set(), 0
         self._create_endpoints()
         self.last_phase = None
+        self.last_tick_ns = None
         self.create_timer(self.dt, self.on_tick)
 
     def _build_person(self, params):
@@ -215,6 +217,11 @@ class TraineeNode(GraphNode):
                 p = msg.pose.position
                 self.view.move_prop(name, (p.x, p.y, p.z))
 
+    def tick_s(self):
+        now_ns = self.get_clock().now().nanoseconds
+        last, self.last_tick_ns = self.last_tick_ns, now_ns
+        return tick_seconds(last, now_ns, self.dt)
+
     def on_tick(self):
         for subscription, handler in self.seen:
             msg = take_latest(subscription)
@@ -224,7 +231,7 @@ class TraineeNode(GraphNode):
             except ValueError:                  # a NaN pose: the last good one stays
                 pass
         self.sample_props()
-        devices = self.person.step(self.dt, self.view.observe(
+        devices = self.person.step(self.tick_s(), self.view.observe(
             self.status, self.ecm_tip, self.tip, self.scope_deg, self.pedals_down))
         stamp = self.get_clock().now().to_msg()
         for side, hand, trigger in (('right', devices.right_hand, devices.right_trigger),

@@ -10,7 +10,7 @@ scene (markers, instruments in view) at ``scene_rate_hz`` and the endoscope imag
 
 On simulated time the physics can outrun the rest of the graph on a small machine; with
 ``publish_clock`` the loop therefore holds while the newest stamp on any of
-``pace_topics`` (heard within the last 0.5 s of wall time) lags the simulation by more
+``pace_topics`` (heard within the last ``pace_silence_s`` of wall time) lags the simulation by more
 than ``pace_max_lead_s``, so every node keeps up and a session plays out as on wall time.
 
 The PyBullet world module is imported only once the parameters have passed their checks:
@@ -49,6 +49,7 @@ from isle_academy_ros.shell.corridor_edge import received
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
 from isle_academy_ros.simulation.camera import CameraModel, camera_from_parameters
 from isle_academy_ros.simulation.markers import camera_info, marker_array
+from isle_academy_ros.simulation.pacing import Pacer
 from isle_academy_ros.simulation.world_config import SCENE_RATE_HZ, STATE_RATE_HZ, WorldConfig, \
     world_config
 from isle_academy_ros.robot.arms import PSM_HOME_JOINTS
@@ -153,6 +154,7 @@ PARAMETERS = (
     Parameter('endoscope.far_m', CameraModel.far_m, positive),
     Parameter('pace_topics', ['/PSM1/servo_jp', '/MTMR/measured_cp', '/feet/left/pose']),
     Parameter('pace_max_lead_s', 0.05, positive),
+    Parameter('pace_silence_s', 2.0, positive),
 )
 
 
@@ -197,8 +199,7 @@ class ArmSim(GraphNode):
         self.loop.start()
 
     def _pace_subscriptions(self, p):
-        self.pace = {}
-        self.max_lead_ns = int(p['pace_max_lead_s'] * 1e9)
+        self.pacer = Pacer(int(p['pace_max_lead_s'] * 1e9), p['pace_silence_s'])
         # A pace topic this node takes anyway (a servo_jp) is timed in its own callback.
         self.pace_topics = set(p['pace_topics']) if self.sim_clock else set()
         own = {f'/{arm}/servo_jp' for arm in self.world.arms}
@@ -275,15 +276,11 @@ class ArmSim(GraphNode):
                                    f'{[f"{a}deg" for a in sorted(ECM_SCOPE_TIPS)]}')
 
     def on_pace(self, topic, msg):
-        stamp = stamp_to_ns(msg.header.stamp)
-        if stamp > 0:
-            self.pace[topic] = (stamp, time.monotonic())
+        self.pacer.heard(topic, stamp_to_ns(msg.header.stamp), time.monotonic())
 
     def may_advance(self, sim_ns):
         """Whether the physics may step on: no live pace topic lags too far behind."""
-        fresh_after = time.monotonic() - 0.5
-        return all(sim_ns - stamp <= self.max_lead_ns
-                   for stamp, heard in list(self.pace.values()) if heard > fresh_after)
+        return self.pacer.may_advance(sim_ns, time.monotonic())
 
     def check_loop(self):
         if self.loop.error is not None:

@@ -14,6 +14,8 @@ pytestmark = pytest.mark.slow
 
 SCENARIOS = list_scenarios(REPO / 'config' / 'scenarios')
 NOVICE_LEVEL = 0.1
+#: As through the graph: an expert loses only a few points.
+EXPERT_MINIMUM_TOTAL = 70.0
 
 
 def test_a_headless_expert_session_passes_with_every_metric_scored():
@@ -45,5 +47,8 @@ def test_the_expert_outscores_the_novice(expert_and_novice, scenario):
     novice = expert_and_novice[scenario, NOVICE_LEVEL]
     print(f"{scenario}: expert {expert['total']:.1f} ({expert['state']}), "
           f"novice {novice['total']:.1f} ({novice['state']})")
+    # the assertions the graph test makes of its experts, here for every scenario
     assert expert['state'] == 'passed'
+    assert expert['repetitions_completed'] == expert['repetitions']
+    assert expert['total'] >= EXPERT_MINIMUM_TOTAL
     assert expert['total'] > novice['total']

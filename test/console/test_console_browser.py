@@ -175,6 +175,11 @@ def test_the_3d_view_shows_the_arms_and_the_scenario_props(console_graph, page, 
         page.evaluate("consoleApp.startScenario('clutch_1')")
     page.wait_for('consoleApp.scene.props.size > 0', 20.0)
     page.wait_for("consoleApp.latest['/PSM1/measured_js'] !== undefined", 10.0)
+    page.wait_for("consoleApp.latest['/ECM/measured_js'] !== undefined", 10.0)
+    # the endoscope rides the ECM tip, placed by the animation loop: wait for two frames
+    # drawn after the arms' joints arrived (a software renderer draws a frame in ~1 s)
+    drawn = page.evaluate('consoleApp.scene.frames')
+    page.wait_for(f'consoleApp.scene.frames >= {drawn + 2}', 30.0)
     page.call('screenshot', path=str(tmp_path / 'endoscope.png'))
     endoscope = page.evaluate(PIXELS)
     page.evaluate('consoleApp.toggleView()')

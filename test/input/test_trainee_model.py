@@ -153,3 +153,13 @@ def test_a_novice_takes_longer_and_wanders_more_than_an_expert():
                                                               console.history[1:done + 1]))
         steps[level] = (done * DT, path)
     assert steps[0.0][0] > steps[1.0][0] and steps[0.0][1] > steps[1.0][1]
+
+
+def test_a_late_tick_advances_the_person_by_the_time_that_passed_up_to_a_limit():
+    from isle_academy_ros.input.trainee_io import MAX_TICK_S, tick_seconds
+    nominal = 1.0 / 90.0
+    assert tick_seconds(None, 5_000_000, nominal) == nominal          # the first tick
+    assert tick_seconds(0, 33_000_000, nominal) == pytest.approx(0.033)   # two ticks missed
+    assert tick_seconds(0, 2_000_000_000, nominal) == MAX_TICK_S      # a 2 s stall
+    assert tick_seconds(7, 7, nominal) == nominal                    # the clock stood still
+    assert tick_seconds(9_000_000, 1_000, nominal) == nominal        # the simulation restarted

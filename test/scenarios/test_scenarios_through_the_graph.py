@@ -1,4 +1,14 @@
-"""Every shipped scenario, performed by the expert trainee through the full graph.
+"""The shipped scenarios, performed by the expert trainee through the full graph.
+
+The graph and headless lockstep are one composition with two executors (see
+test/bringup/test_one_wiring.py), and every one of the twelve scenarios is played by the
+expert headless with the same assertions (test/bringup/test_lockstep_sessions.py). Through
+the graph one scenario of each kind of work is played, so that every path a kind of work
+takes through the topics is exercised: the scope pedal and the camera pedal moving the
+ECM (Camera Targeting 1), grasp, carry and place through the jaw topics (Sea Spikes 1)
+and following a wire (Roller Coaster 1); the energy pedals go through the graph
+in the novice test below, touches and the clutch in the demo (Wrist Articulation 1) and
+the console tests (Clutch 1).
 
 Each test runs bringup on simulated time (every node a process, the trainee driving the
 arms through its devices only) and reads the final breakdown bringup received on
@@ -12,7 +22,7 @@ from pathlib import Path
 import pytest
 
 from isle_academy_ros.scenarios.definition import list_scenarios, load_scenario
-from ros_harness import REPO, ros_environment
+from ros_harness import REPO, logs_tail, ros_environment
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -45,11 +55,19 @@ def run_graph_session(scenario, domain, tmp_path, *extra, time_limit_s=None):
             cwd=REPO, env=ros_environment(domain), stdout=log, stderr=subprocess.STDOUT,
             timeout=WALL_GUARD_S + 40.0).returncode
     final = json.loads(summary.read_text()) if summary.exists() else None
-    return code, final, out.read_text()
+    output = out.read_text()
+    if code != 0 or final is None or final['state'] != 'passed':
+        output += logs_tail(tmp_path / 'logs')
+    return code, final, output
 
 
-def test_there_are_twelve_scenarios():
-    assert len(list_scenarios(SCENARIOS)) == 12
+#: One scenario of each kind of work (see the module's docstring).
+THROUGH_THE_GRAPH = ('camera_targeting_1', 'sea_spikes_1', 'roller_coaster_1')
+
+
+def test_there_are_twelve_scenarios_and_the_graph_plays_one_of_each_kind():
+    names = list_scenarios(SCENARIOS)
+    assert len(names) == 12 and set(THROUGH_THE_GRAPH) <= set(names)
 
 
 # One rerun: on a fresh clone the expert on Sea Spikes 1 once completed no step in its 240 s
@@ -57,13 +75,13 @@ def test_there_are_twelve_scenarios():
 # understood yet (the trainee and Sea Spikes are reworked by issue 16). Twice is a failure.
 @pytest.mark.flaky(reruns=1)
 @pytest.mark.timeout(600)
-@pytest.mark.parametrize('scenario', list_scenarios(SCENARIOS))
+@pytest.mark.parametrize('scenario', THROUGH_THE_GRAPH)
 def test_the_expert_trainee_passes_the_scenario_through_the_graph(scenario, ros_domain,
                                                                   tmp_path):
     code, final, output = run_graph_session(scenario, ros_domain, tmp_path)
-    assert code == 0 and final is not None, output[-3000:]
+    assert code == 0 and final is not None, output[-6000:]
     print(f"{scenario}: {final['state']} total {final['total']:.2f}")
-    assert final['state'] == 'passed', output[-3000:]
+    assert final['state'] == 'passed', output[-6000:]
     assert final['repetitions_completed'] == final['repetitions']
     assert final['total'] >= EXPERT_MINIMUM_TOTAL, json.dumps(final, indent=1)
 
@@ -86,7 +104,7 @@ def test_a_novice_on_energy_switching_is_penalised_through_the_graph(ros_domain,
     code, final, output = run_graph_session(
         'energy_switching_1', ros_domain, tmp_path, '--trainee-param', 'skill.level:=0.0',
         '--trainee-param', 'skill.seed:=5', time_limit_s=NOVICE_TIME_LIMIT_S)
-    assert code == 0 and final is not None, output[-3000:]
+    assert code == 0 and final is not None, output[-6000:]
     assert final['state'] == 'passed' or 'time limit' in final.get('reason', ''), final
     summary = {p['name']: (p.get('value', p.get('count')), p['points'])
                for p in final['penalties']}

@@ -10,6 +10,7 @@ import re
 import signal
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -19,7 +20,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from isle_academy_ros.shell.qos import EVENT_LOG, LATCHED
-from ros_harness import REPO, ros_environment
+from ros_harness import REPO, DomainLease, Observer, logs_tail, ros_environment
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -64,37 +65,72 @@ def read_bag(bag):
     return counts, decoded
 
 
-def test_demo_runs_a_scored_recorded_session_and_leaves_nothing_behind(ros_domain, tmp_path,
-                                                                        observer):
-    totals = observer.collect(Vector3Stamped, '/score/total')
-    breakdowns = observer.collect(JointState, '/score/breakdown')
-    early_final = observer.collect(String, '/score/final', LATCHED)
-    scenario_events = observer.collect(String, '/scenario/events', EVENT_LOG)
-    process, out = start_bringup(ros_domain, tmp_path, '--linger-s', '8')
+@dataclass
+class WallDemo:
+    """The demo on wall time as an outside user saw it: what the observer received, what
+    bringup printed, where the bag went, how long it took (wall s)."""
+    domain: int
+    totals: list
+    breakdowns: list
+    early_final: list
+    late_final: list
+    scenario_events: list
+    text: str
+    bag: Path
+    wall_s: float
+    left_behind: list
+
+
+@pytest.fixture(scope='module')
+def wall_demo(tmp_path_factory):
+    """One demo on wall time, shared by the tests that read it (a demo costs a minute)."""
+    import time
+    lease = DomainLease()
+    observer = Observer(lease.domain_id, name='demo_observer')
+    tmp_path = tmp_path_factory.mktemp('wall_demo')
     try:
-        assert observer.wait_for(lambda: len(totals) > 20 and breakdowns, 120.0), \
-            'no live score updates'
-        assert observer.wait_for(lambda: early_final, 240.0), 'no final breakdown'
-        late_final = observer.collect(String, '/score/final', LATCHED)   # joins late
-        assert observer.wait_for(lambda: late_final, 6.0), 'a late joiner missed the final'
-        assert process.wait(timeout=60) == 0, out.read_text()
+        totals = observer.collect(Vector3Stamped, '/score/total')
+        breakdowns = observer.collect(JointState, '/score/breakdown')
+        early_final = observer.collect(String, '/score/final', LATCHED)
+        scenario_events = observer.collect(String, '/scenario/events', EVENT_LOG)
+        started = time.monotonic()
+        process, out = start_bringup(lease.domain_id, tmp_path, '--linger-s', '8')
+        late_final = []
+        try:
+            assert observer.wait_for(lambda: len(totals) > 20 and breakdowns, 120.0), \
+                'no live score updates' + logs_tail(tmp_path / 'logs')
+            assert observer.wait_for(lambda: early_final, 240.0), \
+                'no final breakdown' + logs_tail(tmp_path / 'logs')
+            late_final = observer.collect(String, '/score/final', LATCHED)   # joins late
+            assert observer.wait_for(lambda: late_final, 6.0), 'a late joiner missed the final'
+            assert process.wait(timeout=60) == 0, out.read_text()
+        finally:
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGKILL)
+        yield WallDemo(lease.domain_id, totals, breakdowns, early_final, late_final,
+                       scenario_events, out.read_text(), tmp_path / 'bags' / 'demo_session',
+                       time.monotonic() - started, processes_on_domain(lease.domain_id))
     finally:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
-    text = out.read_text()
-    final = json.loads(late_final[-1][1].data)
-    assert json.loads(early_final[-1][1].data) == final
+        observer.close()
+        lease.release()
+
+
+def test_demo_runs_a_scored_recorded_session_and_leaves_nothing_behind(wall_demo):
+    demo = wall_demo
+    text = demo.text
+    final = json.loads(demo.late_final[-1][1].data)
+    assert json.loads(demo.early_final[-1][1].data) == final
     assert final['state'] == 'passed' and final['total'] > 0
     assert 'Final score' in text and 'TOTAL' in text
-    completed = [json.loads(m.data) for _, m in scenario_events]
+    completed = [json.loads(m.data) for _, m in demo.scenario_events]
     assert sum(e['type'] == 'repetition_completed' for e in completed) == final['repetitions']
     assert re.search(r'repetition 1/\d+ completed', text)
 
-    live_totals = {round(m.vector.x, 3) for _, m in totals}
+    live_totals = {round(m.vector.x, 3) for _, m in demo.totals}
     assert len(live_totals) > 1 or final['total'] > 0
-    assert [pid for pid in processes_on_domain(ros_domain)] == []
+    assert demo.left_behind == []
 
-    bag = tmp_path / 'bags' / 'demo_session'
+    bag = demo.bag
     assert (bag / 'metadata.yaml').is_file() and (bag / 'demo_session_0.mcap').is_file()
     counts, decoded = read_bag(bag)
     missing = [t for t in MUST_HAVE_TOPICS if counts.get(t, 0) == 0]
@@ -141,7 +177,11 @@ def run_demo(domain, tmp_path, *extra):
     started = time.monotonic()
     process, out = start_bringup(domain, tmp_path, '--linger-s', '0', *extra)
     try:
-        assert process.wait(timeout=300) == 0, out.read_text()
+        try:
+            code = process.wait(timeout=300)
+        except subprocess.TimeoutExpired:
+            code = 'still running after 300 s'
+        assert code == 0, out.read_text() + logs_tail(tmp_path / 'logs')
     finally:
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGKILL)
@@ -150,8 +190,10 @@ def run_demo(domain, tmp_path, *extra):
     return json.loads((bag / 'score.json').read_text()), bag, wall_s
 
 
-def test_on_simulated_time_the_demo_scores_what_it_scores_on_wall_time(ros_domain, tmp_path):
-    wall_final, _, wall_s = run_demo(ros_domain, tmp_path / 'wall')
+def test_on_simulated_time_the_demo_scores_what_it_scores_on_wall_time(wall_demo, ros_domain,
+                                                                    tmp_path):
+    wall_final = json.loads((wall_demo.bag / 'score.json').read_text())
+    wall_s = wall_demo.wall_s
     sim_final, bag, sim_s = run_demo(ros_domain, tmp_path / 'sim', '--sim-time')
     print(f'\ndemo on wall time {wall_s:.1f} s, on simulated time {sim_s:.1f} s '
           f'(ratio {wall_s / sim_s:.2f}); session {wall_final["metrics"][0]["value"]:.1f} s '

@@ -1,0 +1,41 @@
+"""The physics on simulated time waits for the slowest live input, and no longer for one
+that went silent."""
+import pytest
+
+from isle_academy_ros.simulation.pacing import Pacer
+
+MS = 1_000_000
+
+
+def test_with_nothing_heard_the_physics_runs_free():
+    assert Pacer(50 * MS, 2.0).may_advance(10_000 * MS, 100.0)
+
+
+def test_the_physics_holds_while_a_live_topic_lags_more_than_the_lead():
+    pacer = Pacer(50 * MS, 2.0)
+    pacer.heard('/MTMR/measured_cp', 1_000 * MS, wall_s=100.0)
+    pacer.heard('/PSM1/servo_jp', 1_040 * MS, wall_s=100.0)
+    assert pacer.may_advance(1_050 * MS, 100.1)
+    assert not pacer.may_advance(1_051 * MS, 100.1)
+    assert pacer.lagging(1_060 * MS, 100.1) == ['/MTMR/measured_cp']
+    pacer.heard('/MTMR/measured_cp', 1_030 * MS, wall_s=100.2)   # it caught up
+    assert pacer.may_advance(1_060 * MS, 100.2)
+
+
+def test_a_starved_node_still_holds_the_physics_for_the_silence_window():
+    """A node the machine did not schedule for a second (a loaded laptop) is still waited
+    for: the simulation must not run on without the trainee."""
+    pacer = Pacer(50 * MS, 2.0)
+    pacer.heard('/MTMR/measured_cp', 1_000 * MS, wall_s=100.0)
+    assert not pacer.may_advance(1_200 * MS, 101.5)
+    assert pacer.may_advance(1_200 * MS, 102.1)   # silent for 2 s: its node is gone
+
+
+def test_unstamped_messages_do_not_pace_and_bad_limits_are_refused():
+    pacer = Pacer(50 * MS, 2.0)
+    pacer.heard('/feet/left/pose', 0, wall_s=100.0)
+    assert pacer.may_advance(5_000 * MS, 100.0)
+    with pytest.raises(ValueError):
+        Pacer(0, 2.0)
+    with pytest.raises(ValueError):
+        Pacer(50 * MS, 0.0)
