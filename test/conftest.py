@@ -29,6 +29,13 @@ def launcher(ros_domain, tmp_path, request):
     assert not unclean, f'processes that ignored SIGINT: {unclean}'
 
 
+@pytest.fixture(scope='session')
+def wall_demo(tmp_path_factory):
+    """The demo on wall time, run once for every test that reads it (see demo_run)."""
+    from demo_run import run_wall_demo
+    return run_wall_demo(tmp_path_factory)
+
+
 @pytest.fixture
 def observer(ros_domain):
     """An outside rclpy node on the test's domain."""
@@ -45,7 +52,7 @@ def pytest_runtest_makereport(item, call):
 
 
 #: Fixtures that mean a test talks over DDS or starts node processes.
-GRAPH_FIXTURES = {'ros_domain', 'launcher', 'observer'}
+GRAPH_FIXTURES = {'ros_domain', 'launcher', 'observer', 'wall_demo'}
 
 
 def pytest_collection_modifyitems(config, items):

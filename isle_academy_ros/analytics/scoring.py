@@ -19,7 +19,6 @@ import numpy as np
 
 from isle_academy_ros.analytics.penalty_metrics import COUNTED_SCENARIO_EVENTS, \
     COUNTED_SIM_EVENTS, TimedMetrics, WorkspaceBox, metric_points, workspace_box
-from isle_academy_ros.geometry import rotation_angle
 from isle_academy_ros.interfaces.events import ScenarioEvent, SimEvent
 from isle_academy_ros.scenarios.model import PENALTY_METRICS, ScenarioDefinition
 
@@ -32,26 +31,32 @@ def linear_points(start_points: float, value: float, threshold: float, per_unit:
     return max(0.0, start_points - max(0.0, value - threshold) * per_unit)
 
 
+#: The step of the motion sums (2⁻⁴⁰ m or rad, about 1e-12): each per-sample change is
+#: rounded to it and added as an integer, so a sum does not depend on how the samples were
+#: batched (live in small batches, offline in one), and the live and the offline score of
+#: the same samples are equal to the last digit.
+MOTION_QUANTUM = 2.0 ** -40
+
+
+def _quanta(values: np.ndarray) -> int:
+    return int(np.rint(np.asarray(values, dtype=float) / MOTION_QUANTUM).astype(np.int64).sum())
+
+
 @dataclass
 class MotionTally:
     """Economy of motion of one arm, as the VR Isle Academy paper defines it: the summed
     position change (m) and rotation change (rad) of every link of the IK chain, plus the
-    instrument-tip path length (m)."""
+    instrument-tip path length (m); summed exactly in steps of :data:`MOTION_QUANTUM`."""
     link_translation_m: float = 0.0
     link_rotation_rad: float = 0.0
     tip_path_m: float = 0.0
-    _previous: list | None = field(default=None, repr=False)
+    _previous: np.ndarray | None = field(default=None, repr=False)
+    _sums: list = field(default_factory=lambda: [0, 0, 0], repr=False)
 
     def add(self, frames: Sequence[np.ndarray]) -> None:
         """Account for the move from the previous link frames to ``frames`` (4×4, base
         first, tool tip last, all in the arm's base frame)."""
-        if self._previous is not None:
-            for before, after in zip(self._previous, frames):
-                self.link_translation_m += float(np.linalg.norm(after[:3, 3] - before[:3, 3]))
-                self.link_rotation_rad += rotation_angle(before[:3, :3].T @ after[:3, :3])
-            self.tip_path_m += float(np.linalg.norm(frames[-1][:3, 3] -
-                                                    self._previous[-1][:3, 3]))
-        self._previous = [f.copy() for f in frames]
+        self.add_batch(np.asarray(frames, dtype=float)[None])
 
     def add_batch(self, frames: np.ndarray) -> None:
         """:meth:`add` for a whole sequence at once: ``frames`` is N×L×4×4 (N samples in
@@ -59,21 +64,23 @@ class MotionTally:
         if len(frames) == 0:
             return
         if self._previous is not None:
-            frames = np.concatenate([np.asarray(self._previous)[None], frames])
+            frames = np.concatenate([self._previous[None], frames])
         P, R = frames[..., :3, 3], frames[..., :3, :3]
-        self.link_translation_m += float(np.linalg.norm(P[1:] - P[:-1], axis=-1).sum())
         M = np.swapaxes(R[:-1], -1, -2) @ R[1:]           # relative rotation of each step
         cos = (np.trace(M, axis1=-2, axis2=-1) - 1.0) / 2.0
         sin = np.linalg.norm(np.stack([M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0],
                                        M[..., 1, 0] - M[..., 0, 1]], axis=-1), axis=-1) / 2.0
-        self.link_rotation_rad += float(np.arctan2(sin, cos).sum())
-        self.tip_path_m += float(np.linalg.norm(P[1:, -1] - P[:-1, -1], axis=-1).sum())
-        self._previous = [f.copy() for f in frames[-1]]
+        for k, steps in enumerate((np.linalg.norm(P[1:] - P[:-1], axis=-1),
+                                   np.arctan2(sin, cos),
+                                   np.linalg.norm(P[1:, -1] - P[:-1, -1], axis=-1))):
+            self._sums[k] += _quanta(steps)
+        self.link_translation_m, self.link_rotation_rad, self.tip_path_m = (
+            total * MOTION_QUANTUM for total in self._sums)
+        self._previous = np.array(frames[-1])
 
     def pause(self) -> None:
         """Forget the last frames, so time outside the run adds nothing."""
         self._previous = None
-
 
 
 class SessionScorer:

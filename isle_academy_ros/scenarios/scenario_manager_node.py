@@ -64,6 +64,7 @@ class ScenarioManager(GraphNode):
         self.create_timer(1.0 / params['camera_check_rate_hz'], self.check_camera)
         self.ecm_tip, self.tip_subs = None, []
         self.published = {}
+        self.definition_text = (None, '')
         self.pubs['list'].publish(String(data=json.dumps(scenario_menu(self.directory))))
         self.publish_all()
         self.create_timer(1.0 / params['status_rate_hz'], self.on_timer)
@@ -126,8 +127,11 @@ class ScenarioManager(GraphNode):
     def publish_all(self):
         """The latched topics, each only when it changed: arm_sim rebuilds the props on
         every scene it receives, so an unchanged scene must not be sent again."""
+        definition = self.session.definition
+        if self.definition_text[0] is not definition:   # frozen: encoded once per load
+            self.definition_text = (definition, json.dumps(definition_to_json(definition)))
         for topic, text in (
-                ('definition', json.dumps(definition_to_json(self.session.definition))),
+                ('definition', self.definition_text[1]),
                 ('scene', to_text(self.session.scene())),
                 ('instruction', self.session.instruction())):
             if self.published.get(topic) != text:

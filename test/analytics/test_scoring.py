@@ -116,6 +116,24 @@ def test_the_batched_tally_equals_the_sample_by_sample_one():
     assert one_by_one.tip_path_m > 0
 
 
+def test_the_tally_does_not_depend_on_how_the_samples_were_batched_to_the_last_digit():
+    """Live analytics tallies in small batches, the offline score in one: a sum in another
+    order once differed in the 16th digit, which flipped the 6th when rounded."""
+    from isle_academy_ros.analytics.score_keeper import InstrumentFrames
+    frames = InstrumentFrames()
+    qs = np.array([q_at(k * 0.013) for k in range(400)])
+    whole = MotionTally()
+    whole.add_batch(frames.batch(qs))
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        cuts = sorted(rng.choice(np.arange(1, len(qs)), size=12, replace=False))
+        parts = MotionTally()
+        for chunk in np.split(qs, cuts):
+            parts.add_batch(frames.batch(chunk))
+        assert (parts.link_translation_m, parts.link_rotation_rad, parts.tip_path_m) == \
+            (whole.link_translation_m, whole.link_rotation_rad, whole.tip_path_m)
+
+
 def test_instrument_frames_end_at_the_tool_tip():
     from isle_academy_ros.analytics.score_keeper import InstrumentFrames
     from isle_academy_ros.robot.kinematics import forward_kinematics, link_frames_batch

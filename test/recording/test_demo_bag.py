@@ -1,4 +1,4 @@
-"""The bag of a real demo session (one bringup run for the whole module, ~1 min): it opens
+"""The bag of a real demo session (the suite's one demo run, test/demo_run.py): it opens
 in the independent readers, scores offline to the live final exactly, makes reports, and
 re-simulates: its master and pedal topics replayed into a fresh arm_sim + ik_controller
 drive PSM1 along the recorded trajectory."""
@@ -6,12 +6,12 @@ import json
 import os
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import ros_harness
+from demo_run import SESSION
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
@@ -23,36 +23,16 @@ from isle_academy_ros.reports.report_cli import write_reports
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
-BRINGUP = Path(sys.prefix) / 'bin' / 'bringup'
-SESSION = 'demo_for_bag_tests'
 CHROMIUM = Path('/usr/bin/chromium')
 
 
 @pytest.fixture(scope='module')
-def demo_bag(tmp_path_factory):
-    """Run `make demo`'s session once; the finished bag folder. ISLE_DEMO_BAG=<bag folder
-    of a demo session named demo_for_bag_tests> reuses one instead (while developing)."""
+def demo_bag(request):
+    """The bag of the suite's one demo run (test/demo_run.py); ISLE_DEMO_BAG=<bag folder
+    of a demo session named demo_session> reuses one instead (while developing)."""
     if os.environ.get('ISLE_DEMO_BAG'):
         return Path(os.environ['ISLE_DEMO_BAG'])
-    root = tmp_path_factory.mktemp('demo')
-    lease = ros_harness.DomainLease()
-    try:
-        with open(root / 'bringup.out', 'w') as out:
-            process = subprocess.Popen(
-                [str(BRINGUP), '--domain-id', str(lease.domain_id), '--bag-root',
-                 str(root / 'bags'), '--log-dir', str(root / 'logs'), '--session-name',
-                 SESSION], cwd=ros_harness.REPO, env=ros_harness.ros_environment(lease.domain_id),
-                stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
-            try:
-                code = process.wait(timeout=300)
-            finally:
-                if process.poll() is None:
-                    process.kill()
-                    process.wait()
-    finally:
-        lease.release()
-    assert code == 0, (root / 'bringup.out').read_text()
-    return root / 'bags' / SESSION
+    return request.getfixturevalue('wall_demo').bag
 
 
 def live_final(bag):

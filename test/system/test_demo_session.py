@@ -1,5 +1,6 @@
 """The whole graph through bringup, as `make demo` runs it: one scored, recorded session.
 
+The demo runs once for the suite (test/demo_run.py; the recording tests read its bag).
 An outside rclpy node watches the documented score topics while the demo runs and, after
 the final breakdown is out, joins late and still gets it. The bag is checked with the
 independent `rosbags` reader. Afterwards no process of the session may be left.
@@ -9,50 +10,20 @@ import os
 import re
 import signal
 import subprocess
-import sys
-from dataclasses import dataclass
-from pathlib import Path
 
 import pytest
-from geometry_msgs.msg import Vector3Stamped
 from rosbags.highlevel import AnyReader
-from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from isle_academy_ros.shell.qos import EVENT_LOG, LATCHED
-from ros_harness import REPO, DomainLease, Observer, logs_tail, ros_environment
+from demo_run import SESSION, processes_on_domain, start_bringup
+from isle_academy_ros.shell.qos import LATCHED
+from ros_harness import logs_tail
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
-BRINGUP = Path(sys.prefix) / 'bin' / 'bringup'
 MUST_HAVE_TOPICS = ('/MTMR/measured_cp', '/footpedals/clutch', '/PSM1/measured_js',
                     '/PSM1/measured_cp', '/scenario/status', '/scenario/events',
                     '/score/total', '/score/breakdown', '/score/final')
-
-
-def start_bringup(domain, tmp_path, *extra):
-    log = open(tmp_path / 'bringup.out', 'w')  # noqa: SIM115
-    process = subprocess.Popen(
-        [str(BRINGUP), '--domain-id', str(domain), '--bag-root', str(tmp_path / 'bags'),
-         '--log-dir', str(tmp_path / 'logs'), '--session-name', 'demo_session', *extra],
-        cwd=REPO, env=ros_environment(domain), stdout=log, stderr=subprocess.STDOUT,
-        start_new_session=True)
-    return process, tmp_path / 'bringup.out'
-
-
-def processes_on_domain(domain):
-    """PIDs of processes (other than this one) running with our ROS_DOMAIN_ID."""
-    found = []
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit() or int(entry.name) == os.getpid():
-            continue
-        try:
-            environ = (entry / 'environ').read_bytes().split(b'\0')
-        except OSError:
-            continue
-        if f'ROS_DOMAIN_ID={domain}'.encode() in environ:
-            found.append(int(entry.name))
-    return found
 
 
 def read_bag(bag):
@@ -63,56 +34,6 @@ def read_bag(bag):
             counts[connection.topic] = counts.get(connection.topic, 0) + 1
             decoded.setdefault(connection.topic, reader.deserialize(raw, connection.msgtype))
     return counts, decoded
-
-
-@dataclass
-class WallDemo:
-    """The demo on wall time as an outside user saw it: what the observer received, what
-    bringup printed, where the bag went, how long it took (wall s)."""
-    domain: int
-    totals: list
-    breakdowns: list
-    early_final: list
-    late_final: list
-    scenario_events: list
-    text: str
-    bag: Path
-    wall_s: float
-    left_behind: list
-
-
-@pytest.fixture(scope='module')
-def wall_demo(tmp_path_factory):
-    """One demo on wall time, shared by the tests that read it (a demo costs a minute)."""
-    import time
-    lease = DomainLease()
-    observer = Observer(lease.domain_id, name='demo_observer')
-    tmp_path = tmp_path_factory.mktemp('wall_demo')
-    try:
-        totals = observer.collect(Vector3Stamped, '/score/total')
-        breakdowns = observer.collect(JointState, '/score/breakdown')
-        early_final = observer.collect(String, '/score/final', LATCHED)
-        scenario_events = observer.collect(String, '/scenario/events', EVENT_LOG)
-        started = time.monotonic()
-        process, out = start_bringup(lease.domain_id, tmp_path, '--linger-s', '8')
-        late_final = []
-        try:
-            assert observer.wait_for(lambda: len(totals) > 20 and breakdowns, 120.0), \
-                'no live score updates' + logs_tail(tmp_path / 'logs')
-            assert observer.wait_for(lambda: early_final, 240.0), \
-                'no final breakdown' + logs_tail(tmp_path / 'logs')
-            late_final = observer.collect(String, '/score/final', LATCHED)   # joins late
-            assert observer.wait_for(lambda: late_final, 6.0), 'a late joiner missed the final'
-            assert process.wait(timeout=60) == 0, out.read_text()
-        finally:
-            if process.poll() is None:
-                os.killpg(process.pid, signal.SIGKILL)
-        yield WallDemo(lease.domain_id, totals, breakdowns, early_final, late_final,
-                       scenario_events, out.read_text(), tmp_path / 'bags' / 'demo_session',
-                       time.monotonic() - started, processes_on_domain(lease.domain_id))
-    finally:
-        observer.close()
-        lease.release()
 
 
 def test_demo_runs_a_scored_recorded_session_and_leaves_nothing_behind(wall_demo):
@@ -131,7 +52,7 @@ def test_demo_runs_a_scored_recorded_session_and_leaves_nothing_behind(wall_demo
     assert demo.left_behind == []
 
     bag = demo.bag
-    assert (bag / 'metadata.yaml').is_file() and (bag / 'demo_session_0.mcap').is_file()
+    assert (bag / 'metadata.yaml').is_file() and (bag / f'{SESSION}_0.mcap').is_file()
     counts, decoded = read_bag(bag)
     missing = [t for t in MUST_HAVE_TOPICS if counts.get(t, 0) == 0]
     assert not missing, f'topics missing from the bag: {missing}'
@@ -165,7 +86,7 @@ def test_ctrl_c_mid_session_stops_everything_and_keeps_the_recording(ros_domain,
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGKILL)
     assert processes_on_domain(ros_domain) == []
-    counts, _ = read_bag(tmp_path / 'bags' / 'demo_session')
+    counts, _ = read_bag(tmp_path / 'bags' / SESSION)
     assert counts.get('/PSM1/measured_js', 0) > 100
     assert 'received SIGINT' in out.read_text()
 
@@ -186,7 +107,7 @@ def run_demo(domain, tmp_path, *extra):
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGKILL)
     wall_s = time.monotonic() - started
-    bag = tmp_path / 'bags' / 'demo_session'
+    bag = tmp_path / 'bags' / SESSION
     return json.loads((bag / 'score.json').read_text()), bag, wall_s
 
 
