@@ -41,6 +41,7 @@ class ConsoleGraph:
         self.refusals = obs.collect(String, '/console/bridge/refusals', EVENTS)
         self.clutch = obs.collect(Joy, '/footpedals/clutch', EVENTS)
         self.following = obs.collect(Bool, '/MTMR_PSM1/following', EVENTS)
+        self.states = obs.collect(String, '/MTMR_PSM1/current_state', EVENTS)
         self.jaw = obs.collect(JointState, '/PSM1/jaw/measured_js')
         assert wait_until(url_file.is_file, 60.0), 'the bridge did not start'
         self.url = url_file.read_text().strip()

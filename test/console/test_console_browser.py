@@ -84,6 +84,10 @@ def move(page, graph, presses: list[tuple[str, int]], attempts: int = 8) -> np.n
     raise AssertionError(f'PSM1 was held in each of {attempts} attempts')
 
 
+def teleop_state(graph) -> str | None:
+    return graph.states[-1][1].data if graph.states else None
+
+
 def following(graph) -> bool | None:
     return graph.following[-1][1].data if graph.following else None
 
@@ -210,12 +214,16 @@ def test_keys_move_psm1_by_alpha_times_the_master_and_the_clutch_holds_it_withou
     page.wait_for("(() => { const [u, v] = consoleApp.minimap.centre('clutch');"
                   " const d = consoleApp.minimap.context.getImageData(u, v, 1, 1).data;"
                   " return d[0] === 0 && d[1] === 0 && d[2] === 0; })()", 10.0)
+    # ik_controller has taken the clutch (the observer's copy of the pedal can arrive
+    # first) before the hand comes back
+    assert wait_until(lambda: teleop_state(console_graph) == 'CLUTCHED', 5.0)
     press(page, 'ArrowDown', 8)    # the hand comes back while clutched
     time.sleep(0.5)
     held = settle(console_graph)
     assert np.linalg.norm(held - held_from) < 5e-4, 'the clutch did not hold PSM1'
     page.call('keyUp', key='f')
     assert wait_until(lambda: console_graph.clutch[-1][1].buttons[0] == 0, 5.0)
+    assert wait_until(lambda: teleop_state(console_graph) == 'ENABLED', 5.0)
     page.wait_for("(() => { const [u, v] = consoleApp.minimap.centre('clutch');"
                   " return consoleApp.minimap.context.getImageData(u, v, 1, 1).data[0] > 150; })()",
                   10.0)
