@@ -49,6 +49,7 @@ chromium: system-deps
 
 # A person trains at the web console: the graph without the emulated trainee, plus the
 # bridge; open the printed URL (it carries this run's access token).
+# CONSOLE_ARGS=--tracked-feet: the pedals from VR foot trackers (docs/console.md).
 console: venv console-web
 	$(VENV)/bin/bringup --console --timeout-s 86400 $(CONSOLE_ARGS)
 
@@ -60,11 +61,12 @@ check: venv
 	$(VPY) -m pytest -m "not graph and not slow"
 
 # The whole suite (what .ci/run calls): unit, graph, browser and system tests; the Debian
-# packages it needs (chromium, postgresql) are installed first when missing (as root).
+# packages it needs (tools/install-system-deps.sh: chromium, postgresql, openssl, iproute2)
+# are installed first when missing (as root).
 test: venv console-web system-deps
 	$(VPY) -m pytest
 
-# Debian packages of the portal tests (chromium, postgresql), installed only when missing.
+# Debian packages of the browser, store, HTTPS and two-host tests, installed only when missing.
 system-deps:
 	tools/install-system-deps.sh
 

@@ -29,7 +29,7 @@ from isle_academy_ros.interfaces.breakdown import FinalBreakdown
 from isle_academy_ros.interfaces.codec import CorridorError, decode, from_text
 from isle_academy_ros.interfaces.events import ScenarioEvent, ScenarioEventType
 from isle_academy_ros.bringup.graph import CONSOLE_NODE, CONSOLE_REPLACES, GRAPH, INPUT_NODES, \
-    node_names, resolve_executable
+    TRACKED_FEET_NODES, node_names, resolve_executable
 from isle_academy_ros.shell.processes import ManagedProcess, StopTimeouts, start_process
 from isle_academy_ros.shell.background import BackgroundNode
 from isle_academy_ros.shell.exit_codes import EXIT_CONFIG, EXIT_FAILURE, EXIT_INTERRUPTED, \
@@ -111,6 +111,11 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                              'of the emulated trainee and its feet (implies --without '
                              f'{",".join(CONSOLE_REPLACES)}), print its URL and wait for the '
                              'person to start an exercise from the menu')
+    parser.add_argument('--tracked-feet', action='store_true',
+                        help='with --console: the pedals come from VR foot trackers on '
+                             '/vr/trackers/<id>/pose (feet_trackers and pedal_detector run; '
+                             'the page sends no pedals, its tablet moves the pedal block and '
+                             'recalibrates the floor)')
     parser.add_argument('--watch', action='store_true',
                         help='also start the bridge, so a browser can watch the session live')
     parser.add_argument('--console-port', type=int, default=8780, metavar='PORT',
@@ -119,8 +124,12 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                         help='serve the console over HTTPS/WSS with a self-signed certificate '
                              'made on first use, on every interface (a headset on the LAN)')
     args = parser.parse_args(argv)
+    if args.tracked_feet and not args.console:
+        parser.error('--tracked-feet goes with --console')
     if args.console:
-        args.without = ','.join(n for n in [args.without, *CONSOLE_REPLACES] if n)
+        replaced = [n for n in CONSOLE_REPLACES
+                    if not (args.tracked_feet and n in TRACKED_FEET_NODES)]
+        args.without = ','.join(n for n in [args.without, *replaced] if n)
     if args.trainee:
         from isle_academy_ros.store.accounts import valid_username
         if not valid_username(args.trainee):
@@ -272,6 +281,8 @@ class Bringup:
                      f'url_file:={self.console_url_file}']
             if self.args.console_https:
                 argv += ['-p', 'https:=true', '-p', 'host:=0.0.0.0']
+            if self.args.tracked_feet:
+                argv += ['-p', 'pedals_from:=feet']
         return argv
 
     @property

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ['GraphNode', 'GRAPH', 'CONSOLE_NODE', 'CONSOLE_REPLACES', 'INPUT_NODES', 'node_names', 'resolve_executable']
+__all__ = ['GraphNode', 'GRAPH', 'CONSOLE_NODE', 'CONSOLE_REPLACES', 'TRACKED_FEET_NODES',
+           'INPUT_NODES', 'node_names', 'resolve_executable']
 
 
 @dataclass(frozen=True)
@@ -31,11 +32,14 @@ GRAPH: tuple[GraphNode, ...] = (
 )
 
 #: The web console's bridge (``bringup --console`` / ``--watch``), started after GRAPH.
-CONSOLE_NODE = GraphNode('bridge', ('bridge.yaml',), 'console')
+CONSOLE_NODE = GraphNode('bridge', ('bridge.yaml', 'console.yaml'), 'console')
 
 #: What a person at the web console replaces: the emulated trainee and its tracked feet
 #: (the page publishes the pedals; master_input stays for WebXR controllers).
 CONSOLE_REPLACES = ('trainee', 'feet_trackers', 'pedal_detector')
+
+#: What stays with ``--console --tracked-feet``: the pedals come from VR foot trackers.
+TRACKED_FEET_NODES = ('feet_trackers', 'pedal_detector')
 
 #: Nodes a real console, VR bridge or other publisher can replace (``--without``).
 INPUT_NODES = ('trainee', 'master_input', 'feet_trackers', 'pedal_detector')

@@ -1,9 +1,11 @@
 """bridge: browsers ↔ the graph over the Foxglove WebSocket protocol (foxglove-sdk).
 
 Display topics are forwarded as CDR (``ros2msg`` schemas) at most at their rate in
-``policy.DISPLAY_TOPICS``; browser input on the allow-list of ``policy.INPUT_TOPICS`` is
+``policy.DISPLAY_TOPICS``; browser input on the allow-list of ``policy.input_topics`` is
 checked by ``core.BridgeCore`` and published stamped with this node's clock. The page,
-its files and the WebSocket sit behind ``front.FrontDoor`` and the per-run token.
+its files and the WebSocket sit behind ``front.FrontDoor`` and the per-run token. The
+tablet's commands (``console.tablet``) are carried out here, as parameter updates of
+master_input and pedal_detector and the floor calibration service.
 """
 from __future__ import annotations
 
@@ -12,14 +14,18 @@ import os
 import subprocess
 import threading
 import time
+from functools import partial
 from pathlib import Path
 
 import foxglove
 from foxglove.websocket import Capability
 from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.node import Node
+from rclpy.parameter import Parameter, parameter_value_to_python
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Float64, String
+from std_srvs.srv import Trigger
 
 from isle_academy_ros.interfaces.scene import Scene
 from isle_academy_ros.config import ConfigError, share_path
@@ -27,11 +33,16 @@ from isle_academy_ros.console.access import new_token
 from isle_academy_ros.console.core import Accepted, BridgeCore, Refused
 from isle_academy_ros.console.front import FrontConfig, FrontDoor
 from isle_academy_ros.console.limits import LatestSlots, Throttle
-from isle_academy_ros.console.policy import (DISPLAY_TOPICS, INPUT_TOPICS, PROP_POSE_RATE_HZ,
+from isle_academy_ros.console.policy import (DISPLAY_TOPICS, PROP_POSE_RATE_HZ,
                                              DisplayTopic, InputKind, prop_pose_topic)
 from isle_academy_ros.console.setup_data import console_setup
+from isle_academy_ros.console.tablet import (BLOCK_PARAMETER, FLOOR_SERVICE, PEDAL_NODE,
+                                             TABLET_STATE_TOPIC, VIEWER_NODE, VIEWER_PARAMETER,
+                                             SetParameter, Tablet, TabletRefused)
 from isle_academy_ros.console.validation import (CommandInput, GripperInput, JoyInput,
-                                                 PedalInput, PoseInput, ScaleInput)
+                                                 PedalInput, PoseInput, ScaleInput, TabletInput)
+from isle_academy_ros.pedals.trackers import PARAMETER_DEFAULTS as TRACKER_DEFAULTS
+from isle_academy_ros.robot.arms import MASTERS, PSM_ARMS
 from isle_academy_ros.recording.definitions import DefinitionCache
 from isle_academy_ros.shell import qos as qos_profiles
 from isle_academy_ros.shell.corridor_edge import received
@@ -48,7 +59,10 @@ def _web_dir() -> Path:
 WEB_DIR = _web_dir()
 REFUSALS_TOPIC = '/console/bridge/refusals'
 STREAM_MIN_INTERVAL_S = 0.005
-_STREAMED = (InputKind.VR_POSE, InputKind.VR_JOY, InputKind.MASTER_POSE, InputKind.GRIPPER)
+_STREAMED = (InputKind.VR_POSE, InputKind.VR_JOY, InputKind.MASTER_POSE, InputKind.GRIPPER,
+             InputKind.TRACKER_POSE)
+#: A tablet command not answered within this is reported as failed (s).
+TABLET_ANSWER_S = 5.0
 
 
 _INPUT_TYPES = {
@@ -59,7 +73,112 @@ _INPUT_TYPES = {
     InputKind.PEDAL: (Joy, qos_profiles.EVENTS),
     InputKind.COMMAND: (String, qos_profiles.EVENTS),
     InputKind.SCALE: (Float64, qos_profiles.EVENTS),
+    InputKind.TRACKER_POSE: (PoseStamped, qos_profiles.STREAM),
 }
+
+
+class _TabletDesk:
+    """Carries the tablet's commands out and publishes what the nodes confirmed (read back
+    from them every second) on ``/console/tablet/state``."""
+
+    def __init__(self, node: Node, pedals_from_feet: bool) -> None:
+        self.node = node
+        self.tablet = Tablet(pedals_from_feet)
+        self.teleop: dict[str, str] = {}
+        self.pending: tuple[float, str] | None = None
+        self.reading: set[str] = set()
+        self.pub = node.create_publisher(String, TABLET_STATE_TOPIC, qos_profiles.LATCHED)
+        for pair in (f'{mtm}_{psm}' for mtm in MASTERS for psm in PSM_ARMS):
+            node.create_subscription(String, f'/{pair}/current_state',
+                                     partial(self._on_teleop, pair), qos_profiles.EVENTS)
+        names = (VIEWER_NODE, PEDAL_NODE) if pedals_from_feet else (VIEWER_NODE,)
+        self.setters = {n: node.create_client(SetParameters, f'/{n}/set_parameters')
+                        for n in names}
+        self.getters = {n: node.create_client(GetParameters, f'/{n}/get_parameters')
+                        for n in names}
+        self.floor = node.create_client(Trigger, FLOOR_SERVICE)
+        node.create_timer(1.0, self._tick)
+        self._publish()
+
+    def _on_teleop(self, pair: str, msg: String) -> None:
+        self.teleop[pair] = msg.data
+
+    def _publish(self) -> None:
+        self.pub.publish(String(data=self.tablet.to_json()))
+
+    def _tick(self) -> None:
+        if self.pending is not None and time.monotonic() - self.pending[0] > TABLET_ANSWER_S:
+            self._done(self.pending[1], False, 'no answer within '
+                       f'{TABLET_ANSWER_S:g} s', None)
+        wanted = {VIEWER_NODE: VIEWER_PARAMETER, PEDAL_NODE: BLOCK_PARAMETER}
+        for name, client in self.getters.items():
+            if name not in self.reading and client.service_is_ready():
+                self.reading.add(name)
+                client.call_async(GetParameters.Request(names=[wanted[name]])) \
+                    .add_done_callback(partial(self._on_read, name, wanted[name]))
+
+    def _on_read(self, node_name: str, name: str, future) -> None:
+        self.reading.discard(node_name)
+        response = future.result()
+        if response is None or len(response.values) != 1:
+            return
+        value = parameter_value_to_python(response.values[0])
+        if isinstance(value, (list, tuple)) and len(value) == 3:
+            before = self.tablet
+            self.tablet = self.tablet.reported(node_name, name, value)
+            if self.tablet != before:
+                self._publish()
+
+    def command(self, value: TabletInput) -> None:
+        if self.pending is not None:
+            return self._refused(value.text, 'busy: the last tablet command has no answer yet')
+        try:
+            request = self.tablet.request(value.command, self.teleop)
+        except TabletRefused as err:
+            return self._refused(value.text, str(err))
+        if isinstance(request, SetParameter):
+            client = self.setters[request.node]
+            message = SetParameters.Request(parameters=[Parameter(
+                request.name, Parameter.Type.DOUBLE_ARRAY, list(request.value)
+            ).to_parameter_msg()])
+            server = request.node
+        else:
+            client, message, server = self.floor, Trigger.Request(), request.service
+        if not client.service_is_ready():
+            return self._refused(value.text, f'{server} is not running')
+        self.pending = (time.monotonic(), value.text)
+        client.call_async(message).add_done_callback(
+            partial(self._on_answer, value.text, request))
+
+    def _on_answer(self, text: str, request, future) -> None:
+        response = future.result()
+        if isinstance(request, SetParameter):
+            result = response.results[0] if response and response.results else None
+            ok = bool(result and result.successful)
+            message = (f'{request.node} {request.name} = {list(request.value)}' if ok
+                       else (result.reason if result else 'no result'))
+        else:
+            ok, message = bool(response and response.success), (response.message
+                                                                if response else 'no result')
+        self._done(text, ok, message, request)
+
+    def _done(self, text: str, ok: bool, message: str, request) -> None:
+        if self.pending is None or self.pending[1] != text:
+            return
+        self.pending = None
+        if request is None:
+            self.tablet = self.tablet.refused(text, message)
+        else:
+            self.tablet = self.tablet.confirmed(request, ok, message, text)
+        log = self.node.get_logger()
+        (log.info if ok else log.warning)(f'tablet {text!r}: {message}')
+        self._publish()
+
+    def _refused(self, text: str, reason: str) -> None:
+        self.node.get_logger().warning(f'tablet {text!r} refused: {reason}',
+                                       throttle_duration_sec=1.0)
+        self.tablet = self.tablet.refused(text, reason)
+        self._publish()
 
 
 class _Listener(foxglove.websocket.ServerListener):
@@ -122,13 +241,21 @@ class BridgeNode(Node):
         self.declare_parameter('https', False)
         self.declare_parameter('cert_dir', '')
         self.declare_parameter('url_file', '')
+        self.declare_parameter('pedals_from', 'page')
+        for foot in ('left', 'right'):
+            self.declare_parameter(f'{foot}_tracker_id', TRACKER_DEFAULTS[f'{foot}_tracker_id'])
         host = str(self.get_parameter('host').value)
         port = int(self.get_parameter('port').value)
         token = str(self.get_parameter('token').value) or new_token()
         dist = WEB_DIR / 'dist'
         if not (dist / 'app.js').is_file():
             raise ConfigError(f'{dist}/app.js is missing: build the page with `make console-web`')
-        self._core = BridgeCore()
+        pedals_from = str(self.get_parameter('pedals_from').value)
+        if pedals_from not in ('page', 'feet'):
+            raise ConfigError(f"bridge: parameter 'pedals_from': 'page' or 'feet', got "
+                              f'{pedals_from!r}')
+        trackers = [str(self.get_parameter(f'{f}_tracker_id').value) for f in ('left', 'right')]
+        self._core = BridgeCore.for_console(trackers, pedals_from == 'feet')
         self._core_lock = threading.Lock()
         self._refusal_log: dict[tuple[str, str], float] = {}
         self._input_pubs: dict[str, object] = {}
@@ -141,9 +268,11 @@ class BridgeNode(Node):
         self._refusal_pub = self.create_publisher(String, REFUSALS_TOPIC, qos_profiles.EVENTS)
         # Every input publisher up front: one made at a browser's first message would lose
         # it (and the menu's start command) while DDS matches it with the subscribers.
-        for entry in INPUT_TOPICS.values():
-            msg_type, profile = _INPUT_TYPES[entry.kind]
-            self._publisher(entry.topic, msg_type, profile)
+        for entry in self._core.inputs.values():
+            if entry.kind in _INPUT_TYPES:
+                msg_type, profile = _INPUT_TYPES[entry.kind]
+                self._publisher(entry.topic, msg_type, profile)
+        self._tablet = _TabletDesk(self, pedals_from == 'feet')
         self._publisher('/footpedals/click', String, qos_profiles.EVENTS)
         for topic in DISPLAY_TOPICS:
             self._forward(topic)
@@ -154,12 +283,13 @@ class BridgeNode(Node):
             server_listener=_Listener(self))
         tls = self._tls_context() if self.get_parameter('https').value else None
         setup = console_setup(share_path('config', 'cart.yaml'),
-                              share_path('config', 'pedals.yaml'))
+                              share_path('config', 'pedals.yaml'), pedals_from == 'feet')
         self._front = FrontDoor(FrontConfig(
             host=host, port=port, token=token, upstream_port=self._server.port,
             index_html=WEB_DIR / 'index.html',
             roots={'/static/': dist, '/urdf/': share_path('urdf'),
-                   '/sounds/': share_path('sounds')},
+                   '/sounds/': share_path('sounds'),
+                   '/meshes/': share_path('config', 'scenarios', 'meshes')},
             documents={'/console/setup.json': lambda: setup}, tls=tls),
             log=lambda text: self.get_logger().warning(text))
         self._front.start()
@@ -282,6 +412,8 @@ class BridgeNode(Node):
         elif isinstance(value, ScaleInput):
             self._publisher(entry.topic, Float64, qos_profiles.EVENTS).publish(
                 Float64(data=value.scale))
+        elif isinstance(value, TabletInput):
+            self._tablet.command(value)
         elif isinstance(value, CommandInput):
             self._publisher(entry.topic, String, qos_profiles.EVENTS).publish(
                 String(data=f'start {value.scenario}'))
@@ -313,6 +445,10 @@ def ensure_self_signed(folder: Path) -> tuple[Path, Path]:
                         '825', '-subj', '/CN=isle-academy-console', '-addext',
                         'subjectAltName=DNS:localhost,IP:127.0.0.1', '-keyout', str(key),
                         '-out', str(cert)], check=True, capture_output=True)
+    except FileNotFoundError as err:
+        raise ConfigError(f'could not make a self-signed certificate in {folder}: no '
+                          f'openssl command (Debian package openssl; `make system-deps`)') \
+            from err
     except (OSError, subprocess.CalledProcessError) as err:
         raise ConfigError(f'could not make a self-signed certificate in {folder}: {err}') \
             from err

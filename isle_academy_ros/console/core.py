@@ -8,10 +8,12 @@ over the topic's rate passes.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from isle_academy_ros.console.limits import DriverSeat, TokenBucket
-from isle_academy_ros.console.policy import InputKind, InputTopic, input_topic
+from isle_academy_ros.console.policy import INPUT_TOPICS, PEDALS, PEDALS_FROM_FEET, InputKind, \
+    InputTopic, input_topics
 from isle_academy_ros.console.validation import InputRefused, PedalInput, parse_input
 
 __all__ = ['Accepted', 'Refused', 'BridgeCore', 'CLIENT_ENCODING']
@@ -44,7 +46,11 @@ class _Channel:
 
 @dataclass
 class BridgeCore:
+    """``inputs``: the allow-list (``policy.input_topics``); ``closed``: topics off it with
+    the reason a browser is told (e.g. the pedals when they come from tracked feet)."""
     idle_driver_s: float = 2.0
+    inputs: Mapping[str, InputTopic] = field(default_factory=lambda: INPUT_TOPICS)
+    closed: Mapping[str, str] = field(default_factory=dict)
     _channels: dict[tuple[int, int], _Channel] = field(default_factory=dict)
     _buckets: dict[tuple[int, str], TokenBucket] = field(default_factory=dict)
     _pedals: dict[str, int] = field(default_factory=dict)
@@ -56,10 +62,10 @@ class BridgeCore:
     def advertise(self, client_id: int, channel_id: int, topic: str, encoding: str,
                   schema_name: str) -> Refused | None:
         """Record a client channel; a Refused when its messages will all be refused."""
-        entry = input_topic(topic)
+        entry = self.inputs.get(topic)
         problem = None
         if entry is None:
-            problem = f'{topic} is not a topic browsers may publish'
+            problem = self.closed.get(topic, f'{topic} is not a topic browsers may publish')
         elif encoding != CLIENT_ENCODING:
             problem = f'{topic}: encoding {encoding!r} (only {CLIENT_ENCODING!r} is accepted)'
         elif schema_name not in (entry.ros_type, entry.ros_type.replace('/msg/', '/')):
@@ -104,3 +110,10 @@ class BridgeCore:
                 click = name
             self._pedals[name] = value.value
         return Accepted(entry, value, click)
+
+    @classmethod
+    def for_console(cls, tracker_ids, pedals_from_feet: bool) -> 'BridgeCore':
+        """The core of a console whose pedals come from the page or from tracked feet."""
+        closed = {f'/footpedals/{p}': f'/footpedals/{p}: {PEDALS_FROM_FEET}'
+                  for p in PEDALS} if pedals_from_feet else {}
+        return cls(inputs=input_topics(tracker_ids, not pedals_from_feet), closed=closed)

@@ -26,6 +26,7 @@ MAX_HEAD_BYTES = 16384
 mimetypes.add_type('text/javascript', '.js')
 mimetypes.add_type('text/javascript', '.mjs')
 mimetypes.add_type('application/xml', '.urdf')
+mimetypes.add_type('model/obj', '.obj')
 
 
 @dataclass(frozen=True)

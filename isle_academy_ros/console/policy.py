@@ -1,18 +1,25 @@
 """What the bridge lets a browser publish and what it forwards to browsers.
 
-Client publishing is closed by default: a topic is accepted only if it is on
-``INPUT_TOPICS``, with the schema named there, at most at its rate. The arms' command
-topics (``/PSM*/servo_*``, ``/ECM/servo_jp``) and every ``/scenario/*`` topic but the
-menu command are never on it.
+Client publishing is closed by default: a topic is accepted only if it is on the table
+of ``input_topics`` (``INPUT_TOPICS`` with the defaults), with the schema named there, at
+most at its rate. The arms' command topics (``/PSM*/servo_*``, ``/ECM/servo_jp``) and every
+``/scenario/*`` topic but the menu command are never on it. When the pedals come from
+tracked feet (pedal_detector), the pedal topics are off it too.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import Enum
 
+from isle_academy_ros.console.tablet import TABLET_COMMAND_TOPIC, TABLET_STATE_TOPIC
+from isle_academy_ros.pedals.layout import FOOT_NAMES
+from isle_academy_ros.pedals.trackers import PARAMETER_DEFAULTS as TRACKER_DEFAULTS, \
+    foot_topic, tracker_topic
+
 __all__ = ['InputKind', 'InputTopic', 'DisplayTopic', 'INPUT_TOPICS', 'DISPLAY_TOPICS',
-           'PEDALS', 'MAX_MESSAGE_BYTES', 'input_topic', 'PROP_POSE_RATE_HZ',
-           'prop_pose_topic']
+           'PEDALS', 'MAX_MESSAGE_BYTES', 'input_topic', 'input_topics', 'PROP_POSE_RATE_HZ',
+           'prop_pose_topic', 'DEFAULT_TRACKER_IDS', 'PEDALS_FROM_FEET']
 
 #: The pedals of the dVRK console (``/footpedals/<name>``), as pedal_detector names them.
 PEDALS = ('clutch', 'camera', 'cam_minus', 'cam_plus', 'arm_switch', 'coag', 'bicoag',
@@ -30,6 +37,8 @@ class InputKind(Enum):
     PEDAL = 'pedal'                # /footpedals/<name>, Joy buttons=[0|1|2]
     COMMAND = 'command'            # /scenario/command, String 'start <name>' only
     SCALE = 'scale'                # /console/teleop/set_scale, Float64 α (the tablet's presets)
+    TRACKER_POSE = 'tracker_pose'  # /vr/trackers/<id>/pose, PoseStamped in vr_world (feet)
+    TABLET = 'tablet'              # /console/tablet/command, String (console.tablet)
 
 
 @dataclass(frozen=True)
@@ -44,7 +53,19 @@ class InputTopic:
     burst: int
 
 
-def _inputs() -> dict[str, InputTopic]:
+#: The foot trackers' ids (config/console.yaml), left then right.
+DEFAULT_TRACKER_IDS: tuple[str, ...] = tuple(TRACKER_DEFAULTS[f'{foot}_tracker_id']
+                                             for foot in FOOT_NAMES)
+
+#: Why a browser may not press pedals when they come from tracked feet.
+PEDALS_FROM_FEET = 'the pedals come from the tracked feet (pedal_detector), not the page'
+
+
+def input_topics(tracker_ids: Sequence[str] = DEFAULT_TRACKER_IDS,
+                 pedals_from_page: bool = True) -> dict[str, InputTopic]:
+    """Every topic a browser may publish, by name: the controllers, the masters, the foot
+    trackers ``tracker_ids``, the tablet, the menu, and the pedals when
+    ``pedals_from_page``."""
     table: dict[str, InputTopic] = {}
     for hand in ('left', 'right'):
         table[f'/vr/{hand}_controller/pose'] = InputTopic(
@@ -60,22 +81,29 @@ def _inputs() -> dict[str, InputTopic]:
         table[f'/{master}/gripper/measured_js'] = InputTopic(
             f'/{master}/gripper/measured_js', InputKind.GRIPPER, 'sensor_msgs/msg/JointState',
             '', 120.0, 30)
-    for pedal in PEDALS:
-        table[f'/footpedals/{pedal}'] = InputTopic(
-            f'/footpedals/{pedal}', InputKind.PEDAL, 'sensor_msgs/msg/Joy', '', 30.0, 10)
+    for tracker_id in tracker_ids:
+        topic = tracker_topic(tracker_id)
+        table[topic] = InputTopic(topic, InputKind.TRACKER_POSE,
+                                  'geometry_msgs/msg/PoseStamped', 'vr_world', 120.0, 30)
+    if pedals_from_page:
+        for pedal in PEDALS:
+            table[f'/footpedals/{pedal}'] = InputTopic(
+                f'/footpedals/{pedal}', InputKind.PEDAL, 'sensor_msgs/msg/Joy', '', 30.0, 10)
     table['/console/teleop/set_scale'] = InputTopic(
         '/console/teleop/set_scale', InputKind.SCALE, 'std_msgs/msg/Float64', '', 2.0, 3)
+    table[TABLET_COMMAND_TOPIC] = InputTopic(
+        TABLET_COMMAND_TOPIC, InputKind.TABLET, 'std_msgs/msg/String', '', 5.0, 5)
     table['/scenario/command'] = InputTopic(
         '/scenario/command', InputKind.COMMAND, 'std_msgs/msg/String', '', 1.0, 2)
     return table
 
 
-#: Every topic a browser may publish, by name.
-INPUT_TOPICS: dict[str, InputTopic] = _inputs()
+#: Every topic a browser may publish with the defaults (the page is the pedal box).
+INPUT_TOPICS: dict[str, InputTopic] = input_topics()
 
 
 def input_topic(topic: str) -> InputTopic | None:
-    """The allow-list entry of ``topic``, or None when a browser may not publish it."""
+    """The default allow-list entry of ``topic``, or None when a browser may not publish it."""
     return INPUT_TOPICS.get(topic)
 
 
@@ -124,7 +152,11 @@ def _display() -> tuple[DisplayTopic, ...]:
         ('/footpedals/click', 'std_msgs/msg/String', 'EVENTS', 0.0),
         ('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'EVENTS', 2.0),
         ('/console/bridge/refusals', 'std_msgs/msg/String', 'EVENTS', 0.0),
+        (TABLET_STATE_TOPIC, 'std_msgs/msg/String', 'LATCHED', 0.0),
     ]
+    # the sole points pedal_detector sees (console frame), for the page's mini-map
+    rows += [(foot_topic(f), 'geometry_msgs/msg/PoseStamped', 'STREAM', 30.0)
+             for f in FOOT_NAMES]
     rows += [(f'/footpedals/{p}', 'sensor_msgs/msg/Joy', 'EVENTS', 0.0) for p in PEDALS]
     return tuple(DisplayTopic(*row) for row in rows)
 

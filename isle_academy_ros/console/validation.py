@@ -13,9 +13,10 @@ import re
 from dataclasses import dataclass
 
 from isle_academy_ros.console.policy import MAX_MESSAGE_BYTES, InputKind, InputTopic
+from isle_academy_ros.console.tablet import TabletCommand, TabletRefused, parse_command
 
 __all__ = ['InputRefused', 'PoseInput', 'JoyInput', 'GripperInput', 'PedalInput',
-           'CommandInput', 'ScaleInput', 'parse_input', 'UNIT_QUATERNION_TOLERANCE', 'MAX_POSITION_M']
+           'CommandInput', 'ScaleInput', 'TabletInput', 'parse_input', 'UNIT_QUATERNION_TOLERANCE', 'MAX_POSITION_M']
 
 #: | |q| − 1 | above this is a non-unit quaternion.
 UNIT_QUATERNION_TOLERANCE = 1e-3
@@ -68,7 +69,14 @@ class CommandInput:
     scenario: str   # the command is 'start <scenario>'
 
 
-Input = PoseInput | JoyInput | GripperInput | PedalInput | CommandInput | ScaleInput
+@dataclass(frozen=True)
+class TabletInput:
+    text: str                  # the command line as sent
+    command: TabletCommand
+
+
+Input = PoseInput | JoyInput | GripperInput | PedalInput | CommandInput | ScaleInput | \
+    TabletInput
 
 
 def _number(value, what: str) -> float:
@@ -157,10 +165,18 @@ def _scale(msg: dict) -> ScaleInput:
     return ScaleInput(value)
 
 
+def _tablet(msg: dict) -> TabletInput:
+    data = _field(msg, 'data', 'message')
+    try:
+        return TabletInput(data, parse_command(data))
+    except TabletRefused as err:
+        raise InputRefused(str(err)) from err
+
+
 _PARSERS = {
     InputKind.VR_POSE: _pose, InputKind.MASTER_POSE: _pose, InputKind.VR_JOY: _joy,
     InputKind.GRIPPER: _gripper, InputKind.PEDAL: _pedal, InputKind.COMMAND: _command,
-    InputKind.SCALE: _scale,
+    InputKind.SCALE: _scale, InputKind.TRACKER_POSE: _pose, InputKind.TABLET: _tablet,
 }
 
 

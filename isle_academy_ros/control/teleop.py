@@ -20,11 +20,11 @@ import numpy as np
 from isle_academy_ros.robot.kinematics import forward_kinematics
 from isle_academy_ros.control.rcm_guess import yaw_pitch_insertion
 from isle_academy_ros.geometry import transform
+from isle_academy_ros.interfaces.events import CLUTCHED, DISABLED, FOLLOWING
 
 __all__ = ['TeleopConfig', 'TeleopPair', 'DISABLED', 'FOLLOWING', 'CLUTCHED', 'gripper_to_jaw',
            'SCALE_PRESETS', 'resolve_scale', 'WorkspaceLimits', 'CameraControl']
 
-DISABLED, FOLLOWING, CLUTCHED = 'DISABLED', 'ENABLED', 'CLUTCHED'
 
 #: Named motion scales (instrument motion per master motion).
 SCALE_PRESETS = {'fine': 0.1, 'normal': 0.2, 'quick': 0.4}

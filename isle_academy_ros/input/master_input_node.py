@@ -4,6 +4,8 @@ Subscribes ``/vr/<side>_controller/pose`` (PoseStamped, vr_world) and
 ``/vr/<side>_controller/joy`` (Joy, ``axes[0]`` = trigger 0..1); publishes
 ``/MTMR|MTML/measured_cp`` (PoseStamped, HRSV) and ``/MTMR|MTML/gripper/measured_js``
 (JointState ``gripper``, rad) on every input. Invalid poses are dropped with a warning.
+``viewer_position_m`` and ``viewer_yaw_rad`` may be changed at run time (the console
+tablet's head height): checked like at start, used from the next pose on.
 """
 import sys
 
@@ -38,8 +40,19 @@ class MasterInput(GraphNode):
         super().__init__('master_input')
         params = declare_parameters(self, PARAMETERS)
         self.gripper_open_rad = params['gripper_open_rad']
-        self.viewer = ViewerPlacement(params['viewer_position_m'], params['viewer_yaw_rad'])
+        self.viewer = ViewerPlacement(tuple(params['viewer_position_m']),
+                                      params['viewer_yaw_rad'])
+        self.add_post_set_parameters_callback(self._on_parameters)
         self._create_endpoints()
+
+    def _on_parameters(self, parameters) -> None:
+        names = {p.name for p in parameters}
+        if names & {'viewer_position_m', 'viewer_yaw_rad'}:
+            self.viewer = ViewerPlacement(
+                tuple(float(v) for v in self.get_parameter('viewer_position_m').value),
+                float(self.get_parameter('viewer_yaw_rad').value))
+            self.get_logger().info(f'viewer (HRSV) now at {self.viewer.position_m} m, '
+                                   f'yaw {self.viewer.yaw_rad:g} rad')
 
     def _create_endpoints(self):
         self.pose_pubs, self.gripper_pubs, self.closed_pubs = {}, {}, {}

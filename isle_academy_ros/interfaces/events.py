@@ -11,7 +11,11 @@ from dataclasses import dataclass, field
 from isle_academy_ros.interfaces.codec import OMIT_NONE
 
 __all__ = ['SimEventType', 'SimEvent', 'RunState', 'TERMINAL_STATES', 'ScenarioEventType',
-           'ScenarioEvent']
+           'ScenarioEvent', 'DISABLED', 'FOLLOWING', 'CLUTCHED']
+
+#: A master-arm pair's teleoperation state, as the dVRK publishes it on
+#: ``/<MTM>_<PSM>/current_state``: not driving, following the master, or clutched.
+DISABLED, FOLLOWING, CLUTCHED = 'DISABLED', 'ENABLED', 'CLUTCHED'
 
 
 class SimEventType(enum.StrEnum):

@@ -37,7 +37,10 @@ from isle_academy_ros.pedals.layout import FOOT_NAMES, PedalLayout
 from isle_academy_ros.pedals.minimap import FootView
 
 __all__ = ['PedalValue', 'PedalEvent', 'DetectorConfig', 'detector_config',
-           'CalibrationError', 'PedalDetector']
+           'CalibrationError', 'PedalDetector', 'MAX_BLOCK_OFFSET_M']
+
+#: Largest accepted pedal block offset along each axis (m).
+MAX_BLOCK_OFFSET_M = 0.5
 
 
 class PedalValue(enum.IntEnum):

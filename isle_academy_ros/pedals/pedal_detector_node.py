@@ -41,8 +41,9 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from isle_academy_ros.config import ConfigError, share_path
-from isle_academy_ros.pedals.detection import (CalibrationError, DetectorConfig, PedalDetector,
-                                               PedalEvent, PedalValue, detector_config)
+from isle_academy_ros.pedals.detection import (MAX_BLOCK_OFFSET_M, CalibrationError,
+                                               DetectorConfig, PedalDetector, PedalEvent,
+                                               PedalValue, detector_config)
 from isle_academy_ros.pedals.layout import pedal_topic, CONSOLE_FRAME, FOOT_NAMES, load_pedal_layout
 from isle_academy_ros.pedals.minimap import Minimap, minimap_style
 from isle_academy_ros.pedals.minimap_messages import marker_array
@@ -63,9 +64,6 @@ MINIMAP_MARKERS_TOPIC = '/footpedals/minimap/markers'
 
 #: How often (s) the foot timeouts are checked.
 WATCHDOG_PERIOD_S = 0.02
-
-#: Largest accepted pedal block offset along each axis (m).
-MAX_BLOCK_OFFSET_M = 0.5
 
 #: Parameters that configure the core (the fields of DetectorConfig), run-time settable.
 _CORE_PARAMS = tuple(f.name for f in fields(DetectorConfig))

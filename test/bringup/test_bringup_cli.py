@@ -104,3 +104,20 @@ def test_a_command_line_override_wins_over_every_parameter_file(ros_domain):
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def test_the_console_with_tracked_feet_keeps_the_pedal_nodes_and_tells_the_bridge(capsys):
+    from isle_academy_ros.bringup.graph import CONSOLE_NODE
+    page = parse_args(['--console'])
+    assert {'trainee', 'feet_trackers', 'pedal_detector'} <= set(page.without)
+    assert 'pedals_from:=feet' not in Bringup(page).node_argv(CONSOLE_NODE)
+    feet = parse_args(['--console', '--tracked-feet'])
+    assert 'trainee' in feet.without
+    assert not {'feet_trackers', 'pedal_detector'} & set(feet.without)
+    bridge = Bringup(feet).node_argv(CONSOLE_NODE)
+    assert 'pedals_from:=feet' in bridge
+    files = [bridge[i + 1].rsplit('/', 1)[1] for i, a in enumerate(bridge) if a == '--params-file']
+    assert files == ['bridge.yaml', 'console.yaml']    # the tracker ids of the feet
+    with pytest.raises(SystemExit):
+        parse_args(['--tracked-feet'])
+    assert '--tracked-feet goes with --console' in capsys.readouterr().err

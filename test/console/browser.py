@@ -31,9 +31,12 @@ def browser_available() -> str | None:
 
 
 class Browser:
-    def __init__(self, viewport: tuple[int, int] = (960, 640)) -> None:
+    def __init__(self, viewport: tuple[int, int] = (960, 640),
+                 ignore_https_errors: bool = False) -> None:
+        """``ignore_https_errors``: accept a self-signed certificate (the bridge's)."""
         env = dict(os.environ, ISLE_CONSOLE_WEB=str(WEB),
-                   ISLE_VIEWPORT=f'{viewport[0]}x{viewport[1]}')
+                   ISLE_VIEWPORT=f'{viewport[0]}x{viewport[1]}',
+                   ISLE_IGNORE_HTTPS_ERRORS='1' if ignore_https_errors else '0')
         self.process = subprocess.Popen(['node', str(DRIVER)], stdin=subprocess.PIPE,
                                         stdout=subprocess.PIPE, text=True, env=env)
 

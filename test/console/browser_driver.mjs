@@ -17,7 +17,10 @@ const browser = await chromium.launch({
     '--autoplay-policy=no-user-gesture-required'],
 });
 const [width, height] = (process.env.ISLE_VIEWPORT || '960x640').split('x').map(Number);
-const context = await browser.newContext({ viewport: { width, height } });
+// ISLE_IGNORE_HTTPS_ERRORS=1: accept the bridge's self-signed certificate (HTTPS tests).
+const context = await browser.newContext({
+  viewport: { width, height }, ignoreHTTPSErrors: process.env.ISLE_IGNORE_HTTPS_ERRORS === '1',
+});
 let page = null;
 const logs = [];
 

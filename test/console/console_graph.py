@@ -1,5 +1,6 @@
 """The console's graph for browser tests and tools: the patient side, the scenario manager,
-analytics, the controller, master_input and the bridge on a domain of their own."""
+analytics, the controller, master_input and the bridge on a domain of their own; with
+``tracked_feet``, feet_trackers and pedal_detector too (``bringup --console --tracked-feet``)."""
 import json
 from pathlib import Path
 
@@ -15,7 +16,7 @@ __all__ = ['ConsoleGraph', 'open_page']
 
 
 class ConsoleGraph:
-    def __init__(self, tmp: Path) -> None:
+    def __init__(self, tmp: Path, tracked_feet: bool = False) -> None:
         self.lease = DomainLease()
         self.launcher = NodeLauncher(self.lease.domain_id, tmp)
         url_file = tmp / 'console_url.txt'
@@ -32,7 +33,14 @@ class ConsoleGraph:
                             params=['input_timeout_s:=0.5'])
         self.launcher.start('master_input', param_files=[CONFIG / 'master_input.yaml',
                                                          CONFIG / 'console.yaml'])
-        self.launcher.start('bridge', params=['port:=0', f'url_file:={url_file}'])
+        bridge_params = ['port:=0', f'url_file:={url_file}']
+        if tracked_feet:
+            self.launcher.start('pedal_detector')
+            self.launcher.start('feet_trackers', param_files=[CONFIG / 'feet_trackers.yaml',
+                                                              CONFIG / 'console.yaml'])
+            bridge_params.append('pedals_from:=feet')
+        self.launcher.start('bridge', param_files=[CONFIG / 'bridge.yaml', CONFIG / 'console.yaml'],
+                            params=bridge_params)
         self.observer = Observer(self.lease.domain_id, 'console_test_observer')
         obs = self.observer
         self.tips = obs.collect(PoseStamped, '/PSM1/measured_cp')

@@ -7,6 +7,7 @@ import { Masters } from './masters.js';
 import { Menu } from './menu.js';
 import { Minimap } from './minimap.js';
 import { Scene } from './scene.js';
+import { Tablet } from './tablet.js';
 import { Xr } from './xr.js';
 
 class ConsoleApp {
@@ -28,17 +29,19 @@ class ConsoleApp {
     this.scene = new Scene(document.getElementById('view'), setup, width, height);
     await this.scene.loadArms('/urdf/');
     this.minimap = new Minimap(document.getElementById('minimap'), setup);
-    this.masters = new Masters(this.connection);
+    this.masters = new Masters(this.connection, 60, !setup.pedals_from_feet);
     this.desktop = new Desktop(this.masters, this.scene.renderer.domElement, (code) => {
       if (code === 'KeyP') this.toggleView();
     });
     this.menu = new Menu(document.getElementById('menu-items'), (name) => this.startScenario(name));
     this.xr = new Xr(this.scene, this.connection, this.masters, document.getElementById('xr-enter'));
     document.getElementById('view-toggle').addEventListener('click', () => this.toggleView());
-    document.getElementById('keymap').textContent = KEYMAP;
-    for (const button of document.querySelectorAll('[data-scale]')) {
-      button.addEventListener('click', () => this.setScale(Number(button.dataset.scale)));
-    }
+    document.getElementById('keymap').textContent = KEYMAP + (setup.pedals_from_feet
+      ? '\npedals: from the tracked feet (the pedal keys send nothing)' : '');
+    this.tablet = new Tablet(this.connection, setup, (state) => {
+      if (state.viewer_position_m) this.scene.eyeHeight = state.viewer_position_m[2];
+      if (state.pedal_block_m) this.minimap.setBlockOffset(state.pedal_block_m[0], state.pedal_block_m[1]);
+    });
     this.#subscribe();
     this.#loadClick();
     this.connection.open();
@@ -54,9 +57,11 @@ class ConsoleApp {
     keep('/PSM1/measured_cp');
     keep('/MTMR/measured_cp');
     keep('/ECM/scope', (m) => { this.scene.scope = m.data; });
-    keep('/console/teleop/scale', (m) => {
-      document.getElementById('scale-now').textContent = `α = ${m.data.toFixed(2)}`;
-    });
+    keep('/console/teleop/scale', (m) => this.tablet.scale(m.data));
+    keep('/console/tablet/state', (m) => this.tablet.setState(JSON.parse(m.data)));
+    for (const foot of ['left', 'right']) {
+      keep(`/feet/${foot}/pose`, (m) => this.minimap.setFoot(foot, m.pose.position));
+    }
     keep('/scenario/scene', (m) => {
       const scene = JSON.parse(m.data);
       this.scene.setScene(scene);
@@ -102,11 +107,6 @@ class ConsoleApp {
 
   startScenario(name) {
     this.connection.publish('/scenario/command', 'std_msgs/msg/String', { data: `start ${name}` });
-  }
-
-  // The console tablet's motion scale presets (ik_controller re-anchors: nothing jumps).
-  setScale(alpha) {
-    this.connection.publish('/console/teleop/set_scale', 'std_msgs/msg/Float64', { data: alpha });
   }
 
   toggleView() {

@@ -8,8 +8,11 @@ export const PEDALS = ['clutch', 'camera', 'cam_minus', 'cam_plus', 'arm_switch'
 const HOME = { MTMR: [0.35, -0.1, -0.2], MTML: [0.35, 0.1, -0.2] };
 
 export class Masters {
-  constructor(connection, rateHz = 60) {
+  constructor(connection, rateHz = 60, pedalsFromPage = true) {
     this.connection = connection;
+    // With tracked feet (bringup --console --tracked-feet) pedal_detector presses the
+    // pedals: the page's pedal keys and buttons send nothing.
+    this.pedalsFromPage = pedalsFromPage;
     this.masters = {};
     for (const name of ['MTMR', 'MTML']) {
       this.masters[name] = { position: [...HOME[name]], orientation: [0, 0, 0, 1], gripper: OPEN_RAD };
@@ -39,7 +42,7 @@ export class Masters {
   setGripper(name, rad) { this.masters[name].gripper = rad; }
 
   setPedal(name, value) {
-    if (this.pedals[name] === value) return;
+    if (!this.pedalsFromPage || this.pedals[name] === value) return;
     this.engage();
     this.pedals[name] = value;
     this.publishPedal(name);
@@ -50,7 +53,9 @@ export class Masters {
       { header: { stamp: { sec: 0, nanosec: 0 }, frame_id: '' }, axes: [], buttons: [this.pedals[name]] });
   }
 
-  publishPedals() { if (this.engaged) for (const name of PEDALS) this.publishPedal(name); }
+  publishPedals() {
+    if (this.engaged && this.pedalsFromPage) for (const name of PEDALS) this.publishPedal(name);
+  }
 
   tick() {
     const now = performance.now();

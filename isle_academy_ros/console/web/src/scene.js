@@ -4,8 +4,8 @@
 // view for instructors.
 import * as THREE from 'three';
 import URDFLoader from 'urdf-loader';
+import { loadMeshGeometry, meshUrl } from './prop_meshes.js';
 
-const EYE_HEIGHT_M = 1.2;
 const ROLE_COLOURS = {
   glass: [0.6, 0.8, 1.0, 0.35], target: [0.1, 0.8, 0.2, 1], environment: [0.55, 0.45, 0.35, 1],
   movable: [0.9, 0.6, 0.1, 1], ring: [0.9, 0.2, 0.6, 1], tower: [0.5, 0.5, 0.6, 1],
@@ -46,13 +46,15 @@ export class Scene {
     this.overview.up.set(0, 0, 1);
     this.overview.position.set(-0.45, -0.05, 0.4);
     this.overview.lookAt(0, 0, 0.03);
-    // The endoscope camera rides a rig placed so that the viewer's eyes (HRSV, 1.2 m above
-    // the WebXR local-floor origin, config/console.yaml) are at the ECM tip: on the desktop
-    // the camera sits at that point, in a headset three puts the tracked head there.
+    // The endoscope camera rides a rig placed so that the viewer's eyes (HRSV, eyeHeight
+    // above the WebXR local-floor origin: master_input's viewer_position_m, set on the
+    // tablet) are at the ECM tip: on the desktop the camera sits at that point, in a
+    // headset three puts the tracked head there.
+    this.eyeHeight = setup.viewer_position_m[2];
     this.rig = new THREE.Group();
     this.scene.add(this.rig);
     this.rig.add(this.endoscope);
-    this.endoscope.position.set(0, EYE_HEIGHT_M, 0);
+    this.endoscope.position.set(0, this.eyeHeight, 0);
     this.onXrFrame = null;
     this.frames = 0;
     this.frameTimes = [];
@@ -122,7 +124,7 @@ export class Scene {
           (prop.thickness_m || 0.003) / 2, 6);
         break;
       }
-      default: {   // a mesh prop: its bounding size when given, else a marker
+      default: {   // a mesh prop until its file has loaded: its size when given, else a marker
         const size = prop.size_m || [0.01, 0.01, 0.01];
         geometry = new THREE.BoxGeometry(...size);
       }
@@ -131,7 +133,27 @@ export class Scene {
     const material = new THREE.MeshLambertMaterial({
       color: new THREE.Color(rgba[0], rgba[1], rgba[2]), transparent: rgba[3] < 1, opacity: rgba[3],
     });
-    return new THREE.Mesh(geometry, material);
+    const object = new THREE.Mesh(geometry, material);
+    if (prop.shape === 'mesh') this.#loadMesh(object, prop);
+    return object;
+  }
+
+  // A mesh prop is drawn as its box until its OBJ file has loaded (and stays one if the
+  // file cannot be had); then as the file's triangles times the prop's per-axis scale.
+  async #loadMesh(object, prop) {
+    const url = meshUrl(prop.mesh_path);
+    object.userData.mesh = url ? 'loading' : 'unavailable';
+    if (!url) return;
+    try {
+      const geometry = await loadMeshGeometry(url);
+      object.geometry.dispose();
+      object.geometry = geometry;
+      object.scale.set(...(prop.scale || [1, 1, 1]));
+      object.userData.mesh = 'loaded';
+    } catch (error) {
+      object.userData.mesh = 'failed';
+      console.warn(`prop ${prop.name}: mesh ${url} not loaded (${error}); drawn as a box`);
+    }
   }
 
   setPropPose(name, pose) {
@@ -156,7 +178,8 @@ export class Scene {
     const tip = ecm.links[this.scope === '30deg' ? 'tip_30deg' : 'tip_0deg'] || ecm.links.tool_tip;
     tip.updateWorldMatrix(true, false);
     const optical = tip.matrixWorld.clone().multiply(new THREE.Matrix4().makeRotationX(Math.PI))
-      .multiply(new THREE.Matrix4().makeTranslation(0, -EYE_HEIGHT_M, 0));
+      .multiply(new THREE.Matrix4().makeTranslation(0, -this.eyeHeight, 0));
+    if (!this.renderer.xr.isPresenting) this.endoscope.position.set(0, this.eyeHeight, 0);
     optical.decompose(this.rig.position, this.rig.quaternion, new THREE.Vector3());
   }
 

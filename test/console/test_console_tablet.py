@@ -1,0 +1,156 @@
+"""The console tablet and tracked feet at the web console (``bringup --console
+--tracked-feet``), in headless Chromium against a real graph: foot-tracker poses a browser
+sends press the pedals through feet_trackers and pedal_detector (the page's pedal keys send
+nothing); the tablet recalibrates the floor, moves the pedal block and sets the head height
+on the nodes themselves, and refuses the head height while a master drives its arm."""
+import json
+import time
+
+import numpy as np
+import pytest
+from rcl_interfaces.srv import GetParameters
+from rclpy.parameter import parameter_value_to_python
+from sensor_msgs.msg import Joy
+
+from browser import Browser, BrowserError, browser_available
+from console_graph import ConsoleGraph, open_page
+from isle_academy_ros.geometry import transform
+from isle_academy_ros.pedals.layout import load_pedal_layout
+from isle_academy_ros.pedals.trackers import load_feet_trackers_config
+from isle_academy_ros.shell.qos import EVENTS
+from ros_harness import CONFIG, wait_until
+from test_console_browser import teleop_state
+
+pytestmark = pytest.mark.browser
+
+FEET = load_feet_trackers_config(CONFIG / 'console.yaml')
+CLUTCH = next(p for p in load_pedal_layout(CONFIG / 'pedals.yaml').pedals if p.name == 'clutch')
+FLAT = {'left': (-0.15, 0.12, 0.0), 'right': (-0.15, -0.12, 0.0)}   # off the block, on the floor
+
+
+def tracker_position(foot: str, sole_xyz) -> list[float]:
+    """Where the foot's tracker is (vr_world, m) when its sole point is at ``sole_xyz``
+    (console frame), the foot level and pointing forward."""
+    T = FEET.frames(foot).tracker_in_vr(transform(np.eye(3), sole_xyz))
+    return [float(v) for v in T[:3, 3]]
+
+
+@pytest.fixture(scope='module')
+def feet_graph(tmp_path_factory):
+    why = browser_available()
+    if why:
+        pytest.skip(why)
+    graph = ConsoleGraph(tmp_path_factory.mktemp('tablet_graph'), tracked_feet=True)
+    graph.pedals = graph.observer.collect(Joy, '/footpedals/clutch', EVENTS)
+    yield graph
+    graph.close()
+
+
+def parameter(graph, node: str, name: str):
+    client = graph.observer.node.create_client(GetParameters, f'/{node}/get_parameters')
+    try:
+        assert client.wait_for_service(timeout_sec=10.0), f'{node} has no parameter service'
+        future = client.call_async(GetParameters.Request(names=[name]))
+        assert wait_until(future.done, 10.0), f'{node} did not answer'
+        return parameter_value_to_python(future.result().values[0])
+    finally:
+        graph.observer.node.destroy_client(client)
+
+
+def stream_feet(page) -> None:
+    """The page publishes both trackers at 60 Hz from ``window.feet`` (what a tracker relay
+    connected to the bridge would do), with 0.1 mm of jitter so they never look frozen."""
+    feet = {foot: tracker_position(foot, FLAT[foot]) for foot in FLAT}
+    page.evaluate(f"""(() => {{ window.feet = {json.dumps(feet)};
+      setInterval(() => {{ for (const [foot, p] of Object.entries(window.feet)) {{
+        const j = () => (Math.random() - 0.5) * 2e-4;
+        consoleApp.connection.publish(`/vr/trackers/tracker_${{foot}}_foot/pose`,
+          'geometry_msgs/msg/PoseStamped', {{header: {{stamp: {{sec: 0, nanosec: 0}},
+          frame_id: ''}}, pose: {{position: {{x: p[0] + j(), y: p[1] + j(), z: p[2]}},
+          orientation: {{x: 0, y: 0, z: 0, w: 1}}}}}}); }} }}, 16); }})()""")
+
+
+def put_foot(page, foot: str, sole_xyz) -> None:
+    page.evaluate(f"window.feet.{foot} = {json.dumps(tracker_position(foot, sole_xyz))}")
+
+
+def tablet_says(page, fragment: str, timeout_s: float = 15.0) -> None:
+    status = "document.getElementById('tablet-status').textContent"
+    try:
+        page.wait_for(f"{status}.includes({json.dumps(fragment)})", timeout_s)
+    except BrowserError as err:
+        raise AssertionError(f'the tablet says {page.evaluate(status)!r}, not {fragment!r}') \
+            from err
+
+
+def clutch_pixel_black(page) -> bool:
+    return page.evaluate("(() => { const [u, v] = consoleApp.minimap.centre('clutch');"
+                         " const d = consoleApp.minimap.context.getImageData(u, v, 1, 1).data;"
+                         " return d[0] === 0 && d[1] === 0 && d[2] === 0; })()")
+
+
+def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_height(
+        feet_graph):
+    graph = feet_graph
+    page = Browser()
+    try:
+        open_page(page, graph)
+        page.wait_for("consoleApp.tablet.state.viewer_position_m !== null && "
+                      "consoleApp.tablet.state.pedal_block_m !== null", 20.0)
+        assert page.evaluate("document.getElementById('head-now').textContent") == '1.20 m'
+        assert page.evaluate("document.getElementById('block').hidden") is False
+
+        # feet flat on the floor beside the block: both shown, nothing pressed
+        stream_feet(page)
+        page.wait_for("consoleApp.minimap.feet.left && consoleApp.minimap.feet.right", 15.0)
+        page.call('click', selector='#calibrate-floor')
+        tablet_says(page, '✓ calibrate_floor: floor at')
+
+        # the pedal keys send nothing, and a pedal message from the page is refused
+        assert page.evaluate("consoleApp.masters.pedalsFromPage") is False
+        page.evaluate("consoleApp.connection.publish('/footpedals/clutch', "
+                      "'sensor_msgs/msg/Joy', {header: {stamp: {sec: 0, nanosec: 0}, "
+                      "frame_id: ''}, axes: [], buttons: [1]})")
+        assert wait_until(lambda: graph.refused('/footpedals/clutch', 'tracked feet'), 10.0)
+
+        # the head height is refused while PSM1 follows the master
+        assert wait_until(lambda: teleop_state(graph) == 'ENABLED', 15.0)
+        page.call('click', selector='[data-head="1"]')
+        tablet_says(page, '✗ viewer_height 1.210: MTML_PSM2, MTMR_PSM1 following: hold the clutch')
+        assert parameter(graph, 'master_input', 'viewer_position_m')[2] == pytest.approx(1.2)
+
+        # the left foot presses the clutch: black on the mini-map, PSM1 clutched
+        put_foot(page, 'left', (CLUTCH.centre_x_m, CLUTCH.centre_y_m, 0.03))
+        assert wait_until(lambda: graph.pedals and graph.pedals[-1][1].buttons[0] == 1, 10.0)
+        assert wait_until(lambda: teleop_state(graph) == 'CLUTCHED', 10.0)
+        assert wait_until(lambda: clutch_pixel_black(page), 10.0)
+
+        # with the clutch held the head height goes to master_input and to the page's eyes
+        page.call('click', selector='[data-head="1"]')
+        tablet_says(page, '✓ viewer_height 1.210')
+        assert parameter(graph, 'master_input', 'viewer_position_m') == \
+            pytest.approx([0.0, 0.0, 1.21])
+        assert page.evaluate("consoleApp.scene.eyeHeight") == pytest.approx(1.21)
+        assert page.evaluate("document.getElementById('head-now').textContent") == '1.21 m'
+
+        # lift the foot: released, following again
+        put_foot(page, 'left', FLAT['left'])
+        assert wait_until(lambda: graph.pedals[-1][1].buttons[0] == 0, 10.0)
+        assert wait_until(lambda: teleop_state(graph) == 'ENABLED', 10.0)
+
+        # the pedal block 1 cm away from the trainee: pedal_detector and the mini-map
+        before = page.evaluate("consoleApp.minimap.centre('clutch')")
+        page.call('click', selector='[data-block="1,0"]')
+        tablet_says(page, '✓ pedal_block 0.010 0.000')
+        assert parameter(graph, 'pedal_detector', 'pedal_block_offset') == \
+            pytest.approx([0.01, 0.0, 0.0])
+        after = page.evaluate("consoleApp.minimap.centre('clutch')")
+        assert after[1] == before[1] - 3 and after[0] == before[0]   # 300 px/m, x up the map
+
+        # a tracker that goes silent: its foot leaves the mini-map
+        page.evaluate("delete window.feet.right")
+        page.wait_for("(() => { const f = consoleApp.minimap.feet.right;"
+                      " return performance.now() - f.t > 500; })()", 10.0)
+    finally:
+        page.close()
+        time.sleep(0.2)
