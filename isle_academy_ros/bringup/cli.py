@@ -41,6 +41,8 @@ __all__ = ['main', 'parse_args', 'Bringup']
 DEFAULT_SCENARIO = 'wrist_articulation_1'
 #: The nodes that read the pedal layout (``layout_file``: '' = the package's pedals.yaml).
 LAYOUT_USERS = ('trainee', 'pedal_detector')
+#: A recorder that dies is restarted (resuming its bag) at most this often per session.
+MAX_RECORDER_RESTARTS = 3
 
 
 
@@ -233,6 +235,8 @@ class Bringup:
         self.session = args.session_name or f'session_{stamp}_{args.scenario}'
         self.log_dir = Path(args.log_dir) / self.session
         self.processes: list[ManagedProcess] = []
+        self.recorder_restarts = 0
+        self.env: dict = {}
         self.config_dir = Path(args.config_dir) if args.config_dir else share_path('config')
         self.stopping = threading.Event()
 
@@ -293,6 +297,7 @@ class Bringup:
         return self.args.console or self.args.watch
 
     def start_all(self, env: dict) -> None:
+        self.env = env
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.console_url_file.unlink(missing_ok=True)
         nodes = GRAPH + ((CONSOLE_NODE,) if self.with_console() else ())
@@ -307,6 +312,27 @@ class Bringup:
 
     def dead_processes(self) -> list[ManagedProcess]:
         return [p for p in self.processes if not p.running()]
+
+    def revive(self, dead: list[ManagedProcess]) -> list[ManagedProcess]:
+        """Restart a recorder that died, into the next file of the same bag (at most
+        ``MAX_RECORDER_RESTARTS`` times): the session goes on. The others stay dead."""
+        still = []
+        for process in dead:
+            if process.name != 'recorder' or self.stopping.is_set() or \
+                    self.recorder_restarts >= MAX_RECORDER_RESTARTS:
+                still.append(process)
+                continue
+            self.recorder_restarts += 1
+            self.say(f'recorder exited early (code {process.returncode()}); restarting it '
+                     f'into the next file of bag {self.session} (restart '
+                     f'{self.recorder_restarts} of {MAX_RECORDER_RESTARTS}); the session goes '
+                     f'on. Last lines of {process.log_path}:\n{process.log_tail()}')
+            node = next(n for n in GRAPH if n.executable == 'recorder')
+            replacement = start_process(
+                'recorder', self.node_argv(node) + ['-p', 'resume:=true'], env=self.env,
+                log_path=self.log_dir / f'recorder_restart_{self.recorder_restarts}.log')
+            self.processes[self.processes.index(process)] = replacement
+        return still
 
     def stop_all(self) -> None:
         for process in reversed(self.processes):
@@ -324,7 +350,7 @@ class Bringup:
             if reason:
                 self.say(f'gave up waiting for {what}: {reason}')
                 return False
-            dead = self.dead_processes()
+            dead = self.revive(self.dead_processes())
             if dead:
                 for process in dead:
                     self.say(f'{process.name} exited early (code {process.returncode()}); '

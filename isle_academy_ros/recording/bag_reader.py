@@ -197,6 +197,14 @@ class _File:
         self.stream.close()
 
 
+def _ranked(rank: int, file, ids: set[int]):
+    """The messages of one file tagged with its rank and the file itself (bound here: a
+    generator expression in the loop would see only the last file, and every file's
+    channel ids would be read as the last file's)."""
+    for log_time, order, message in file.messages(ids):
+        yield log_time, rank, order, message, file
+
+
 _MESSAGE_HEADER = struct.Struct('<HIQQ')  # channel id, sequence, log time, publish time
 _RECORD_HEADER = struct.Struct('<BQ')     # opcode, length
 
@@ -286,8 +294,7 @@ class BagReader:
         streams = []
         for rank, file in enumerate(self._files):
             ids = {cid for cid, ch in file.channels.items() if ch.topic in wanted}
-            streams.append(((log_time, rank, order, message, file)
-                            for log_time, order, message in file.messages(ids)))
+            streams.append(_ranked(rank, file, ids))
         for _, _, _, message, file in heapq.merge(*streams, key=lambda item: item[:3]):
             channel = file.channels[message.channel_id]
             schema = file.schemas.get(channel.schema_id)

@@ -11,7 +11,10 @@ or when ``flush_period_s`` has passed since the last flush (checked on every wri
 :meth:`BagWriter.flush_if_due`, which a recorder calls from a timer). After a ``kill -9``
 the file is cut after the last flushed chunk. ``metadata.yaml`` is written when the bag is
 opened, rewritten (atomically) on a flush at most every ``metadata_period_s`` (0: every
-flush), and finalised on close; ``repair`` rebuilds it after a crash.
+flush), and finalised on close; ``repair`` rebuilds it after a crash. A writer opened with
+``resume`` on the folder of a recorder that died repairs it and goes on in the next file
+of the same bag (metadata.yaml then lists every file, and its ``custom_data`` counts the
+``recorder_restarts``: the bag has a gap at each).
 
 All timestamps are int nanoseconds since the Unix epoch.
 """
@@ -30,7 +33,8 @@ from isle_academy_ros.recording.bag_metadata import (
     METADATA_FILE, FileEntry, TopicEntry, bag_information, dump_metadata, dump_yaml)
 from isle_academy_ros.recording.bag_qos import OfferedQos, dump_qos_profiles
 from isle_academy_ros.recording.definitions import MessageDefinition
-from isle_academy_ros.recording.errors import BagExistsError, BagStateError, BagWriteError
+from isle_academy_ros.recording.errors import BagExistsError, BagStateError, BagWriteError, \
+    RecordingError
 
 __all__ = ['BagWriter', 'SESSION_RECORD', 'ROSBAG2_RECORD', 'DEFAULT_CHUNK_SIZE_BYTES']
 
@@ -56,7 +60,8 @@ class BagWriter:
                  chunk_size_bytes: int = DEFAULT_CHUNK_SIZE_BYTES,
                  flush_period_s: float = 1.0, metadata_period_s: float = 0.0,
                  max_file_size_bytes: int = 0, max_file_duration_ns: int = 0,
-                 monotonic: Callable[[], float] = time.monotonic) -> None:
+                 monotonic: Callable[[], float] = time.monotonic,
+                 resume: bool = False) -> None:
         self.path = Path(path)
         if not self.path.name:
             raise ValueError(f'bag path {path!r} has no folder name')
@@ -87,6 +92,10 @@ class BagWriter:
         self._definitions: dict[str, MessageDefinition] = {}
         self._file = FileEntry(self.mcap_path.name)
         self._files: list[FileEntry] = [self._file]
+        self._resume = resume
+        self._prior_files: list[FileEntry] = []        # a resumed bag's earlier files
+        self._prior_topics: dict[str, TopicEntry] = {}
+        self._custom: dict[str, str] = {}
         self._file_first_ns: int | None = None
         self._message_count = 0
         self._first_ns: int | None = None
@@ -116,8 +125,10 @@ class BagWriter:
             try:
                 self.path.mkdir()
             except FileExistsError as err:
-                raise BagExistsError(f'{self.path}: bag already exists; '
-                                     'bags are never overwritten') from err
+                if not self._resume:
+                    raise BagExistsError(f'{self.path}: bag already exists; '
+                                         'bags are never overwritten') from err
+                self._take_over()
             except OSError as err:
                 raise BagWriteError(f'{self.path}: cannot create bag folder: '
                                     f'{err.strerror or err}') from err
@@ -125,6 +136,28 @@ class BagWriter:
             self._last_flush_s = self._monotonic()
             self._write_metadata_yaml()
         return self
+
+    def _take_over(self) -> None:
+        """Resume: repair the bag's files (the dead writer's last one lacks its summary)
+        and go on in a new file after them."""
+        from isle_academy_ros.recording.bag_metadata import read_metadata
+        from isle_academy_ros.recording.repair import repair_bag
+        try:
+            restarts = int(((read_metadata(self.path / METADATA_FILE).get('custom_data') or {})
+                            .get('recorder_restarts', 0)))
+        except (RecordingError, ValueError, TypeError, AttributeError):
+            restarts = 0
+        repaired = repair_bag(self.path)
+        self._prior_files = [f.entry for f in repaired.files if f.entry is not None]
+        self._prior_topics = repaired.topics
+        self._custom = {'recorder_restarts': str(restarts + 1)}
+        self.mcap_path = self._file_path(0)
+        self._file = FileEntry(self.mcap_path.name)
+        self._files = [self._file]
+
+    def _file_path(self, index: int) -> Path:
+        """The ``index``-th file this writer starts (after a resumed bag's files)."""
+        return self.path / f'{self.path.name}_{len(self._prior_files) + index}.mcap'
 
     def _start_file(self) -> None:
         """Create ``self.mcap_path``: header, session record, every known schema and
@@ -153,7 +186,7 @@ class BagWriter:
         except OSError as err:
             raise self._error('cannot finish', err) from err
         self._flushed_count = self._message_count
-        self.mcap_path = self.path / f'{self.path.name}_{len(self._files)}.mcap'
+        self.mcap_path = self._file_path(len(self._files))
         self._file = FileEntry(self.mcap_path.name)
         self._files.append(self._file)
         self._file_first_ns = None
@@ -313,7 +346,17 @@ class BagWriter:
     def information(self) -> dict:
         """The ``rosbag2_bagfile_information`` mapping of the bag as written so far."""
         with self._lock:
-            return bag_information(list(self._topics.values()), list(self._files))
+            topics = {name: TopicEntry(e.name, e.type_name, e.offered_qos_profiles,
+                                       e.type_description_hash, e.serialization_format,
+                                       e.message_count)
+                      for name, e in self._prior_topics.items()}
+            for name, entry in self._topics.items():
+                if name in topics:
+                    topics[name].message_count += entry.message_count
+                else:
+                    topics[name] = entry
+            return bag_information(list(topics.values()), self._prior_files + self._files,
+                                   self._custom or None)
 
     # ----------------------------------------------------------------- helpers
     def _require_open(self) -> Writer:

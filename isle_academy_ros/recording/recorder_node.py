@@ -28,7 +28,7 @@ from isle_academy_ros.config import ConfigError
 from isle_academy_ros.recording.bag_qos import OfferedQos, request_for_offers
 from isle_academy_ros.recording.bag_writer import BagWriter
 from isle_academy_ros.recording.definitions import DefinitionCache, MessageDefinition
-from isle_academy_ros.recording.errors import (BagExistsError, BagWriteError,
+from isle_academy_ros.recording.errors import (BagExistsError, BagReadError, BagWriteError,
                                                DefinitionNotFoundError, RecordingError)
 from isle_academy_ros.recording.rclpy_bridge import (message_class, offered_from_rclpy,
                                                      rclpy_from_offered)
@@ -63,6 +63,9 @@ PARAMETERS = (
     Parameter('max_bagfile_size_mib', 0.0, non_negative),     # 0: no split
     Parameter('max_bagfile_duration_s', 0.0, non_negative),   # 0: no split
     Parameter('drain_period_s', 0.02, positive),
+    # true: a bag of this session_name left by a recorder that died is repaired and
+    # recorded on in its next file (bringup restarts a dead recorder so)
+    Parameter('resume', False),
 )
 
 
@@ -115,10 +118,11 @@ class RecorderNode(GraphNode):
                            metadata_period_s=params['metadata_period_s'],
                            max_file_size_bytes=int(params['max_bagfile_size_mib']
                                                    * 1024 * 1024),
-                           max_file_duration_ns=int(params['max_bagfile_duration_s'] * 1e9))
+                           max_file_duration_ns=int(params['max_bagfile_duration_s'] * 1e9),
+                           resume=params['resume'] and bool(chosen))
         try:
             return writer.open()
-        except (BagExistsError, BagWriteError) as err:
+        except (BagExistsError, BagWriteError, BagReadError) as err:
             raise ConfigError(str(err)) from err
 
     # ------------------------------------------------------------------ discovery

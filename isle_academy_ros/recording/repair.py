@@ -55,9 +55,11 @@ class FileRepair:
 
 @dataclass
 class RepairResult:
-    """The files of the bag and the rebuilt ``rosbag2_bagfile_information``."""
+    """The files of the bag, its topics with their counts over all files, and the rebuilt
+    ``rosbag2_bagfile_information``."""
     files: list[FileRepair]
     information: dict
+    topics: dict[str, TopicEntry] = field(default_factory=dict)
 
     @property
     def message_count(self) -> int:
@@ -200,7 +202,7 @@ def repair_bag(path: str | Path, *, backup: bool = True) -> RepairResult:
         temporary = target.with_name(METADATA_FILE + '.tmp')
         temporary.write_text(dump_metadata(information), encoding='utf-8')
         os.replace(temporary, target)
-    return RepairResult(files, information)
+    return RepairResult(files, information, topics)
 
 
 def mcap_files_on_disk(path: Path) -> list[Path]:

@@ -88,3 +88,44 @@ def test_repair_of_a_file_that_is_not_mcap_is_refused_naming_it(tmp_path):
     (bag / 'junk_0.mcap').write_bytes(b'this is not an mcap file at all')
     with pytest.raises(BagReadError, match=r'junk_0\.mcap: not an MCAP file'):
         repair_bag(bag)
+
+
+def test_a_writer_resuming_a_killed_bag_repairs_it_and_records_on_in_its_next_file(tmp_path):
+    bag = tmp_path / 'resumed'
+    write_bag(bag)
+    cut(bag / 'resumed_0.mcap', 0.6)                 # the first recorder was killed
+    with BagReader(bag, strict=False) as reader:
+        before = [(m.topic, m.data) for m in reader.messages()]
+    definition = DefinitionCache().definition('std_msgs/msg/String')
+    later = [string_cdr(f'after the restart {i}') for i in range(30)]
+    for restart in (1, 2):                           # killed again: a third file
+        if restart == 2:
+            cut(bag / 'resumed_1.mcap', 0.5)
+            with BagReader(bag, strict=False) as reader:
+                before = [(m.topic, m.data) for m in reader.messages()]
+        with BagWriter(bag, session={'trainee_id': 'T-7'}, resume=True) as writer:
+            writer.add_topic('/a', definition, [OfferedQos()])
+            writer.add_topic('/c', definition, [OfferedQos()])
+            for i, data in enumerate(later):
+                writer.write('/a' if i % 2 else '/c', data, T0 + 10**9 * restart + i * 1000)
+        information = read_metadata(bag / 'metadata.yaml')
+        assert information['relative_file_paths'] == [f'resumed_{i}.mcap'
+                                                      for i in range(restart + 1)]
+        assert information['custom_data'] == {'recorder_restarts': str(restart)}
+        with BagReader(bag) as reader:               # strict: every file whole
+            messages = [(m.topic, m.data) for m in reader.messages()]
+        assert messages == before + [('/a' if i % 2 else '/c', d) for i, d in enumerate(later)]
+        assert information['message_count'] == len(messages)
+        counts = {t['topic_metadata']['name']: t['message_count']
+                  for t in information['topics_with_message_count']}
+        assert counts == {t: sum(m[0] == t for m in messages) for t in ('/a', '/b', '/c')}
+        with AnyReader([bag]) as reader:
+            assert len(list(reader.messages())) == len(messages)
+
+
+def test_without_resume_an_existing_bag_is_still_never_written_into(tmp_path):
+    from isle_academy_ros.recording.errors import BagExistsError
+    bag = tmp_path / 'kept'
+    write_bag(bag, 10)
+    with pytest.raises(BagExistsError):
+        BagWriter(bag).open()
