@@ -43,6 +43,8 @@ DEFAULT_SCENARIO = 'wrist_articulation_1'
 LAYOUT_USERS = ('trainee', 'pedal_detector')
 #: A recorder that dies is restarted (resuming its bag) at most this often per session.
 MAX_RECORDER_RESTARTS = 3
+#: How long bringup waits for the aborted run's final when a node died (s, wall time).
+ABORT_WAIT_S = 10.0
 
 
 
@@ -224,6 +226,9 @@ class SessionMonitor:
     def send_start(self, scenario: str) -> None:
         self.command_pub.publish(String(data=f'start {scenario}'))
 
+    def send_abort(self, reason: str) -> None:
+        self.command_pub.publish(String(data=f'abort {reason}'))
+
     def close(self) -> None:
         self.background.close()
 
@@ -236,6 +241,7 @@ class Bringup:
         self.log_dir = Path(args.log_dir) / self.session
         self.processes: list[ManagedProcess] = []
         self.recorder_restarts = 0
+        self.monitor: SessionMonitor | None = None
         self.env: dict = {}
         self.config_dir = Path(args.config_dir) if args.config_dir else share_path('config')
         self.stopping = threading.Event()
@@ -355,11 +361,36 @@ class Bringup:
                 for process in dead:
                     self.say(f'{process.name} exited early (code {process.returncode()}); '
                              f'last lines of {process.log_path}:\n{process.log_tail()}')
+                self.abort_for(dead)
                 return False
             time.sleep(0.05)
         if not self.stopping.is_set():
             self.say(f'timed out after {timeout_s:.0f} s waiting for {what}')
         return False
+
+    def abort_for(self, dead: list[ManagedProcess]) -> None:
+        """A node died: have the scenario manager abort the run, so that the analytics
+        publish a final marked ``aborted`` with the reason (kept by the recorder) rather
+        than no final or a partial run scored as a pass; then the session is stopped."""
+        monitor = self.monitor
+        alive = {p.name for p in self.processes if p.running()}
+        if monitor is None or monitor.final is not None or \
+                not {'scenario_manager', 'analytics'} <= alive:
+            return
+        names = ', '.join(f'{p.name} (exit {p.returncode()})' for p in dead)
+        monitor.send_abort(f'{names} died')
+        self.say(f'aborting the run: {names} died')
+        deadline = time.monotonic() + ABORT_WAIT_S
+        while monitor.final is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        if monitor.final is None:
+            self.say('no final breakdown after the abort')
+            return
+        print(format_breakdown(decode(FinalBreakdown, monitor.final)), flush=True)
+        if 'recorder' in alive:
+            while monitor.recorder_topics.get('/score/final', 0) == 0 and \
+                    time.monotonic() < deadline + ABORT_WAIT_S:
+                time.sleep(0.05)
 
     def run(self) -> int:
         """Run the session; the exit code: 0 when it ended and was recorded, 130 after
@@ -389,7 +420,7 @@ class Bringup:
         prepare_ros_environment()
         self.say(f"session {self.session}: scenario {self.args.scenario}, domain "
                  f"{env.get('ROS_DOMAIN_ID', '0')}, logs in {self.log_dir}")
-        monitor = SessionMonitor()
+        monitor = self.monitor = SessionMonitor()
         code = EXIT_FAILURE
         try:
             self.start_all(env)

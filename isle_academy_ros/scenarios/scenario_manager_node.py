@@ -6,7 +6,7 @@ its title, or the error that keeps it from loading), ``/scenario/definition``
 in ``world`` for arm_sim), ``/scenario/status`` (JSON, also at ``status_rate_hz``),
 ``/scenario/instruction`` (text), ``/scenario/events`` (JSON, the run's event log: kept
 for late subscribers).
-Subscribes ``/scenario/command`` (``start [name]`` | ``abort``), ``/sim/events``, the
+Subscribes ``/scenario/command`` (``start [name]`` | ``abort [reason]``), ``/sim/events``, the
 clutch and energy pedals (``/footpedals/<name>``), the scope in use (``/ECM/scope``) and,
 only between repetitions (when the next one waits for the tip to clear it), the
 instrument's tip pose (``/<PSM>/measured_cp`` in ECM_tip with ``/ECM/measured_cp``): two
@@ -40,6 +40,9 @@ from isle_academy_ros.shell.corridor_edge import received
 from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED, STREAM
 
 __all__ = ['ScenarioManager', 'PARAMETERS', 'main']
+
+#: An abort's reason (the run's final says it) is cut to this length.
+MAX_ABORT_REASON_CHARS = 200
 
 PARAMETERS = (
     Parameter('scenario_dir', '', optional(existing_directory)),
@@ -160,9 +163,11 @@ class ScenarioManager(GraphNode):
                 self.session = self._load(self.session.definition.name)
             self.emit(self.session.start(self.now_ns()))
         elif words[0] == 'abort':
-            self.emit(self.session.abort(self.now_ns()))
+            reason = ' '.join(words[1:])[:MAX_ABORT_REASON_CHARS] or 'aborted by command'
+            self.emit(self.session.abort(self.now_ns(), reason))
         else:
-            self.get_logger().warn(f'unknown scenario command {msg.data!r} (start [name] | abort)')
+            self.get_logger().warn(f'unknown scenario command {msg.data!r} '
+                                   '(start [name] | abort [reason])')
 
     def on_sim_event(self, msg):
         event = received(self, SimEvent, msg, '/sim/events')
