@@ -10,8 +10,9 @@ import yaml
 
 from isle_academy_ros.errors import IsleError
 
-__all__ = ['ConfigError', 'ParameterError', 'load_yaml', 'field', 'number', 'vector',
-           'script_entries', 'package_share', 'share_path', 'node_parameters', 'ParameterFiles']
+__all__ = ['ConfigError', 'ParameterError', 'load_yaml', 'finite_number', 'field', 'number',
+           'vector', 'script_entries', 'package_share', 'share_path', 'node_parameters',
+           'ParameterFiles']
 
 
 class ConfigError(IsleError, ValueError):
@@ -38,6 +39,8 @@ def load_yaml(path: str | Path) -> Any:
         text = path.read_text(encoding='utf-8')
     except OSError as err:
         raise ConfigError(f'{path}: cannot read: {err.strerror or err}') from err
+    except UnicodeDecodeError as err:
+        raise ConfigError(f'{path}: not UTF-8 text (byte {err.start})') from err
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as err:
@@ -45,6 +48,22 @@ def load_yaml(path: str | Path) -> Any:
         where = f' (line {mark.line + 1}, column {mark.column + 1})' if mark else ''
         problem = getattr(err, 'problem', None) or str(err)
         raise ConfigError(f'{path}: malformed YAML{where}: {problem}') from err
+    except (ValueError, RecursionError) as err:
+        # A scalar PyYAML resolves but cannot build (a date 2001-13-45, an integer of
+        # more than 4300 digits), or nesting too deep for its recursive composer.
+        problem = 'nested too deeply' if isinstance(err, RecursionError) else str(err)
+        raise ConfigError(f'{path}: malformed YAML: {problem}') from err
+
+
+def finite_number(value: Any) -> bool:
+    """Whether ``value`` is an int or float (not a bool) that is finite as a float (an
+    int beyond the float range is not)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
 
 
 def field(mapping: Any, name: str, kind: type | tuple[type, ...], *, source: str,
@@ -65,6 +84,9 @@ def field(mapping: Any, name: str, kind: type | tuple[type, ...], *, source: str
     value = mapping[name]
     kinds = kind if isinstance(kind, tuple) else (kind,)
     if float in kinds and isinstance(value, int) and not isinstance(value, bool):
+        if not finite_number(value):
+            raise ConfigError(f"{source}: field '{dotted}': must be finite, got an integer "
+                              f'of {len(str(abs(value)))} digits')
         value = float(value)
     if bool not in kinds and isinstance(value, bool) or not isinstance(value, kinds):
         expected = ' or '.join(k.__name__ for k in kinds)
@@ -92,9 +114,7 @@ def vector(mapping: Any, name: str, length: int, *, source: str, prefix: str = '
     """A list field of ``length`` finite numbers (all > 0 when ``positive``), as floats."""
     value = field(mapping, name, (list, tuple), source=source, prefix=prefix, default=default)
     dotted = f'{prefix}.{name}' if prefix else name
-    if len(value) != length or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-            for v in value):
+    if len(value) != length or not all(finite_number(v) for v in value):
         raise ConfigError(f"{source}: field '{dotted}': expected {length} finite numbers, "
                           f'got {list(value)!r}')
     if positive and min(value) <= 0:
@@ -133,14 +153,21 @@ def share_path(*parts: str) -> Path:
     return package_share().joinpath(*parts)
 
 
-def _flatten(mapping: Mapping, prefix: str = '') -> dict[str, Any]:
+def _flatten(mapping: Mapping, prefix: str = '', *, source: str = '', within: str = '',
+             parents: tuple = ()) -> dict[str, Any]:
     """Nested parameter groups as ROS names them: ``{'skill': {'level': 1}}`` →
-    ``{'skill.level': 1}``."""
+    ``{'skill.level': 1}``. A group that contains itself (a YAML alias of an enclosing
+    group) is a ConfigError naming ``source`` and the field below ``within``."""
     out = {}
+    parents = (*parents, mapping)
     for key, value in mapping.items():
         name = f'{prefix}{key}'
         if isinstance(value, Mapping):
-            out.update(_flatten(value, f'{name}.'))
+            if any(value is p for p in parents):
+                raise ConfigError(f"{source}: field '{within}.{name}': contains itself "
+                                  '(an alias of an enclosing group)')
+            out.update(_flatten(value, f'{name}.', source=source, within=within,
+                                parents=parents))
         else:
             out[name] = value
     return out
@@ -160,7 +187,8 @@ def node_parameters(paths, node: str) -> dict[str, Any]:
             if entry is None:
                 continue
             params = field(entry, 'ros__parameters', dict, source=str(path), prefix=section)
-            values.update(_flatten(params))
+            values.update(_flatten(params, source=str(path),
+                                   within=f'{section}.ros__parameters'))
     return values
 
 

@@ -18,6 +18,7 @@ import threading
 import time
 from datetime import datetime
 from pathlib import Path
+from urllib.parse import parse_qs, urlsplit
 
 from std_msgs.msg import String
 
@@ -41,8 +42,8 @@ __all__ = ['main', 'parse_args', 'Bringup']
 DEFAULT_SCENARIO = 'wrist_articulation_1'
 #: The nodes that read the pedal layout (``layout_file``: '' = the package's pedals.yaml).
 LAYOUT_USERS = ('trainee', 'pedal_detector')
-#: A recorder that dies is restarted (resuming its bag) at most this often per session.
-MAX_RECORDER_RESTARTS = 3
+#: A restartable node that dies is started again at most this often per session.
+MAX_RESTARTS = 3
 #: How long bringup waits for the aborted run's final when a node died (s, wall time).
 ABORT_WAIT_S = 10.0
 
@@ -240,7 +241,7 @@ class Bringup:
         self.session = args.session_name or f'session_{stamp}_{args.scenario}'
         self.log_dir = Path(args.log_dir) / self.session
         self.processes: list[ManagedProcess] = []
-        self.recorder_restarts = 0
+        self.restarts: dict[str, int] = {}
         self.monitor: SessionMonitor | None = None
         self.env: dict = {}
         self.config_dir = Path(args.config_dir) if args.config_dir else share_path('config')
@@ -320,25 +321,41 @@ class Bringup:
         return [p for p in self.processes if not p.running()]
 
     def revive(self, dead: list[ManagedProcess]) -> list[ManagedProcess]:
-        """Restart a recorder that died, into the next file of the same bag (at most
-        ``MAX_RECORDER_RESTARTS`` times): the session goes on. The others stay dead."""
+        """Start the restartable nodes among ``dead`` again (each at most
+        ``MAX_RESTARTS`` times a session, never after a configuration error): the session
+        goes on. The others stay dead."""
         still = []
+        nodes = {n.executable: n for n in (*GRAPH, CONSOLE_NODE)}
         for process in dead:
-            if process.name != 'recorder' or self.stopping.is_set() or \
-                    self.recorder_restarts >= MAX_RECORDER_RESTARTS:
+            node = nodes.get(process.name)
+            count = self.restarts.get(process.name, 0)
+            # a node that refused its configuration (exit 2) would only refuse it again
+            if node is None or not node.restartable or self.stopping.is_set() or \
+                    count >= MAX_RESTARTS or process.returncode() == EXIT_CONFIG:
                 still.append(process)
                 continue
-            self.recorder_restarts += 1
-            self.say(f'recorder exited early (code {process.returncode()}); restarting it '
-                     f'into the next file of bag {self.session} (restart '
-                     f'{self.recorder_restarts} of {MAX_RECORDER_RESTARTS}); the session goes '
-                     f'on. Last lines of {process.log_path}:\n{process.log_tail()}')
-            node = next(n for n in GRAPH if n.executable == 'recorder')
+            self.restarts[process.name] = count + 1
+            how = ('into the next file of bag ' + self.session if node.executable == 'recorder'
+                   else 'as before')
+            self.say(f'{process.name} exited early (code {process.returncode()}); restarting '
+                     f'it {how} (restart {count + 1} of {MAX_RESTARTS}); the session goes on. '
+                     f'Last lines of {process.log_path}:\n{process.log_tail()}')
             replacement = start_process(
-                'recorder', self.node_argv(node) + ['-p', 'resume:=true'], env=self.env,
-                log_path=self.log_dir / f'recorder_restart_{self.recorder_restarts}.log')
+                process.name, self.node_argv(node) + self.restart_arguments(node),
+                env=self.env, log_path=self.log_dir / f'{process.name}_restart_{count + 1}.log')
             self.processes[self.processes.index(process)] = replacement
         return still
+
+    def restart_arguments(self, node) -> list[str]:
+        """What a restarted node is told besides its usual arguments: the recorder resumes
+        its bag; the bridge keeps its port and access token (the page reconnects)."""
+        if node.executable == 'recorder':
+            return ['-p', 'resume:=true']
+        if node.executable == CONSOLE_NODE.executable and self.console_url_file.is_file():
+            url = urlsplit(self.console_url_file.read_text(encoding='utf-8').strip())
+            token = parse_qs(url.query).get('token', [''])[0]
+            return ['-p', f'port:={url.port}', '-p', f'token:={token}']
+        return []
 
     def stop_all(self) -> None:
         for process in reversed(self.processes):

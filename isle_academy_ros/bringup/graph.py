@@ -12,27 +12,32 @@ __all__ = ['GraphNode', 'GRAPH', 'CONSOLE_NODE', 'CONSOLE_REPLACES', 'TRACKED_FE
 class GraphNode:
     """``executable`` of the package; ``param_files`` under share/config, in order: the
     node's own file first, shared ``/**`` files after it — in the other order rcl lets the
-    node's own file win over ``-p`` overrides."""
+    node's own file win over ``-p`` overrides. ``restartable``: the node keeps nothing a
+    run needs, so bringup starts it again when it dies and the session goes on
+    (docs/safety.md); a node that holds the run (the physics, the scenario, the score, the
+    emulated person) ends the run aborted instead."""
     executable: str
     param_files: tuple[str, ...]
     role: str
+    restartable: bool = False
 
 
 #: Start order: the recorder first (it must see every topic appear), the trainee last.
 GRAPH: tuple[GraphNode, ...] = (
-    GraphNode('recorder', ('recorder.yaml',), 'recording'),
+    GraphNode('recorder', ('recorder.yaml',), 'recording', restartable=True),
     GraphNode('arm_sim', ('arm_sim.yaml', 'cart.yaml'), 'simulation'),
     GraphNode('scenario_manager', ('scenario_manager.yaml',), 'scenarios'),
     GraphNode('analytics', ('analytics.yaml',), 'analytics'),
-    GraphNode('ik_controller', ('ik_controller.yaml', 'cart.yaml'), 'control'),
-    GraphNode('pedal_detector', ('pedal_detector.yaml',), 'pedals'),
-    GraphNode('feet_trackers', ('feet_trackers.yaml', 'console.yaml'), 'pedals'),
-    GraphNode('master_input', ('master_input.yaml', 'console.yaml'), 'input'),
+    GraphNode('ik_controller', ('ik_controller.yaml', 'cart.yaml'), 'control', restartable=True),
+    GraphNode('pedal_detector', ('pedal_detector.yaml',), 'pedals', restartable=True),
+    GraphNode('feet_trackers', ('feet_trackers.yaml', 'console.yaml'), 'pedals',
+              restartable=True),
+    GraphNode('master_input', ('master_input.yaml', 'console.yaml'), 'input', restartable=True),
     GraphNode('trainee', ('trainee.yaml', 'console.yaml'), 'input'),
 )
 
 #: The web console's bridge (``bringup --console`` / ``--watch``), started after GRAPH.
-CONSOLE_NODE = GraphNode('bridge', ('bridge.yaml', 'console.yaml'), 'console')
+CONSOLE_NODE = GraphNode('bridge', ('bridge.yaml', 'console.yaml'), 'console', restartable=True)
 
 #: What a person at the web console replaces: the emulated trainee and its tracked feet
 #: (the page publishes the pedals; master_input stays for WebXR controllers).

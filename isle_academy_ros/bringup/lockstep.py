@@ -113,7 +113,8 @@ class _Lockstep:
         definition = load_scenario(scenario_path(scenario, directory))
         if manager('time_limit_s', 0.0) > 0:
             definition = replace(definition, time_limit_s=float(manager('time_limit_s')))
-        cart = cart_from_parameters(lambda name: sim(name, CART_PARAMETER_DEFAULTS[name]))
+        cart = cart_from_parameters(lambda name: sim(name, CART_PARAMETER_DEFAULTS[name]),
+                                    source=str(composition.path('cart.yaml')))
         self.world = World(world_config(
             sim, psm_urdf=share_path('urdf', 'psm.urdf'), ecm_urdf=share_path('urdf', 'ecm.urdf'),
             bases=cart.bases, ecm_joint_positions=cart.ecm_joint_positions))

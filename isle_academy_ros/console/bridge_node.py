@@ -102,6 +102,9 @@ class _TabletDesk:
 
     def _on_teleop(self, pair: str, msg: String) -> None:
         self.teleop[pair] = msg.data
+        before, self.tablet = self.tablet, self.tablet.teleop(self.teleop)
+        if self.tablet.following != before.following:
+            self._publish()
 
     def _publish(self) -> None:
         self.pub.publish(String(data=self.tablet.to_json()))

@@ -21,7 +21,8 @@ def console_setup(cart_yaml: Path, pedals_yaml: Path, pedals_from_feet: bool = F
     "viewer_position_m"}`` as JSON bytes; the cart read as arm_sim reads it."""
     from isle_academy_ros.pedals.layout import load_pedal_layout
     values = node_parameters([cart_yaml], 'bridge')
-    cart = cart_from_parameters(lambda name: values.get(name, CART_PARAMETER_DEFAULTS[name]))
+    cart = cart_from_parameters(lambda name: values.get(name, CART_PARAMETER_DEFAULTS[name]),
+                                source=str(cart_yaml))
     bases = {arm: [float(v) for v in cart.bases[arm].reshape(-1)] for arm in ARMS}
     layout = load_pedal_layout(pedals_yaml)
     pedals = [{'name': p.name, 'foot': p.foot, 'centre_m': [p.centre_x_m, p.centre_y_m],

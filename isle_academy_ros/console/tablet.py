@@ -130,6 +130,7 @@ class Tablet:
     viewer_position_m: tuple[float, float, float] | None = None
     pedal_block_m: tuple[float, float, float] | None = None
     last: Outcome | None = None
+    following: tuple[str, ...] = ()      # the master-arm pairs driving now (sorted)
 
     def request(self, command: TabletCommand,
                 teleop_states: Mapping[str, str]) -> SetParameter | CallTrigger:
@@ -172,6 +173,11 @@ class Tablet:
             return replace(self, pedal_block_m=vector)
         return self
 
+    def teleop(self, teleop_states: Mapping[str, str]) -> 'Tablet':
+        """The tablet knowing which pairs follow their masters now."""
+        return replace(self, following=tuple(sorted(
+            pair for pair, state in teleop_states.items() if state == FOLLOWING)))
+
     def refused(self, command: str, reason: str) -> 'Tablet':
         return replace(self, last=Outcome(command, False, reason))
 
@@ -181,6 +187,7 @@ class Tablet:
             'pedals_from_feet': self.pedals_from_feet,
             'viewer_position_m': self.viewer_position_m,
             'pedal_block_m': self.pedal_block_m,
+            'following': list(self.following),
             'last': None if self.last is None else {
                 'command': self.last.command, 'ok': self.last.ok, 'message': self.last.message},
         })

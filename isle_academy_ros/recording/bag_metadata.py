@@ -116,7 +116,10 @@ def read_metadata(path: str | Path) -> dict:
         document = yaml.load(path.read_text(encoding='utf-8'), Loader=SAFE_LOADER)
     except OSError as err:
         raise BagReadError(f'{path}: cannot read: {err.strerror or err}') from err
-    except yaml.YAMLError as err:
+    except UnicodeDecodeError as err:
+        raise BagReadError(f'{path}: not UTF-8 text (byte {err.start})') from err
+    except (yaml.YAMLError, ValueError, RecursionError) as err:
+        # ValueError: a scalar the loader resolves but cannot build (a date 2001-13-45)
         raise BagReadError(f'{path}: malformed YAML: {err}') from err
     if not isinstance(document, dict) or not isinstance(document.get(ROOT_KEY), dict):
         raise BagReadError(f"{path}: no '{ROOT_KEY}' mapping")

@@ -71,8 +71,17 @@ def mcap_files(path: str | Path) -> list[Path]:
     if (path / METADATA_FILE).is_file():
         information = read_metadata(path / METADATA_FILE)
         names = information.get('relative_file_paths') or []
-        files = [path / Path(str(name)).name for name in names]
-        if missing := [str(f) for f in files if not f.is_file()]:
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise BagReadError(f"{path / METADATA_FILE}: field 'relative_file_paths': "
+                               f'expected a list of file names, got {names!r:.200}')
+        files = [path / Path(name).name for name in names]
+        try:
+            missing = [str(f) for f in files if not f.is_file()]
+        except (OSError, ValueError) as err:  # a NUL byte, a name too long for the OS
+            raise BagReadError(f"{path / METADATA_FILE}: field 'relative_file_paths': "
+                               f'not a usable file name '
+                               f'({getattr(err, "strerror", None) or err})') from err
+        if missing:
             raise BagReadError(f'{path / METADATA_FILE}: lists missing files {missing}')
         if files:
             return files
@@ -106,8 +115,9 @@ class _File:
     def _load(self) -> None:
         try:
             reader = SeekingReader(self.stream)
-        except McapError as err:
-            raise BagReadError(f'{self.path}: not an MCAP file ({err})') from err
+        except _DAMAGE as err:  # no magic, or a file shorter than it
+            raise BagReadError(f'{self.path}: not an MCAP file '
+                               f'({err or type(err).__name__})') from err
         try:
             summary = reader.get_summary()
             if summary is not None and summary.chunk_indexes:

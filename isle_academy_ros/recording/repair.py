@@ -34,7 +34,8 @@ from isle_academy_ros.recording.bag_metadata import (METADATA_FILE, FileEntry, T
 from isle_academy_ros.recording.bag_qos import load_qos_profiles
 from isle_academy_ros.recording.bag_reader import _CUT, _DAMAGE, mcap_files
 from isle_academy_ros.recording.bag_writer import DEFAULT_CHUNK_SIZE_BYTES, ROSBAG2_RECORD
-from isle_academy_ros.recording.errors import BagReadError, QosFormatError
+from isle_academy_ros.recording.errors import BagReadError, BagWriteError, QosFormatError, \
+    RecordingError
 
 __all__ = ['FileRepair', 'RepairResult', 'is_finished', 'repair_file', 'repair_bag', 'main']
 
@@ -113,7 +114,9 @@ def _survey(path: Path) -> FileRepair:
 def repair_file(path: str | Path, *, backup: bool = True,
                 chunk_size_bytes: int = 4 * DEFAULT_CHUNK_SIZE_BYTES) -> FileRepair:
     """Rewrite one unfinished MCAP file (see module docstring); a finished one is only
-    surveyed. BagReadError naming the file if not even its header can be read."""
+    surveyed. BagReadError naming the file if not even its header can be read,
+    BagWriteError if the repaired copy cannot be written (disk full): either way the
+    file is left as it was and no partial copy stays behind."""
     path = Path(path)
     if is_finished(path):
         return _survey(path)
@@ -128,15 +131,24 @@ def repair_file(path: str | Path, *, backup: bool = True,
         source = open(path, 'rb')  # noqa: SIM115
     except OSError as err:
         raise BagReadError(f'{path}: cannot open: {err.strerror or err}') from err
-    with source, open(temporary, 'wb') as target:
-        writer = None
-        try:
-            for record in StreamReader(source, skip_magic=False).records:
+    try:
+        with source, open(temporary, 'wb') as target:
+            writer = None
+            records = StreamReader(source, skip_magic=False).records
+            while True:
+                # Only reading the damaged file may fail here; a write error (disk full)
+                # is no damage of the source and refuses the repair below.
+                try:
+                    record = next(records, None)
+                except _DAMAGE as err:
+                    result.damage = ('the file ends inside a record' if isinstance(err, _CUT)
+                                     else f'{type(err).__name__}: {err}')
+                    break
                 if isinstance(record, Header):
                     writer = Writer(target, chunk_size=chunk_size_bytes,
                                     compression=CompressionType.ZSTD)
                     writer.start(profile=record.profile, library=record.library)
-                elif writer is None:
+                elif record is None or writer is None:
                     break
                 elif isinstance(record, Schema) and record.id not in schema_ids:
                     schemas[record.id] = record
@@ -158,21 +170,23 @@ def repair_file(path: str | Path, *, backup: bool = True,
                     last = record.log_time if last is None else max(last, record.log_time)
                 elif isinstance(record, Metadata) and record.name != ROSBAG2_RECORD:
                     writer.add_metadata(record.name, dict(record.metadata))
-        except _DAMAGE as err:
-            result.damage = ('the file ends inside a record' if isinstance(err, _CUT)
-                             else f'{type(err).__name__}: {err}')
-        if writer is None:
-            target.close()
-            temporary.unlink(missing_ok=True)
-            raise BagReadError(f'{path}: not an MCAP file (no readable header); '
-                               'nothing to repair')
-        result.entry = FileEntry(path.name, first or 0, 0 if first is None else last - first,
-                                 result.messages)
-        information = bag_information(list(result.topics.values()), [result.entry])
-        writer.add_metadata(ROSBAG2_RECORD, {'serialized_metadata': dump_yaml(information)})
-        writer.finish()
-        target.flush()
-        os.fsync(target.fileno())
+            if writer is None:
+                raise BagReadError(f'{path}: not an MCAP file (no readable header); '
+                                   'nothing to repair')
+            result.entry = FileEntry(path.name, first or 0,
+                                     0 if first is None else last - first, result.messages)
+            information = bag_information(list(result.topics.values()), [result.entry])
+            writer.add_metadata(ROSBAG2_RECORD, {'serialized_metadata': dump_yaml(information)})
+            writer.finish()
+            target.flush()
+            os.fsync(target.fileno())
+    except BaseException as err:
+        # Refused: no half-written output is left, the original is untouched.
+        temporary.unlink(missing_ok=True)
+        if isinstance(err, OSError):
+            raise BagWriteError(f'{temporary}: cannot write the repaired file '
+                                f'({err.strerror or err}); {path} is unchanged') from err
+        raise
     if backup:
         result.backup = path.with_name(path.name + '.orig')
         os.replace(path, result.backup)
@@ -229,7 +243,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     try:
         result = repair_bag(args.bag, backup=not args.no_backup)
-    except (BagReadError, McapError, OSError) as err:
+    except (RecordingError, McapError, OSError) as err:
         print(f'repair: {err}', file=sys.stderr)
         sys.exit(2)
     for file in result.files:

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from isle_academy_ros.config import ConfigError, finite_number
 from isle_academy_ros.geometry import transform
-
 from isle_academy_ros.robot.arms import ARMS
 
 __all__ = ['ArmMount', 'mount_matrix', 'CartSetup', 'cart_from_parameters']
@@ -57,16 +57,35 @@ class CartSetup:
     ecm_joint_positions: tuple[float, ...]
 
 
-def cart_from_parameters(get: callable) -> CartSetup:
+def cart_from_parameters(get: callable, *, source: str = 'parameters') -> CartSetup:
     """Build the cart from node parameters: ``get(name)`` returns the value of
     ``cart.<arm>.port_m`` / ``cart.<arm>.aim_m`` / ``cart.<arm>.roll_rad`` and
-    ``cart.ECM.joint_positions``."""
+    ``cart.ECM.joint_positions``. A value that is not as long as its default or not all
+    finite numbers, or an aim point on its port, raises ConfigError naming ``source``
+    (the file the values were read from) and the parameter."""
+    def numbers(name: str) -> tuple[float, ...]:
+        value, length = get(name), len(CART_PARAMETER_DEFAULTS[name])
+        if not isinstance(value, (list, tuple)) or len(value) != length \
+                or not all(finite_number(v) for v in value):
+            raise ConfigError(f"{source}: field '{name}': expected {length} finite numbers, "
+                              f'got {value!r}')
+        return tuple(float(v) for v in value)
+
+    def angle(name: str) -> float:
+        value = get(name)
+        if not finite_number(value):
+            raise ConfigError(f"{source}: field '{name}': expected a finite number, "
+                              f'got {value!r}')
+        return float(value)
     bases = {}
     for arm in ARMS:
-        mount = ArmMount(tuple(get(f'cart.{arm}.port_m')), tuple(get(f'cart.{arm}.aim_m')),
-                         float(get(f'cart.{arm}.roll_rad')))
-        bases[arm] = mount_matrix(mount)
-    return CartSetup(bases, tuple(float(v) for v in get('cart.ECM.joint_positions')))
+        mount = ArmMount(numbers(f'cart.{arm}.port_m'), numbers(f'cart.{arm}.aim_m'),
+                         angle(f'cart.{arm}.roll_rad'))
+        try:
+            bases[arm] = mount_matrix(mount)
+        except ValueError as err:
+            raise ConfigError(f"{source}: field 'cart.{arm}.aim_m': {err}") from None
+    return CartSetup(bases, numbers('cart.ECM.joint_positions'))
 
 
 CART_PARAMETER_DEFAULTS = {

@@ -15,7 +15,8 @@ from typing import Any
 
 import math
 
-from isle_academy_ros.config import ConfigError, field, load_yaml, number, vector
+from isle_academy_ros.config import ConfigError, field, finite_number, load_yaml, number, \
+    vector
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS
 from isle_academy_ros.scenarios.model import FAILURE_EVENTS, PENALTY_METRICS, ROLES, SHAPES, \
     EconomyScoring, MetricRule, Penalty, Prop, ScenarioDefinition, Step, TimeScoring
@@ -38,11 +39,16 @@ def _mesh_path(raw: Any, *, source: str, prefix: str, directory: Path) -> str:
     """The absolute path of the prop's OBJ file, ``mesh`` being relative to
     ``directory`` (``meshes/`` beside the scenario file)."""
     name = field(raw, 'mesh', str, source=source, prefix=prefix)
-    path = (directory / name).resolve()
+    try:
+        path = (directory / name).resolve()
+        is_file = path.is_file()
+    except (OSError, ValueError) as err:  # a NUL byte, a name too long for the OS
+        raise ConfigError(f"{source}: field '{prefix}.mesh': not a usable file name "
+                          f'{name[:80]!r}: {getattr(err, "strerror", None) or err}') from err
     if path.suffix.lower() != '.obj':
         raise ConfigError(f"{source}: field '{prefix}.mesh': expected a Wavefront .obj file, "
                           f'got {name!r}')
-    if not path.is_file():
+    if not is_file:
         raise ConfigError(f"{source}: field '{prefix}.mesh': no such file {str(path)!r}")
     return str(path)
 
@@ -58,8 +64,7 @@ def _wire_points(raw: Any, *, source: str, prefix: str) -> tuple[tuple[float, ..
     for k, point in enumerate(points):
         where = f"{source}: field '{prefix}.points[{k}]'"
         if not isinstance(point, (list, tuple)) or len(point) != 3 or not all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-                for v in point):
+                finite_number(v) for v in point):
             raise ConfigError(f'{where}: expected 3 finite numbers, got {point!r}')
         out.append(tuple(float(v) for v in point))
         if k and math.dist(out[k - 1], out[k]) < MIN_WIRE_SEGMENT_M:
@@ -142,8 +147,9 @@ def _step(raw: Any, index: int, source: str, props: tuple[Prop, ...]) -> Step:
     keys = [k for k in ('touch_role', 'touch', 'grasp', 'place', 'scope_deg', 'centre')
             if k in success]
     if len(keys) != 1:
+        got = sorted(success, key=str) or 'none'  # YAML keys may be any scalar
         raise ConfigError(f"{source}: field '{where}': needs exactly one of touch_role, touch, "
-                          f'grasp, place, scope_deg, centre; got {sorted(success) or "none"}')
+                          f'grasp, place, scope_deg, centre; got {got}')
     names = {p.name: p for p in props}
 
     def prop_named(key):
@@ -182,7 +188,7 @@ def _step(raw: Any, index: int, source: str, props: tuple[Prop, ...]) -> Step:
 def _metric_rules(raw: dict, source: str) -> tuple[MetricRule, ...]:
     """Every metric of :data:`PENALTY_METRICS`, each with ``threshold`` and
     ``points_per_unit``; a drop must weigh more than an excessive force."""
-    unknown = sorted(set(raw) - set(PENALTY_METRICS))
+    unknown = sorted(set(raw) - set(PENALTY_METRICS), key=str)  # YAML keys: any scalar
     if unknown:
         raise ConfigError(f"{source}: field 'scoring.penalties.{unknown[0]}': not a penalty "
                           f'metric (known: {", ".join(PENALTY_METRICS)})')

@@ -115,6 +115,7 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
 
         # the head height is refused while PSM1 follows the master
         assert wait_until(lambda: teleop_state(graph) == 'ENABLED', 15.0)
+        page.wait_for("consoleApp.tablet.state.following.length === 2", 10.0)
         page.call('click', selector='[data-head="1"]')
         tablet_says(page, '✗ viewer_height 1.210: MTML_PSM2, MTMR_PSM1 following: hold the clutch')
         assert parameter(graph, 'master_input', 'viewer_position_m')[2] == pytest.approx(1.2)
@@ -125,7 +126,9 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
         assert wait_until(lambda: teleop_state(graph) == 'CLUTCHED', 10.0)
         assert wait_until(lambda: clutch_pixel_black(page), 10.0)
 
-        # with the clutch held the head height goes to master_input and to the page's eyes
+        # with the clutch held (as the bridge has it too) the head height goes to
+        # master_input and to the page's eyes
+        page.wait_for("consoleApp.tablet.state.following.length === 0", 10.0)
         page.call('click', selector='[data-head="1"]')
         tablet_says(page, '✓ viewer_height 1.210')
         assert parameter(graph, 'master_input', 'viewer_position_m') == \

@@ -70,6 +70,8 @@ def test_the_tablet_shows_what_the_nodes_confirmed_and_the_last_outcome():
     assert Tablet(True).reported('pedal_detector', 'pedal_block_offset', [0.1, 0, 0]) \
         .pedal_block_m == (0.1, 0.0, 0.0)
     assert Tablet(True).reported('pedal_detector', 'other', [0.1, 0, 0]) == Tablet(True)
+    following = Tablet(True).teleop({'MTMR_PSM1': FOLLOWING, 'MTML_PSM2': CLUTCHED})
+    assert json.loads(following.to_json())['following'] == ['MTMR_PSM1']
 
 
 def test_a_tablet_message_is_validated_like_any_browser_input():

@@ -1,24 +1,27 @@
-"""Nodes killed mid-session (kill -9) through bringup, as docs/safety.md says: a dead
-recorder does not end the trainee's run (bringup restarts it into the next file of the same
-bag, the run goes on to its final, the bag holds everything before the fault and after the
-restart); any other node ends the session, aborted with the reason when it still can be,
-with the bag kept and readable."""
+"""Nodes killed mid-session (kill -9) through bringup, as docs/safety.md says: the
+restartable nodes are started again and the run goes on (a dead recorder into the next
+file of the same bag, holding everything before the fault and after the restart; the
+arm holds and does not jump when its controller comes back); any other node ends the
+session, aborted with the reason when it still can be, with the bag kept and readable."""
 import json
 import os
 import signal
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from demo_run import SESSION, processes_on_domain, start_bringup
 from isle_academy_ros.analytics.rescore import score_bag
 from isle_academy_ros.recording.bag_metadata import read_metadata
 from isle_academy_ros.recording.bag_reader import BagReader
+from isle_academy_ros.robot.kinematics import PSM_CHAIN, forward_kinematics
 from isle_academy_ros.shell.qos import LATCHED
-from ros_harness import logs_tail
+from ros_harness import logs_tail, wait_until
 
 pytestmark = pytest.mark.graph
 
@@ -34,31 +37,41 @@ def node_pid(domain: int, executable: str) -> int | None:
     return None
 
 
-def test_a_recorder_killed_mid_session_is_restarted_into_the_same_bag_and_the_run_goes_on(
-        ros_domain, tmp_path, observer):
+def kill_mid_session(domain, tmp_path, observer, victims, *extra, expect=0,
+                     while_down=None) -> str:
+    """Run the demo through bringup (simulated time), kill -9 ``victims`` once the run has
+    gone 3 s, call ``while_down(out)`` if given, and wait for bringup to exit with
+    ``expect``; bringup's output. Nothing of the session may be left running."""
     status = observer.collect(String, '/scenario/status', LATCHED)
 
     def running_for(seconds):
-        if not status:
-            return False
-        latest = json.loads(status[-1][1].data)
-        return latest['state'] == 'running' and latest['elapsed_s'] >= seconds
-    process, out = start_bringup(ros_domain, tmp_path, '--sim-time', '--linger-s', '0')
+        return bool(status) and json.loads(status[-1][1].data)['state'] == 'running' and \
+            json.loads(status[-1][1].data)['elapsed_s'] >= seconds
+    process, out = start_bringup(domain, tmp_path, '--sim-time', '--linger-s', '0', *extra)
     try:
         assert observer.wait_for(lambda: running_for(3.0), 120.0), out.read_text()
-        victim = node_pid(ros_domain, 'recorder')
-        assert victim is not None, 'no recorder process on the domain'
-        os.kill(victim, signal.SIGKILL)
+        pids = {name: node_pid(domain, name) for name in victims}
+        assert None not in pids.values(), f'not all found on the domain: {pids}'
+        for pid in pids.values():
+            os.kill(pid, signal.SIGKILL)
+        if while_down is not None:
+            while_down(out)
         try:
             code = process.wait(timeout=300)
         except subprocess.TimeoutExpired:
             code = 'still running after 300 s'
         text = out.read_text()
-        assert code == 0, text + logs_tail(tmp_path / 'logs')
+        assert code == expect, text + logs_tail(tmp_path / 'logs')
     finally:
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGKILL)
-    assert processes_on_domain(ros_domain) == []
+    assert processes_on_domain(domain) == []
+    return text
+
+
+def test_a_recorder_killed_mid_session_is_restarted_into_the_same_bag_and_the_run_goes_on(
+        ros_domain, tmp_path, observer):
+    text = kill_mid_session(ros_domain, tmp_path, observer, ['recorder'])
     assert 'recorder exited early (code -9); restarting it into the next file' in text
     bag = tmp_path / 'bags' / SESSION
     final = json.loads((bag / 'score.json').read_text())
@@ -68,23 +81,30 @@ def test_a_recorder_killed_mid_session_is_restarted_into_the_same_bag_and_the_ru
     assert information['relative_file_paths'] == [f'{SESSION}_0.mcap', f'{SESSION}_1.mcap']
     assert information['custom_data'] == {'recorder_restarts': '1'}
     with BagReader(bag) as reader:                     # strict: both files whole
-        per_file = {}
+        per_topic = {}
         for message in reader.messages(['/PSM1/measured_js', '/score/final']):
-            per_file.setdefault(message.topic, []).append(message.log_time_ns)
-    killed_file = BagReader(bag / f'{SESSION}_0.mcap')
-    with killed_file as first:
+            per_topic.setdefault(message.topic, []).append(message.log_time_ns)
+    with BagReader(bag / f'{SESSION}_0.mcap') as first:
         before = sum(1 for _ in first.messages(['/PSM1/measured_js']))
     assert before > 100, 'the bag lost what was recorded before the fault'
-    assert len(per_file['/PSM1/measured_js']) > before + 100, 'nothing recorded after it'
-    assert per_file['/score/final'], 'the final is not in the bag'
+    assert len(per_topic['/PSM1/measured_js']) > before + 100, 'nothing recorded after it'
+    assert per_topic['/score/final'], 'the final is not in the bag'
     with AnyReader([bag]) as reader:
         assert sum(1 for _ in reader.messages()) == information['message_count']
-    # Scored again from the bag: the same run, repetitions, time and penalties; the motion
-    # the recorder missed while it was down is missing from the economy of motion.
+    # Scored again from the bag: the same run, repetitions and time; penalties counted from
+    # events the same; those measured on samples (time out of view, the master workspace,
+    # energy time) and the economy of motion miss the gap's samples.
     rescored = score_bag(bag).final
     assert rescored is not None
-    for field in ('state', 'repetitions_completed', 'repetitions', 'penalties'):
+    for field in ('state', 'repetitions_completed', 'repetitions'):
         assert rescored[field] == final[field], field
+    sampled = {'instruments_out_of_view', 'master_workspace_range', 'misapplied_energy'}
+    for live, offline in zip(final['penalties'], rescored['penalties'], strict=True):
+        assert live['name'] == offline['name']
+        if live['name'] in sampled:
+            assert offline.get('value', 0) <= live.get('value', 0) + 1e-3, live['name']
+        else:
+            assert offline == live, live['name']
     metrics = {m['name']: m for m in final['metrics']}
     again = {m['name']: m for m in rescored['metrics']}
     assert again['time'] == metrics['time']
@@ -93,42 +113,73 @@ def test_a_recorder_killed_mid_session_is_restarted_into_the_same_bag_and_the_ru
           f"bag with its gap {again['economy_of_motion']['value']} m")
 
 
-@pytest.mark.parametrize('victim', ['ik_controller', 'analytics'])
+@pytest.mark.parametrize('victim', ['trainee', 'analytics', 'arm_sim'])
 def test_another_node_killed_mid_session_ends_it_aborted_with_the_bag_kept(
         victim, ros_domain, tmp_path, observer):
     """Any other node: bringup says which died, has the run aborted with that reason when
     the scenario manager and the analytics still can (a partial run never scores as a
-    pass), stops everything and exits 1; the bag stays readable."""
-    status = observer.collect(String, '/scenario/status', LATCHED)
-
-    def running_for(seconds):
-        return bool(status) and json.loads(status[-1][1].data)['state'] == 'running' and \
-            json.loads(status[-1][1].data)['elapsed_s'] >= seconds
-    process, out = start_bringup(ros_domain, tmp_path, '--sim-time', '--linger-s', '0')
-    try:
-        assert observer.wait_for(lambda: running_for(3.0), 120.0), out.read_text()
-        pid = node_pid(ros_domain, victim)
-        assert pid is not None, f'no {victim} process on the domain'
-        os.kill(pid, signal.SIGKILL)
-        code = process.wait(timeout=120)
-        text = out.read_text()
-        assert code == 1, text
-    finally:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
-    assert processes_on_domain(ros_domain) == []
+    pass), stops everything and exits 1; the bag stays readable. On simulated time arm_sim
+    is the clock: once it is dead nothing more happens on that clock, so, as without the
+    analytics, there is no final, and none is claimed."""
+    text = kill_mid_session(ros_domain, tmp_path, observer, [victim], expect=1)
     assert f'{victim} exited early (code -9)' in text
     bag = tmp_path / 'bags' / SESSION
     with BagReader(bag) as reader:
-        finals = [m for m in reader.messages(['/score/final'])]
+        finals = list(reader.messages(['/score/final']))
         samples = sum(1 for _ in reader.messages(['/PSM1/measured_js']))
     assert samples > 100
     with AnyReader([bag]) as reader:
         assert sum(1 for _ in reader.messages()) > samples
-    if victim == 'analytics':         # nobody left to score: no final, and none claimed
+    if victim in ('analytics', 'arm_sim'):     # no final, and none claimed
         assert finals == [] and not (bag / 'score.json').exists()
         return
-    assert 'aborting the run: ik_controller (exit -9) died' in text
+    assert f'aborting the run: {victim} (exit -9) died' in text
     final = json.loads((bag / 'score.json').read_text())
-    assert final['state'] == 'aborted' and final['reason'] == 'ik_controller (exit -9) died'
+    assert final['state'] == 'aborted' and final['reason'] == f'{victim} (exit -9) died'
     assert len(finals) == 1
+
+
+def page_status(url: str) -> int | None:
+    import urllib.error
+    import urllib.request
+    try:
+        with urllib.request.urlopen(url, timeout=2.0) as answer:
+            return answer.status
+    except (urllib.error.URLError, OSError):
+        return None
+
+
+STATELESS = ('master_input', 'feet_trackers', 'pedal_detector', 'ik_controller', 'bridge')
+
+
+def test_the_stateless_nodes_killed_at_once_are_restarted_and_the_arm_does_not_jump(
+        ros_domain, tmp_path, observer):
+    commands = observer.collect(JointState, '/PSM1/servo_jp')
+    measured = observer.collect(JointState, '/PSM1/measured_js')
+    url_file = tmp_path / 'logs' / SESSION / 'console_url.txt'
+
+    def reopen(out):   # the restarted bridge keeps its port and token: the URL opens again
+        url = url_file.read_text().strip()
+        assert wait_until(lambda: page_status(url) == 200, 60.0), out.read_text()
+    text = kill_mid_session(ros_domain, tmp_path, observer, STATELESS, '--watch',
+                            '--console-port', '0', while_down=reopen)
+    url = url_file.read_text().strip()
+    for name in STATELESS:
+        assert f'{name} exited early (code -9); restarting it as before (restart 1 of 3)' \
+            in text, name
+    final = json.loads((tmp_path / 'bags' / SESSION / 'score.json').read_text())
+    assert final['state'] == 'passed'
+    assert text.count(f'web console: {url}') == 1
+
+    # ik_controller was down: PSM1's commands stop, then go on from where the arm is
+    times = np.array([t for t, _ in commands], dtype=float) / 1e9
+    gap = int(np.argmax(np.diff(times)))
+    assert times[gap + 1] - times[gap] > 0.3, 'no pause in the commands while it was down'
+    resumed_ns, first = commands[gap + 1]
+    held = [m for t, m in measured if t < resumed_ns][-1]
+    tip = forward_kinematics(PSM_CHAIN, np.array(first.position))[:3, 3]
+    there = forward_kinematics(PSM_CHAIN, np.array(held.position[:PSM_CHAIN.dof]))[:3, 3]
+    jump = float(np.linalg.norm(tip - there))
+    print(f'\ncommands paused {times[gap + 1] - times[gap]:.2f} s; the first new command is '
+          f'{jump * 1e3:.3f} mm from the arm')
+    assert jump < 1e-3

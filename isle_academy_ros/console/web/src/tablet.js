@@ -11,7 +11,7 @@ export class Tablet {
     this.connection = connection;
     this.onState = onState;
     this.state = { pedals_from_feet: setup.pedals_from_feet, viewer_position_m: null,
-      pedal_block_m: null, last: null };
+      pedal_block_m: null, following: [], last: null };
     for (const button of document.querySelectorAll('[data-scale]')) {
       button.addEventListener('click', () => this.setScale(Number(button.dataset.scale)));
     }
@@ -51,6 +51,8 @@ export class Tablet {
     this.state = state;
     const p = state.viewer_position_m;
     $('head-now').textContent = p ? `${p[2].toFixed(2)} m` : '–';
+    $('head').title = (state.following || []).length
+      ? 'hold the clutch to change the head height (the masters move with it)' : '';
     const b = state.pedal_block_m;
     $('block-now').textContent = b ? `${(b[0] * 100).toFixed(0)} / ${(b[1] * 100).toFixed(0)} cm` : '–';
     const last = state.last;
