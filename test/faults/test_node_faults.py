@@ -155,7 +155,6 @@ STATELESS = ('master_input', 'feet_trackers', 'pedal_detector', 'ik_controller',
 def test_the_stateless_nodes_killed_at_once_are_restarted_and_the_arm_does_not_jump(
         ros_domain, tmp_path, observer):
     commands = observer.collect(JointState, '/PSM1/servo_jp')
-    measured = observer.collect(JointState, '/PSM1/measured_js')
     url_file = tmp_path / 'logs' / SESSION / 'console_url.txt'
 
     def reopen(out):   # the restarted bridge keeps its port and token: the URL opens again
@@ -171,15 +170,51 @@ def test_the_stateless_nodes_killed_at_once_are_restarted_and_the_arm_does_not_j
     assert final['state'] == 'passed'
     assert text.count(f'web console: {url}') == 1
 
-    # ik_controller was down: PSM1's commands stop, then go on from where the arm is
+    # ik_controller was down: PSM1's commands stop, then go on from where the arm held
+    jump, pause = step_across_the_longest_pause(list(commands))
+    print(f'\ncommands paused {pause:.2f} s; the step across the pause {jump * 1e3:.3f} mm')
+    assert pause > 0.3, 'no pause in the commands while it was down'
+    assert jump < 1e-3
+
+
+def step_across_the_longest_pause(commands) -> tuple[float, float]:
+    """PSM1's commands around their longest pause: the tip distance (m) from the last
+    command before it to the first after it, and the pause (s)."""
     times = np.array([t for t, _ in commands], dtype=float) / 1e9
     gap = int(np.argmax(np.diff(times)))
-    assert times[gap + 1] - times[gap] > 0.3, 'no pause in the commands while it was down'
-    resumed_ns, first = commands[gap + 1]
-    held = [m for t, m in measured if t < resumed_ns][-1]
-    tip = forward_kinematics(PSM_CHAIN, np.array(first.position))[:3, 3]
-    there = forward_kinematics(PSM_CHAIN, np.array(held.position[:PSM_CHAIN.dof]))[:3, 3]
-    jump = float(np.linalg.norm(tip - there))
-    print(f'\ncommands paused {times[gap + 1] - times[gap]:.2f} s; the first new command is '
-          f'{jump * 1e3:.3f} mm from the arm')
+    tips = [forward_kinematics(PSM_CHAIN, np.array(commands[i][1].position))[:3, 3]
+            for i in (gap, gap + 1)]
+    return float(np.linalg.norm(tips[1] - tips[0])), float(times[gap + 1] - times[gap])
+
+
+@pytest.mark.parametrize('victim', ['ik_controller', 'master_input'])
+def test_a_node_stalled_for_2_s_lets_the_arm_hold_and_go_on_without_a_jump(
+        victim, ros_domain, tmp_path, observer):
+    """SIGSTOP for 2 s, then SIGCONT: the arm holds while its commands or its master's
+    poses stop (on simulated time the physics waits too), and when they come back the
+    first command is within 1 mm of the last one before; the run goes on and passes."""
+    import time
+    commands = observer.collect(JointState, '/PSM1/servo_jp')
+    status = observer.collect(String, '/scenario/status', LATCHED)
+
+    def running_for(seconds):
+        return bool(status) and json.loads(status[-1][1].data)['state'] == 'running' and \
+            json.loads(status[-1][1].data)['elapsed_s'] >= seconds
+    process, out = start_bringup(ros_domain, tmp_path, '--sim-time', '--linger-s', '0')
+    try:
+        assert observer.wait_for(lambda: running_for(3.0), 120.0), out.read_text()
+        pid = node_pid(ros_domain, victim)
+        os.kill(pid, signal.SIGSTOP)
+        time.sleep(2.0)              # the fault itself: two seconds unscheduled
+        os.kill(pid, signal.SIGCONT)
+        assert process.wait(timeout=300) == 0, out.read_text() + logs_tail(tmp_path / 'logs')
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+    final = json.loads((tmp_path / 'bags' / SESSION / 'score.json').read_text())
+    assert final['state'] == 'passed'
+    jump, pause = step_across_the_longest_pause(list(commands))
+    print(f'\n{victim} stalled: PSM1 held {pause:.2f} s; the step across it '
+          f'{jump * 1e3:.3f} mm')
+    assert pause > 1.0, 'the commands never paused: the stall did not hold the arm'
     assert jump < 1e-3
