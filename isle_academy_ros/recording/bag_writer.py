@@ -241,6 +241,14 @@ class BagWriter:
                                         f'not {definition.type_name}')
                 return
             profiles = list(offered_qos_profiles)
+            prior = self._prior_topics.get(name)
+            if prior is not None:
+                if prior.type_name != definition.type_name:
+                    raise BagStateError(f'{self.path}: topic {name} is {prior.type_name} in '
+                                        f'the earlier files, not {definition.type_name}')
+                # one QoS per topic for the whole bag, as rosbag2 keeps it (readers match
+                # each file's channels to metadata.yaml by it), whoever publishes now
+                profiles = list(prior.offered_qos_profiles)
             try:
                 self._register(name, definition, profiles, serialization_format)
             except OSError as err:

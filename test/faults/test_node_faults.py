@@ -39,8 +39,8 @@ def node_pid(domain: int, executable: str) -> int | None:
 
 def kill_mid_session(domain, tmp_path, observer, victims, *extra, expect=0,
                      while_down=None) -> str:
-    """Run the demo through bringup (simulated time), kill -9 ``victims`` once the run has
-    gone 3 s, call ``while_down(out)`` if given, and wait for bringup to exit with
+    """Run the demo through bringup (simulated time), kill -9 ``victims`` (maybe none) once
+    the run has gone 3 s, then call ``while_down(out)`` if given, and wait for bringup to exit with
     ``expect``; bringup's output. Nothing of the session may be left running."""
     status = observer.collect(String, '/scenario/status', LATCHED)
 
@@ -69,10 +69,72 @@ def kill_mid_session(domain, tmp_path, observer, victims, *extra, expect=0,
     return text
 
 
-def test_a_recorder_killed_mid_session_is_restarted_into_the_same_bag_and_the_run_goes_on(
+@pytest.mark.parametrize('victim', ['trainee', 'analytics', 'arm_sim'])
+def test_another_node_killed_mid_session_ends_it_aborted_with_the_bag_kept(
+        victim, ros_domain, tmp_path, observer):
+    """Any other node: bringup says which died, has the run aborted with that reason when
+    the scenario manager and the analytics still can (a partial run never scores as a
+    pass), stops everything and exits 1; the bag stays readable. On simulated time arm_sim
+    is the clock: once it is dead nothing more happens on that clock, so, as without the
+    analytics, there is no final, and none is claimed."""
+    text = kill_mid_session(ros_domain, tmp_path, observer, [victim], expect=1)
+    assert f'{victim} exited early (code -9)' in text
+    bag = tmp_path / 'bags' / SESSION
+    with BagReader(bag) as reader:
+        finals = list(reader.messages(['/score/final']))
+        samples = sum(1 for _ in reader.messages(['/PSM1/measured_js']))
+    assert samples > 100
+    with AnyReader([bag]) as reader:
+        assert sum(1 for _ in reader.messages()) > samples
+    if victim in ('analytics', 'arm_sim'):     # no final, and none claimed
+        assert finals == [] and not (bag / 'score.json').exists()
+        return
+    assert f'aborting the run: {victim} (exit -9) died' in text
+    final = json.loads((bag / 'score.json').read_text())
+    assert final['state'] == 'aborted' and final['reason'] == f'{victim} (exit -9) died'
+    assert len(finals) == 1
+
+
+def page_status(url: str) -> int | None:
+    import urllib.error
+    import urllib.request
+    try:
+        with urllib.request.urlopen(url, timeout=2.0) as answer:
+            return answer.status
+    except (urllib.error.URLError, OSError):
+        return None
+
+
+RESTARTABLE = ('recorder', 'master_input', 'feet_trackers', 'pedal_detector', 'ik_controller',
+               'bridge')
+
+
+def test_the_restartable_nodes_killed_at_once_are_restarted_and_the_run_goes_on(
         ros_domain, tmp_path, observer):
-    text = kill_mid_session(ros_domain, tmp_path, observer, ['recorder'])
-    assert 'recorder exited early (code -9); restarting it into the next file' in text
+    """kill -9 of every restartable node together: each is started again, the run passes;
+    the recorder goes on in the next file of the same bag (everything before the fault and
+    after the restart in it), PSM1 holds and does not jump when its controller is back,
+    the printed console URL opens the page again."""
+    commands = observer.collect(JointState, '/PSM1/servo_jp')
+    url_file = tmp_path / 'logs' / SESSION / 'console_url.txt'
+
+    def reopen(out):   # the restarted bridge keeps its port and token: the URL opens again
+        url = url_file.read_text().strip()
+        assert wait_until(lambda: page_status(url) == 200, 60.0), out.read_text()
+    text = kill_mid_session(ros_domain, tmp_path, observer, RESTARTABLE, '--watch',
+                            '--console-port', '0', while_down=reopen)
+    url = url_file.read_text().strip()
+    for name in RESTARTABLE:
+        how = 'into the next file' if name == 'recorder' else 'as before (restart 1 of 3)'
+        assert f'{name} exited early (code -9); restarting it {how}' in text, name
+    assert text.count(f'web console: {url}') == 1
+
+    # ik_controller was down: PSM1's commands stop, then go on from where the arm held
+    [(jump, pause)] = steps_across_the_longest_pauses(list(commands), 1)
+    print(f'\ncommands paused {pause:.2f} s; the step across the pause {jump * 1e3:.3f} mm')
+    assert pause > 0.3, 'no pause in the commands while it was down'
+    assert jump < 1e-3
+
     bag = tmp_path / 'bags' / SESSION
     final = json.loads((bag / 'score.json').read_text())
     assert final['state'] == 'passed'
@@ -113,108 +175,46 @@ def test_a_recorder_killed_mid_session_is_restarted_into_the_same_bag_and_the_ru
           f"bag with its gap {again['economy_of_motion']['value']} m")
 
 
-@pytest.mark.parametrize('victim', ['trainee', 'analytics', 'arm_sim'])
-def test_another_node_killed_mid_session_ends_it_aborted_with_the_bag_kept(
-        victim, ros_domain, tmp_path, observer):
-    """Any other node: bringup says which died, has the run aborted with that reason when
-    the scenario manager and the analytics still can (a partial run never scores as a
-    pass), stops everything and exits 1; the bag stays readable. On simulated time arm_sim
-    is the clock: once it is dead nothing more happens on that clock, so, as without the
-    analytics, there is no final, and none is claimed."""
-    text = kill_mid_session(ros_domain, tmp_path, observer, [victim], expect=1)
-    assert f'{victim} exited early (code -9)' in text
-    bag = tmp_path / 'bags' / SESSION
-    with BagReader(bag) as reader:
-        finals = list(reader.messages(['/score/final']))
-        samples = sum(1 for _ in reader.messages(['/PSM1/measured_js']))
-    assert samples > 100
-    with AnyReader([bag]) as reader:
-        assert sum(1 for _ in reader.messages()) > samples
-    if victim in ('analytics', 'arm_sim'):     # no final, and none claimed
-        assert finals == [] and not (bag / 'score.json').exists()
-        return
-    assert f'aborting the run: {victim} (exit -9) died' in text
-    final = json.loads((bag / 'score.json').read_text())
-    assert final['state'] == 'aborted' and final['reason'] == f'{victim} (exit -9) died'
-    assert len(finals) == 1
-
-
-def page_status(url: str) -> int | None:
-    import urllib.error
-    import urllib.request
-    try:
-        with urllib.request.urlopen(url, timeout=2.0) as answer:
-            return answer.status
-    except (urllib.error.URLError, OSError):
-        return None
-
-
-STATELESS = ('master_input', 'feet_trackers', 'pedal_detector', 'ik_controller', 'bridge')
-
-
-def test_the_stateless_nodes_killed_at_once_are_restarted_and_the_arm_does_not_jump(
-        ros_domain, tmp_path, observer):
-    commands = observer.collect(JointState, '/PSM1/servo_jp')
-    url_file = tmp_path / 'logs' / SESSION / 'console_url.txt'
-
-    def reopen(out):   # the restarted bridge keeps its port and token: the URL opens again
-        url = url_file.read_text().strip()
-        assert wait_until(lambda: page_status(url) == 200, 60.0), out.read_text()
-    text = kill_mid_session(ros_domain, tmp_path, observer, STATELESS, '--watch',
-                            '--console-port', '0', while_down=reopen)
-    url = url_file.read_text().strip()
-    for name in STATELESS:
-        assert f'{name} exited early (code -9); restarting it as before (restart 1 of 3)' \
-            in text, name
-    final = json.loads((tmp_path / 'bags' / SESSION / 'score.json').read_text())
-    assert final['state'] == 'passed'
-    assert text.count(f'web console: {url}') == 1
-
-    # ik_controller was down: PSM1's commands stop, then go on from where the arm held
-    jump, pause = step_across_the_longest_pause(list(commands))
-    print(f'\ncommands paused {pause:.2f} s; the step across the pause {jump * 1e3:.3f} mm')
-    assert pause > 0.3, 'no pause in the commands while it was down'
-    assert jump < 1e-3
-
-
-def step_across_the_longest_pause(commands) -> tuple[float, float]:
-    """PSM1's commands around their longest pause: the tip distance (m) from the last
-    command before it to the first after it, and the pause (s)."""
+def steps_across_the_longest_pauses(commands, count: int) -> list[tuple[float, float]]:
+    """PSM1's commands around their ``count`` longest pauses, in time order: for each, the
+    tip distance (m) from the last command before it to the first after it, and the pause
+    (s)."""
     times = np.array([t for t, _ in commands], dtype=float) / 1e9
-    gap = int(np.argmax(np.diff(times)))
-    tips = [forward_kinematics(PSM_CHAIN, np.array(commands[i][1].position))[:3, 3]
-            for i in (gap, gap + 1)]
-    return float(np.linalg.norm(tips[1] - tips[0])), float(times[gap + 1] - times[gap])
+    gaps = sorted(np.argsort(np.diff(times))[::-1][:count])
+    found = []
+    for gap in gaps:
+        tips = [forward_kinematics(PSM_CHAIN, np.array(commands[i][1].position))[:3, 3]
+                for i in (gap, gap + 1)]
+        found.append((float(np.linalg.norm(tips[1] - tips[0])),
+                      float(times[gap + 1] - times[gap])))
+    return found
 
 
-@pytest.mark.parametrize('victim', ['ik_controller', 'master_input'])
+STALLED = ('ik_controller', 'master_input')
+
+
 def test_a_node_stalled_for_2_s_lets_the_arm_hold_and_go_on_without_a_jump(
-        victim, ros_domain, tmp_path, observer):
-    """SIGSTOP for 2 s, then SIGCONT: the arm holds while its commands or its master's
-    poses stop (on simulated time the physics waits too), and when they come back the
-    first command is within 1 mm of the last one before; the run goes on and passes."""
+        ros_domain, tmp_path, observer):
+    """SIGSTOP for 2 s, then SIGCONT, of ik_controller and later of master_input: the arm
+    holds while its commands or its master's poses stop (on simulated time the physics
+    waits too), and when they come back the first command is within 1 mm of the last one
+    before; the run goes on and passes."""
     import time
     commands = observer.collect(JointState, '/PSM1/servo_jp')
-    status = observer.collect(String, '/scenario/status', LATCHED)
 
-    def running_for(seconds):
-        return bool(status) and json.loads(status[-1][1].data)['state'] == 'running' and \
-            json.loads(status[-1][1].data)['elapsed_s'] >= seconds
-    process, out = start_bringup(ros_domain, tmp_path, '--sim-time', '--linger-s', '0')
-    try:
-        assert observer.wait_for(lambda: running_for(3.0), 120.0), out.read_text()
-        pid = node_pid(ros_domain, victim)
-        os.kill(pid, signal.SIGSTOP)
-        time.sleep(2.0)              # the fault itself: two seconds unscheduled
-        os.kill(pid, signal.SIGCONT)
-        assert process.wait(timeout=300) == 0, out.read_text() + logs_tail(tmp_path / 'logs')
-    finally:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
+    def stall(out):
+        for victim in STALLED:
+            pid = node_pid(ros_domain, victim)
+            os.kill(pid, signal.SIGSTOP)
+            time.sleep(2.0)              # the fault itself: two seconds unscheduled
+            os.kill(pid, signal.SIGCONT)
+            time.sleep(1.0)
+    kill_mid_session(ros_domain, tmp_path, observer, [], while_down=stall)   # no kill: stalls
     final = json.loads((tmp_path / 'bags' / SESSION / 'score.json').read_text())
     assert final['state'] == 'passed'
-    jump, pause = step_across_the_longest_pause(list(commands))
-    print(f'\n{victim} stalled: PSM1 held {pause:.2f} s; the step across it '
-          f'{jump * 1e3:.3f} mm')
-    assert pause > 1.0, 'the commands never paused: the stall did not hold the arm'
-    assert jump < 1e-3
+    for victim, (jump, pause) in zip(STALLED, steps_across_the_longest_pauses(
+            list(commands), len(STALLED)), strict=True):
+        print(f'\n{victim} stalled: PSM1 held {pause:.2f} s; the step across it '
+              f'{jump * 1e3:.3f} mm')
+        assert pause > 1.0, f'{victim}: the commands never paused: the stall held nothing'
+        assert jump < 1e-3, victim

@@ -104,7 +104,8 @@ def test_a_writer_resuming_a_killed_bag_repairs_it_and_records_on_in_its_next_fi
             with BagReader(bag, strict=False) as reader:
                 before = [(m.topic, m.data) for m in reader.messages()]
         with BagWriter(bag, session={'trainee_id': 'T-7'}, resume=True) as writer:
-            writer.add_topic('/a', definition, [OfferedQos()])
+            # a second publisher on /a now: the bag keeps the QoS it had for /a
+            writer.add_topic('/a', definition, [OfferedQos(), OfferedQos(depth=5)])
             writer.add_topic('/c', definition, [OfferedQos()])
             for i, data in enumerate(later):
                 writer.write('/a' if i % 2 else '/c', data, T0 + 10**9 * restart + i * 1000)
@@ -119,8 +120,10 @@ def test_a_writer_resuming_a_killed_bag_repairs_it_and_records_on_in_its_next_fi
         counts = {t['topic_metadata']['name']: t['message_count']
                   for t in information['topics_with_message_count']}
         assert counts == {t: sum(m[0] == t for m in messages) for t in ('/a', '/b', '/c')}
-        with AnyReader([bag]) as reader:
+        with AnyReader([bag]) as reader:      # rosbags matches channels by QoS too
             assert len(list(reader.messages())) == len(messages)
+        with BagReader(bag) as reader:
+            assert len(reader.topics['/a'].offered_qos_profiles) == 1
 
 
 def test_without_resume_an_existing_bag_is_still_never_written_into(tmp_path):
