@@ -41,7 +41,7 @@ PARAMETERS = (
     Parameter('summary_path', ''),
     Parameter('live_rate_hz', 10.0, positive),
     Parameter('breakdown_rate_hz', 2.0, positive),
-    Parameter('final_grace_s', 0.5, non_negative),
+    Parameter('final_grace_s', 2.0, non_negative),
 )
 
 
