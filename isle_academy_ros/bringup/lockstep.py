@@ -200,9 +200,10 @@ class _Lockstep:
     def _state_tick(self) -> None:
         now = self.world.time_ns
         for arm in (*PSM_ARMS, 'ECM'):
-            q = self.world.arm_state(arm).position
-            if arm == 'ECM' or self.console.needs_measured(arm):
-                self.console.measured_joints(arm, q, now)
+            state = self.world.arm_state(arm)
+            q = state.position
+            if arm == 'ECM' or self.console.needs_measured(arm):    # as ik_controller
+                self.console.measured_joints(arm, q if arm == 'ECM' else state.setpoint, now)
             if arm in PSM_ARMS:
                 self.keeper.on_joints(arm, q, now)
         if self.session.state == RESETTING:

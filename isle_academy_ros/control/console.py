@@ -180,8 +180,10 @@ class Console:
         self.grippers[mtm].set(float(opening_rad), now_ns)
 
     def measured_joints(self, arm: str, q: np.ndarray, now_ns: int) -> None:
-        """Measured joints of PSM1/PSM2 (where commanding starts) or of the ECM (which
-        places the endoscope view)."""
+        """Where an arm stands: for PSM1/PSM2 its setpoint joints (where commanding starts,
+        so a controller started again mid-session goes on from the last command the arm
+        took, as the dVRK's teleop anchors on the PSM setpoint), for the ECM its measured
+        joints (which place the endoscope view)."""
         self.measured[arm].set(np.asarray(q, dtype=float), now_ns)
         if arm == 'ECM':
             self.ecm_tip = self.bases['ECM'] @ forward_kinematics(ECM_CHAIN, q)

@@ -111,8 +111,9 @@ class IKController(GraphNode):
                     self.create_publisher(String, f'/{mtm}_{psm}/current_state', EVENTS),
                     self.create_publisher(Bool, f'/{mtm}_{psm}/following', EVENTS))
         for psm in PSMS:
-            # Only needed until the first command: where the arm stands.
-            self.measured_subs[psm] = sample(JointState, f'/{psm}/measured_js',
+            # Only needed until the first command: the arm's setpoint, the last command it
+            # took (a restarted controller goes on from there, not from a lagging pose).
+            self.measured_subs[psm] = sample(JointState, f'/{psm}/setpoint_js',
                                              self.on_measured, psm)
             self.create_subscription(PoseStamped, f'/{psm}/servo_cp',
                                      self.locked(self.on_servo_cp, psm), STREAM)
@@ -178,10 +179,11 @@ class IKController(GraphNode):
         try:
             self.console.measured_joints(arm, joint_positions(msg, dof), self.now_ns())
         except ValueError as err:
-            self.warn(f'/{arm}/measured_js ignored: {err}')
+            topic = 'measured_js' if arm == 'ECM' else 'setpoint_js'
+            self.warn(f'/{arm}/{topic} ignored: {err}')
 
     def drop_measured_subscriptions(self):
-        """Stop sampling a PSM's measured_js once commanding has started from it."""
+        """Stop sampling a PSM's setpoint_js once commanding has started from it."""
         with self.lock:
             done = [self.measured_subs.pop(psm) for psm in list(self.measured_subs)
                     if not self.console.needs_measured(psm)]

@@ -83,6 +83,23 @@ def tablet_says(page, fragment: str, timeout_s: float = 15.0) -> None:
             from err
 
 
+def calibrate_floor(page, timeout_s: float = 20.0) -> None:
+    """Press "calibrate floor" as a person would: again while the answer is that a foot has
+    no current pose (a sample older than foot_timeout_s, 0.2 s: a stutter of a loaded
+    machine between page and pedal_detector), until it says ✓; any other answer fails."""
+    status = "document.getElementById('tablet-status')"
+    deadline = time.monotonic() + timeout_s
+    while True:
+        page.evaluate(f"{status}.textContent = ''")
+        page.call('click', selector='#calibrate-floor')
+        page.wait_for(f"{status}.textContent.includes('calibrate_floor')", 15.0)
+        said = page.evaluate(f"{status}.textContent")
+        if said.startswith('✓ calibrate_floor: floor at'):
+            return
+        assert 'no current pose' in said and time.monotonic() < deadline, \
+            f'the tablet says {said!r}'
+
+
 def clutch_pixel_black(page) -> bool:
     return page.evaluate("(() => { const [u, v] = consoleApp.minimap.centre('clutch');"
                          " const d = consoleApp.minimap.context.getImageData(u, v, 1, 1).data;"
@@ -103,8 +120,7 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
         # feet flat on the floor beside the block: both shown, nothing pressed
         stream_feet(page)
         page.wait_for("consoleApp.minimap.feet.left && consoleApp.minimap.feet.right", 15.0)
-        page.call('click', selector='#calibrate-floor')
-        tablet_says(page, '✓ calibrate_floor: floor at')
+        calibrate_floor(page)
 
         # the pedal keys send nothing, and a pedal message from the page is refused
         assert page.evaluate("consoleApp.masters.pedalsFromPage") is False
