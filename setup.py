@@ -23,6 +23,7 @@ EXECUTABLES = {
     'score': 'analytics.rescore',
     'report': 'reports.report_cli',
     'cohort': 'bringup.cohort_engines',
+    'soak': 'bringup.soak_cli',
     'ingest': 'store.ingest',
     'portal': 'portal.portal_cli',
     'admin': 'portal.admin_cli',

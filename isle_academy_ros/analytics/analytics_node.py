@@ -30,6 +30,7 @@ from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, non_negative, \
     positive
 from isle_academy_ros.shell.polled import Polled, never_called, take_all
+from isle_academy_ros.shell.refusals import refusal_log
 from isle_academy_ros.shell.qos import EVENT_LOG, EVENTS, LATCHED, SCORED_STREAM, STREAM
 
 __all__ = ['Analytics', 'PARAMETERS', 'POLL_HZ', 'main']
@@ -98,8 +99,10 @@ class Analytics(GraphNode):
         try:
             handler(*args)
         except (ValueError, KeyError, TypeError) as err:  # malformed JSON or fields
-            self.get_logger().warn(f'score input ignored: {err}', throttle_duration_sec=1.0)
+            refusal_log(self).refused(args[0], str(err)[:300])
             return
+        for topic, why in self.keeper.take_refusals():
+            refusal_log(self).refused(topic, why)
         for penalty in self.keeper.take_penalty_events():
             self.penalty_pub.publish(String(data=to_text(decode(PenaltyEvent, penalty))))
         if self.keeper.ending and self.ending_since_ns is None:

@@ -158,16 +158,15 @@ class WorkspaceBox:
         return round(round(self.diagonal_m / WORKSPACE_RESOLUTION_M) * WORKSPACE_RESOLUTION_M, 6)
 
 
-def workspace_box(samples: list[tuple[int, float, float, float]], start_ns: int,
-                  end_ns: int | None) -> WorkspaceBox:
-    """The box of the ``(stamp_ns, x, y, z)`` samples stamped in ``[start_ns, end_ns]``
-    (no end: up to now)."""
+def workspace_box(samples, start_ns: int, end_ns: int | None) -> WorkspaceBox:
+    """The box of the (x, y, z) samples of ``samples`` (a
+    :class:`~isle_academy_ros.analytics.sample_log.SampleLog`) stamped in
+    ``[start_ns, end_ns]`` (no end: up to now)."""
     box = WorkspaceBox()
-    if samples:
-        data = np.asarray(samples, dtype=float)
-        stamps = np.asarray([s[0] for s in samples], dtype=np.int64)  # exact, not float
+    if len(samples):
+        stamps, xyz = samples.ordered()     # stamps exact as int64, not float
         inside = stamps >= start_ns
         if end_ns is not None:
             inside &= stamps <= end_ns
-        box.add(data[inside, 1:])
+        box.add(xyz[inside])
     return box

@@ -31,6 +31,7 @@ without it only the final is computed (offline), from all samples at once
 from __future__ import annotations
 
 import json
+from collections import deque
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -49,6 +50,8 @@ __all__ = ['INSTRUMENTS', 'MASTER_TOPICS', 'IN_VIEW_TOPICS', 'PEDAL_TOPICS', 'SC
 
 INSTRUMENTS = ('PSM1', 'PSM2')
 #: Topic → master (geometry_msgs/PoseStamped in HRSV).
+#: Refused inputs kept for a report (the rest are counted in ``dropped_samples``).
+MAX_PROBLEMS = 100
 MASTER_TOPICS = {f'/{m}/measured_cp': m for m in MASTERS}
 #: Topic → instrument (std_msgs/Bool, unstamped).
 IN_VIEW_TOPICS = {f'/{arm}/in_view': arm for arm in INSTRUMENTS}
@@ -94,7 +97,8 @@ class ScoreKeeper:
         self.scorer: SessionScorer | None = None
         self.finals: list[dict] = []
         self.dropped_samples = 0
-        self.problems: list[str] = []
+        self.problems: list[str] = []        # the first MAX_PROBLEMS, for a report
+        self._refusals: deque[tuple[str, str]] = deque(maxlen=MAX_PROBLEMS)
         self._pending: list[ScenarioEvent] = []
         self._ending: ScenarioEvent | None = None
         self._clock_ns: int | None = None    # the latest /clock fed (simulated time)
@@ -157,11 +161,11 @@ class ScoreKeeper:
     def on_joints(self, arm: str, position: Sequence[float], stamp_ns: int) -> None:
         """Measured joint positions of ``arm`` stamped ``stamp_ns``; ignored (counted in
         :attr:`dropped_samples`) without a scorer, or if not 6 finite values."""
-        if self.scorer is None:
-            return
         q = np.asarray(position, dtype=float)
         if q.shape != (PSM_CHAIN.dof,) or not np.all(np.isfinite(q)):
-            self.dropped_samples += 1
+            self._refuse(f'/{arm}/measured_js', f'not {PSM_CHAIN.dof} finite joint positions')
+            return
+        if self.scorer is None:
             return
         if self._live_tally:
             self.scorer.on_joint_positions(arm, q, int(stamp_ns))
@@ -172,10 +176,10 @@ class ScoreKeeper:
     def on_master(self, master: str, xyz: Sequence[float], stamp_ns: int) -> None:
         """The position (m, HRSV) of ``master`` stamped ``stamp_ns``; non-finite ones are
         dropped (counted)."""
-        if self.scorer is None:
-            return
         if not all(np.isfinite(xyz)):
-            self.dropped_samples += 1
+            self._refuse(f'/{master}/measured_cp', 'a position that is not finite')
+            return
+        if self.scorer is None:
             return
         self.scorer.on_master_position(master, xyz, int(stamp_ns), live=self._live_tally)
         self._sample_arrived()
@@ -183,9 +187,13 @@ class ScoreKeeper:
     def on_pedal(self, pedal: str, buttons: Sequence[int], stamp_ns: int) -> None:
         """An energy pedal's message (``buttons[0]``: 1 pressed; 0 released and 2, the
         quick tap reported at the release, are up) stamped ``stamp_ns``."""
+        if len(buttons) != 1 or buttons[0] not in (0, 1, 2):
+            self._refuse(pedal_topic(pedal), f'needs buttons=[v] with v 0, 1 or 2, got '
+                         f'{len(buttons)} buttons')
+            return
         if self.scorer is None:
             return
-        self.scorer.on_pedal(pedal, len(buttons) > 0 and buttons[0] == 1, int(stamp_ns))
+        self.scorer.on_pedal(pedal, buttons[0] == 1, int(stamp_ns))
         self._sample_arrived()
 
     def on_in_view(self, arm: str, seen: bool, sent_ns: int | None) -> None:
@@ -223,8 +231,7 @@ class ScoreKeeper:
             try:
                 event = from_text(kind, msg.data)
             except CorridorError as err:
-                self.dropped_samples += 1
-                self.problems.append(f'{topic}: {err}')
+                self._refuse(topic, str(err))
                 return
             if kind is ScenarioEvent:
                 self.on_scenario_event(event)
@@ -241,6 +248,19 @@ class ScoreKeeper:
             self.on_clock(stamp_to_ns(msg.clock))
         else:
             self.on_joints(topic.split('/')[1], msg.position, stamp_to_ns(msg.header.stamp))
+
+    def _refuse(self, topic: str, why: str) -> None:
+        self.dropped_samples += 1
+        self._refusals.append((topic, why))
+        if len(self.problems) < MAX_PROBLEMS:
+            self.problems.append(f'{topic}: {why}')
+
+    def take_refusals(self) -> list[tuple[str, str]]:
+        """The (topic, why) of the inputs refused since the last call (the newest
+        MAX_PROBLEMS)."""
+        taken = list(self._refusals)
+        self._refusals.clear()
+        return taken
 
     @property
     def final(self) -> dict | None:

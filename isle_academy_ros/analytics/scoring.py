@@ -19,6 +19,7 @@ import numpy as np
 
 from isle_academy_ros.analytics.penalty_metrics import COUNTED_SCENARIO_EVENTS, \
     COUNTED_SIM_EVENTS, TimedMetrics, WorkspaceBox, metric_points, workspace_box
+from isle_academy_ros.analytics.sample_log import SampleLog
 from isle_academy_ros.interfaces.events import ScenarioEvent, SimEvent
 from isle_academy_ros.scenarios.model import PENALTY_METRICS, ScenarioDefinition
 
@@ -106,7 +107,7 @@ class SessionScorer:
         self.repetitions_done = 0
         self.motion: dict[str, MotionTally] = {}
         self.penalty_events: list[dict] = []
-        self._samples: dict[str, list[tuple[int, np.ndarray]]] = {}
+        self._samples: dict[str, SampleLog] = {}            # joints, for the final
         self._untallied: dict[str, list[np.ndarray]] = {}
         self._latest_ns: dict[str, int] = {}
         self._contacts: list[dict] = []
@@ -117,7 +118,7 @@ class SessionScorer:
         self._fresh: list[dict] = []                 # penalty events not taken yet
         self._timed_inputs: list[tuple[int, str, object]] = []
         self._timed: TimedMetrics | None = None
-        self._master_samples: dict[str, list[tuple[int, float, float, float]]] = {}
+        self._master_samples: dict[str, SampleLog] = {}     # x, y, z, for the final
         self._boxes: dict[str, WorkspaceBox] = {}
 
     @property
@@ -128,6 +129,15 @@ class SessionScorer:
         if self.start_ns is None or stamp_ns < self.start_ns:
             return False
         return self.end_ns is None or stamp_ns <= self.end_ns
+
+    def _inside_mask(self, stamps: np.ndarray) -> np.ndarray:
+        """Which of ``stamps`` (int64 ns) are inside the run, as :meth:`_inside`."""
+        if self.start_ns is None:
+            return np.zeros(len(stamps), dtype=bool)
+        inside = stamps >= self.start_ns
+        if self.end_ns is not None:
+            inside &= stamps <= self.end_ns
+        return inside
 
     def _live(self, stamp_ns: int) -> bool:
         return self.running and self._inside(stamp_ns)
@@ -210,7 +220,8 @@ class SessionScorer:
     def keep_joint_positions(self, arm: str, q: np.ndarray, stamp_ns: int) -> None:
         """Keep a sample for the final recompute only, without the live tally (offline
         scoring, where only the final breakdown is wanted, uses this)."""
-        self._samples.setdefault(arm, []).append((int(stamp_ns), np.array(q, dtype=float)))
+        q = np.asarray(q, dtype=float)
+        self._samples.setdefault(arm, SampleLog(len(q))).append(int(stamp_ns), q)
         self._seen(arm, stamp_ns)
 
     def on_master_position(self, master: str, xyz: Sequence[float], stamp_ns: int,
@@ -218,7 +229,7 @@ class SessionScorer:
         """Feed the position (m, HRSV) of ``master`` (``MTMR``, ``MTML``) at ``stamp_ns``;
         ``live=False``: kept for the final only."""
         x, y, z = (float(v) for v in xyz)
-        self._master_samples.setdefault(master, []).append((int(stamp_ns), x, y, z))
+        self._master_samples.setdefault(master, SampleLog(3)).append(int(stamp_ns), (x, y, z))
         self._seen(master, stamp_ns)
         if live and self._live(stamp_ns):
             self._boxes.setdefault(master, WorkspaceBox()).add((x, y, z))
@@ -283,9 +294,10 @@ class SessionScorer:
         batch = getattr(self._frames_of, 'batch', None)
         for arm, samples in self._samples.items():
             tally = MotionTally()
-            inside = [q for stamp, q in sorted(samples, key=lambda s: s[0]) if self._inside(stamp)]
-            if batch is not None and inside:
-                tally.add_batch(batch(np.array(inside)))
+            stamps, rows = samples.ordered()
+            inside = rows[self._inside_mask(stamps)]
+            if batch is not None and len(inside):
+                tally.add_batch(batch(inside))
             else:
                 for q in inside:
                     tally.add(self._frames_of(q))

@@ -27,7 +27,7 @@ from isle_academy_ros.bringup.composition import SIM_STATE_RATE_HZ
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.environment import prepare_ros_environment
 from isle_academy_ros.interfaces.breakdown import FinalBreakdown
-from isle_academy_ros.interfaces.codec import CorridorError, decode, from_text
+from isle_academy_ros.interfaces.codec import CorridorError, decode, from_text, to_text
 from isle_academy_ros.interfaces.events import ScenarioEvent, ScenarioEventType
 from isle_academy_ros.bringup.graph import CONSOLE_NODE, CONSOLE_REPLACES, GRAPH, INPUT_NODES, \
     TRACKED_FEET_NODES, node_names, resolve_executable
@@ -165,8 +165,10 @@ class SessionMonitor:
     """The bring-up's own node: watches scenario events, the final score and the
     recorder, and sends the start command."""
 
-    def __init__(self) -> None:
-        self.background = BackgroundNode('bringup')
+    def __init__(self, sim_time: bool = False) -> None:
+        # On simulated time its clock is /clock: an event it sends for a dead scenario
+        # manager is stamped on the session's clock.
+        self.background = BackgroundNode('bringup', sim_time=sim_time)
         self.node = self.background.node
         self.final: dict | None = None
         self.final_text: str | None = None   # the /score/final message as received
@@ -174,6 +176,7 @@ class SessionMonitor:
         self.recorder_topics: dict = {}
         self._lock = threading.Lock()
         self.command_pub = self.node.create_publisher(String, '/scenario/command', EVENTS)
+        self.events_pub = self.node.create_publisher(String, '/scenario/events', EVENT_LOG)
         self.node.create_subscription(String, '/scenario/events', self._on_event, EVENT_LOG)
         self.node.create_subscription(String, '/scenario/status', self._on_status, LATCHED)
         self.node.create_subscription(String, '/score/final', self._on_final, LATCHED)
@@ -195,19 +198,40 @@ class SessionMonitor:
             self._say(f'scenario {event.scenario}: {event.type}'
                       + (f' ({event.reason})' if event.reason else ''))
 
+    def _json_object(self, topic: str, msg) -> dict | None:
+        """``msg.data`` as a JSON object, or None with a warning (at most one a second)."""
+        try:
+            value = json.loads(msg.data)
+        except ValueError as err:
+            value, why = None, f'not JSON ({err})'
+        else:
+            why = None if isinstance(value, dict) else 'not a JSON object'
+        if why is None:
+            return value
+        self.node.get_logger().warn(f'{topic} ignored: {why}', throttle_duration_sec=1.0)
+        return None
+
     def _on_status(self, msg) -> None:
-        with self._lock:
-            self.status = json.loads(msg.data)
+        status = self._json_object('/scenario/status', msg)
+        if status is not None:
+            with self._lock:
+                self.status = status
 
     def _on_final(self, msg) -> None:
+        final = self._json_object('/score/final', msg)
+        if final is None or 'state' not in final:
+            return
         with self._lock:
             # The text first: the main thread polls ``final`` without the lock.
             self.final_text = msg.data
-            self.final = json.loads(msg.data)
+            self.final = final
 
     def _on_recorder(self, msg) -> None:
-        with self._lock:
-            self.recorder_topics = json.loads(msg.data).get('topics', {})
+        status = self._json_object('/recorder/status', msg)
+        topics = status.get('topics') if status is not None else None
+        if isinstance(topics, dict):
+            with self._lock:
+                self.recorder_topics = topics
 
     def graph_nodes(self) -> set[str]:
         return {name for name, _ in self.node.get_node_names_and_namespaces()}
@@ -229,6 +253,25 @@ class SessionMonitor:
 
     def send_abort(self, reason: str) -> None:
         self.command_pub.publish(String(data=f'abort {reason}'))
+
+    def send_aborted_event(self, reason: str) -> bool:
+        """For a scenario manager that died mid-run: the ``aborted`` event it would have
+        sent, from its last status, stamped now on the session's clock, so that the
+        analytics end the run aborted. False when no run was going on."""
+        with self._lock:
+            status = dict(self.status)
+        if status.get('state') not in ('running', 'resetting'):
+            return False
+        try:
+            event = ScenarioEvent(
+                ScenarioEventType.ABORTED, str(status['scenario']), int(status['repetition']),
+                int(status['repetitions']), int(status['step']),
+                self.node.get_clock().now().nanoseconds, float(status['elapsed_s']),
+                reason=reason)
+        except (KeyError, TypeError, ValueError):
+            return False
+        self.events_pub.publish(String(data=to_text(event)))
+        return True
 
     def close(self) -> None:
         self.background.close()
@@ -391,11 +434,13 @@ class Bringup:
         than no final or a partial run scored as a pass; then the session is stopped."""
         monitor = self.monitor
         alive = {p.name for p in self.processes if p.running()}
-        if monitor is None or monitor.final is not None or \
-                not {'scenario_manager', 'analytics'} <= alive:
+        if monitor is None or monitor.final is not None or 'analytics' not in alive:
             return
         names = ', '.join(f'{p.name} (exit {p.returncode()})' for p in dead)
-        monitor.send_abort(f'{names} died')
+        if 'scenario_manager' in alive:
+            monitor.send_abort(f'{names} died')
+        elif not monitor.send_aborted_event(f'{names} died'):
+            return
         self.say(f'aborting the run: {names} died')
         deadline = time.monotonic() + ABORT_WAIT_S
         while monitor.final is None and time.monotonic() < deadline:
@@ -437,7 +482,7 @@ class Bringup:
         prepare_ros_environment()
         self.say(f"session {self.session}: scenario {self.args.scenario}, domain "
                  f"{env.get('ROS_DOMAIN_ID', '0')}, logs in {self.log_dir}")
-        monitor = self.monitor = SessionMonitor()
+        monitor = self.monitor = SessionMonitor(sim_time=self.args.sim_time is not None)
         code = EXIT_FAILURE
         try:
             self.start_all(env)

@@ -179,14 +179,20 @@ class Console:
     def gripper(self, mtm: str, opening_rad: float, now_ns: int) -> None:
         self.grippers[mtm].set(float(opening_rad), now_ns)
 
-    def measured_joints(self, arm: str, q: np.ndarray, now_ns: int) -> None:
+    def measured_joints(self, arm: str, q: np.ndarray, now_ns: int, stamp_ns: int = 0,
+                        what: str = 'joints') -> list[Output]:
         """Where an arm stands: for PSM1/PSM2 its setpoint joints (where commanding starts,
         so a controller started again mid-session goes on from the last command the arm
         took, as the dVRK's teleop anchors on the PSM setpoint), for the ECM its measured
-        joints (which place the endoscope view)."""
+        joints (which place the endoscope view). Refused (a warning naming ``what``) when
+        stamped more than ``max_stamp_age_s`` before ``now_ns``."""
+        refusal = self._too_old(what, stamp_ns, now_ns)
+        if refusal:
+            return refusal
         self.measured[arm].set(np.asarray(q, dtype=float), now_ns)
         if arm == 'ECM':
             self.ecm_tip = self.bases['ECM'] @ forward_kinematics(ECM_CHAIN, q)
+        return []
 
     def needs_measured(self, psm: str) -> bool:
         """Whether commanding ``psm`` still waits for its measured joints."""

@@ -25,17 +25,20 @@ from isle_academy_ros.control.console import MASTERS, PEDALS, PSMS, Console, Con
     console_config, latest_commands
 from isle_academy_ros.control.teleop import FOLLOWING, SCALE_PRESETS, WorkspaceLimits, \
     resolve_scale
+from isle_academy_ros.robot.arms import GRIPPER_JOINTS, JAW_JOINTS
 from isle_academy_ros.robot.kinematics import ECM_CHAIN, ECM_SCOPE_TIPS, PSM_CHAIN
-from isle_academy_ros.geometry.frames import ECM_TIP
+from isle_academy_ros.geometry.frames import ECM_TIP, HRSV
 from isle_academy_ros.shell.fixed_rate import FixedRateLoop
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_positions, joint_state, ns_to_stamp, \
+    pedal_value, \
     pose_stamped, pose_to_matrix, stamp_to_ns
 from isle_academy_ros.shell.cart_parameters import CART_PARAMETERS, cart_from_values
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, all_of, declare_parameters, each, \
     in_range, length, one_of, optional, positive
 from isle_academy_ros.shell.polled import Polled, never_called, take_latest
+from isle_academy_ros.shell.refusals import refusal_log
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
 
 __all__ = ['IKController', 'PARAMETERS', 'main']
@@ -150,37 +153,43 @@ class IKController(GraphNode):
     def now_ns(self):
         return self.get_clock().now().nanoseconds
 
-    def warn(self, text):
-        self.get_logger().warn(text, throttle_duration_sec=1.0)
+    def refuse(self, topic, why):
+        refusal_log(self).refused(topic, why)
 
-    def pose(self, msg, what):
+    def pose(self, msg, topic):
         """A PoseStamped's pose as 4×4, or None (and a warning) if NaN or not unit."""
         try:
             return pose_to_matrix(msg.pose)
         except ValueError as err:
-            self.warn(f'{what} ignored: {err}')
+            self.refuse(topic, str(err))
             return None
 
     def on_master(self, mtm, msg):
+        if msg.header.frame_id != HRSV:
+            self.refuse(f'/{mtm}/measured_cp', f'frame {msg.header.frame_id!r} is not {HRSV}')
+            return
         T = self.pose(msg, f'/{mtm}/measured_cp')
         if T is not None:
             self.send(self.console.master(mtm, T, stamp_to_ns(msg.header.stamp), self.now_ns()))
 
     def on_gripper(self, mtm, msg):
         try:
-            (opening,) = joint_positions(msg, 1)
+            (opening,) = joint_positions(msg, 1, GRIPPER_JOINTS)
         except ValueError as err:
-            self.warn(f'/{mtm}/gripper ignored: {err}')
+            self.refuse(f'/{mtm}/gripper/measured_js', str(err))
             return
         self.console.gripper(mtm, opening, self.now_ns())
 
     def on_measured(self, arm, msg):
-        dof = ECM_CHAIN.dof if arm == 'ECM' else PSM_CHAIN.dof
+        chain = ECM_CHAIN if arm == 'ECM' else PSM_CHAIN
+        topic = f"/{arm}/{'measured_js' if arm == 'ECM' else 'setpoint_js'}"
         try:
-            self.console.measured_joints(arm, joint_positions(msg, dof), self.now_ns())
+            q = joint_positions(msg, chain.dof, chain.joint_names)
         except ValueError as err:
-            topic = 'measured_js' if arm == 'ECM' else 'setpoint_js'
-            self.warn(f'/{arm}/{topic} ignored: {err}')
+            self.refuse(topic, str(err))
+            return
+        self.send(self.console.measured_joints(arm, q, self.now_ns(),
+                                               stamp_to_ns(msg.header.stamp), topic))
 
     def drop_measured_subscriptions(self):
         """Stop sampling a PSM's setpoint_js once commanding has started from it."""
@@ -201,15 +210,17 @@ class IKController(GraphNode):
         try:
             scale = resolve_scale(msg.data)
         except ValueError as err:
-            self.warn(f'/console/teleop/set_scale ignored: {err}')
+            self.refuse('/console/teleop/set_scale', str(err))
             return
         self.send(self.console.set_scale(scale))
 
     def on_pedal(self, pedal, msg):
-        if len(msg.buttons) != 1:
-            self.warn(f'/footpedals/{pedal} needs buttons=[v]; ignored')
+        try:
+            value = pedal_value(msg)
+        except ValueError as err:
+            self.refuse(f'/footpedals/{pedal}', str(err))
             return
-        self.send(self.console.pedal(pedal, msg.buttons[0]))
+        self.send(self.console.pedal(pedal, value))
 
     # -- the loop (its own thread) ------------------------------------------------------
     def on_periods(self, now_ns, periods):
@@ -241,7 +252,7 @@ class IKController(GraphNode):
                 if T_tip is not None:
                     self.pubs['setpoint_cp', arm].publish(pose_stamped(T_tip, ECM_TIP, stamp))
             elif kind == 'jaw':
-                self.pubs['jaw', arm].publish(joint_state(['jaw'], stamp, [value]))
+                self.pubs['jaw', arm].publish(joint_state(JAW_JOINTS, stamp, [value]))
             elif kind == 'ecm_servo_jp':
                 self.pubs[kind, arm].publish(joint_state(ECM_CHAIN.joint_names, stamp, value))
             elif kind == 'state':
@@ -255,8 +266,8 @@ class IKController(GraphNode):
                 self.pubs['scope', None].publish(String(data=f'{value}deg'))
             elif kind == 'scale':
                 self.pubs['scale', None].publish(Float64(data=value))
-            elif kind == 'warning':
-                self.warn(value)
+            elif kind == 'warning':     # "<topic> ignored: ..." or about a master
+                refusal_log(self).warn(value.split(' ignored: ', 1)[0], value)
             else:
                 self.get_logger().info(value)
 

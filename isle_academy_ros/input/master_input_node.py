@@ -13,15 +13,17 @@ from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Bool
 
-from isle_academy_ros.geometry.frames import HRSV
+from isle_academy_ros.geometry.frames import HRSV, VR_WORLD
 from isle_academy_ros.input.vr_mapping import ViewerPlacement, gripper_from_trigger, \
     master_from_controller
-from isle_academy_ros.robot.arms import MTM_GRIPPER_CLOSED_RAD, MTM_GRIPPER_OPEN_RAD
+from isle_academy_ros.robot.arms import GRIPPER_JOINTS, MTM_GRIPPER_CLOSED_RAD, \
+    MTM_GRIPPER_OPEN_RAD
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_state, pose_stamped, pose_to_matrix
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, length, positive
 from isle_academy_ros.shell.qos import STREAM
+from isle_academy_ros.shell.refusals import refusal_log
 
 __all__ = ['MasterInput', 'PARAMETERS', 'MASTERS', 'main']
 
@@ -67,26 +69,29 @@ class MasterInput(GraphNode):
                                      lambda msg, s=side: self.on_joy(s, msg), STREAM)
 
     def on_pose(self, side, msg):
+        topic = f'/vr/{side}_controller/pose'
+        if msg.header.frame_id != VR_WORLD:
+            refusal_log(self).refused(topic, f'frame {msg.header.frame_id!r} is not {VR_WORLD}')
+            return
         try:
             T = pose_to_matrix(msg.pose)
         except ValueError as err:
-            self.get_logger().warn(f'{side} controller pose dropped: {err}',
-                                   throttle_duration_sec=1.0)
+            refusal_log(self).refused(topic, str(err))
             return
         master = master_from_controller(T, self.viewer)
         self.pose_pubs[side].publish(pose_stamped(master, HRSV, msg.header.stamp))
 
     def on_joy(self, side, msg):
+        topic = f'/vr/{side}_controller/joy'
         if not msg.axes:
-            self.get_logger().warn(f'{side} controller joy has no trigger axis',
-                                   throttle_duration_sec=1.0)
+            refusal_log(self).refused(topic, 'no trigger axis (axes[0])')
             return
         try:
             opening = gripper_from_trigger(msg.axes[0], self.gripper_open_rad)
         except ValueError as err:
-            self.get_logger().warn(f'{side} trigger dropped: {err}', throttle_duration_sec=1.0)
+            refusal_log(self).refused(topic, str(err))
             return
-        self.gripper_pubs[side].publish(joint_state(['gripper'], msg.header.stamp, [opening]))
+        self.gripper_pubs[side].publish(joint_state(GRIPPER_JOINTS, msg.header.stamp, [opening]))
         self.closed_pubs[side].publish(Bool(data=opening < MTM_GRIPPER_CLOSED_RAD))
 
 

@@ -29,7 +29,7 @@ from sensor_msgs.msg import Joy
 from std_msgs.msg import String
 
 from isle_academy_ros.config import share_path
-from isle_academy_ros.geometry.frames import VR_WORLD
+from isle_academy_ros.geometry.frames import ECM_TIP, VR_WORLD, WORLD
 from isle_academy_ros.input.observation import SceneView
 from isle_academy_ros.interfaces.scene import Scene
 from isle_academy_ros.input.skill import PRACTICE_DEFAULTS, TRAITS, Skill, \
@@ -43,13 +43,14 @@ from isle_academy_ros.pedals.layout import ENERGY_PEDALS, load_pedal_layout, ped
 from isle_academy_ros.pedals.trackers import PARAMETER_DEFAULTS, feet_trackers_config
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.robot.arms import PSM_ARMS
-from isle_academy_ros.shell.messages import pose_stamped, pose_to_matrix
+from isle_academy_ros.shell.messages import pedal_value, pose_stamped, pose_to_matrix
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, at_least, declare_parameters, \
     existing_file, length, non_negative, one_of, optional, positive, unit_interval
 from isle_academy_ros.shell.polled import Polled, never_called, take_latest
 from isle_academy_ros.shell.corridor_edge import received
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
+from isle_academy_ros.shell.refusals import refusal_log
 
 __all__ = ['TraineeNode', 'PARAMETERS', 'WATCHED_PEDALS', 'main']
 
@@ -142,10 +143,10 @@ class TraineeNode(GraphNode):
         self.polled = Polled()
         self.seen = [(self.create_subscription(PoseStamped, '/ECM/measured_cp', never_called,
                                                STREAM, callback_group=self.polled),
-                      self.on_ecm),
+                      self.on_ecm, '/ECM/measured_cp', WORLD),
                      (self.create_subscription(PoseStamped, f'/{self.instrument}/measured_cp',
                                                never_called, STREAM, callback_group=self.polled),
-                      self.on_tip)]
+                      self.on_tip, f'/{self.instrument}/measured_cp', ECM_TIP)]
         for pedal in WATCHED_PEDALS:
             self.create_subscription(Joy, pedal_topic(pedal),
                                      lambda m, name=pedal: self.on_pedal(name, m), EVENTS)
@@ -179,7 +180,16 @@ class TraineeNode(GraphNode):
             self.tracker_publisher(tracker_id).publish(pose_stamped(T, VR_WORLD, stamp))
 
     def on_status(self, msg):
-        self.status = json.loads(msg.data)
+        try:
+            status = json.loads(msg.data)
+        except ValueError as err:
+            refusal_log(self).refused('/scenario/status', f'not JSON ({err})')
+            return
+        if not isinstance(status, dict) or not isinstance(status.get('state', ''), str) or \
+                not isinstance(status.get('current_step') or {}, dict):
+            refusal_log(self).refused('/scenario/status', 'not a status object')
+            return
+        self.status = status
 
     def on_scene(self, msg):
         scene = received(self, Scene, msg, '/scenario/scene')
@@ -195,16 +205,33 @@ class TraineeNode(GraphNode):
         try:
             self.scope_deg = int(msg.data.removesuffix('deg'))
         except ValueError:
-            pass
+            refusal_log(self).refused('/ECM/scope', f'{msg.data[:40]!r} is not <degrees>deg')
 
-    def on_ecm(self, msg):
-        self.ecm_tip = pose_to_matrix(msg.pose)
+    def seen_pose(self, msg, topic, frame):
+        """The 4×4 of a pose the person sees, or None (refused: NaN, not unit, other
+        frame); the last good one then stays."""
+        if msg.header.frame_id != frame:
+            refusal_log(self).refused(topic, f'frame {msg.header.frame_id[:40]!r} is not {frame}')
+            return None
+        try:
+            return pose_to_matrix(msg.pose)
+        except ValueError as err:
+            refusal_log(self).refused(topic, str(err))
+            return None
 
-    def on_tip(self, msg):
-        self.tip = pose_to_matrix(msg.pose)
+    def on_ecm(self, T):
+        self.ecm_tip = T
+
+    def on_tip(self, T):
+        self.tip = T
 
     def on_pedal(self, name, msg):
-        if msg.buttons and msg.buttons[0] == 1:
+        try:
+            value = pedal_value(msg)
+        except ValueError as err:
+            refusal_log(self).refused(pedal_topic(name), str(err))
+            return
+        if value == 1:
             self.pedals_down.add(name)
         else:
             self.pedals_down.discard(name)
@@ -213,9 +240,10 @@ class TraineeNode(GraphNode):
         """The live positions of the movable props (where the person sees them now)."""
         for name, subscription in self.prop_subs.items():
             msg = take_latest(subscription)
-            if msg is not None:
-                p = msg.pose.position
-                self.view.move_prop(name, (p.x, p.y, p.z))
+            T = None if msg is None else \
+                self.seen_pose(msg, f'/sim/props/{name}/pose', WORLD)
+            if T is not None:
+                self.view.move_prop(name, tuple(T[:3, 3]))
 
     def tick_s(self):
         now_ns = self.get_clock().now().nanoseconds
@@ -223,13 +251,11 @@ class TraineeNode(GraphNode):
         return tick_seconds(last, now_ns, self.dt)
 
     def on_tick(self):
-        for subscription, handler in self.seen:
+        for subscription, handler, topic, frame in self.seen:
             msg = take_latest(subscription)
-            try:
-                if msg is not None:
-                    handler(msg)
-            except ValueError:                  # a NaN pose: the last good one stays
-                pass
+            T = None if msg is None else self.seen_pose(msg, topic, frame)
+            if T is not None:
+                handler(T)
         self.sample_props()
         devices = self.person.step(self.tick_s(), self.view.observe(
             self.status, self.ecm_tip, self.tip, self.scope_deg, self.pedals_down))

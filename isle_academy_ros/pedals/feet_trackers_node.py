@@ -28,6 +28,7 @@ from isle_academy_ros.shell.messages import pose_stamped
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, length, positive
 from isle_academy_ros.shell.qos import EVENTS, STREAM
+from isle_academy_ros.shell.refusals import refusal_log
 
 __all__ = ['FeetTrackersNode', 'PARAMETERS', 'TRACKER_QOS', 'main']
 
@@ -67,8 +68,9 @@ class FeetTrackersNode(GraphNode):
         self._pose_pubs = {foot: self.create_publisher(PoseStamped, foot_topic(foot), STREAM)
                            for foot in FOOT_NAMES}
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', EVENTS)
+        self._topics = {foot: tracker_topic(config.tracker_id(foot)) for foot in FOOT_NAMES}
         for foot in FOOT_NAMES:
-            self.create_subscription(PoseStamped, tracker_topic(config.tracker_id(foot)),
+            self.create_subscription(PoseStamped, self._topics[foot],
                                      partial(self._on_tracker, foot), TRACKER_QOS)
         self.create_timer(1.0 / config.check_rate_hz, self._check)
         self.create_timer(config.diagnostics_period_s, self._publish_diagnostics)
@@ -82,8 +84,7 @@ class FeetTrackersNode(GraphNode):
             T_vr_tracker = self._monitors[foot].update(
                 self._now_s(), msg.header.frame_id, (p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
         except RejectedSample as err:
-            self.get_logger().warn(f'{foot} foot tracker sample ignored: {err}',
-                                   throttle_duration_sec=1.0)
+            refusal_log(self).refused(self._topics[foot], f'{foot} foot tracker sample: {err}')
         else:
             T_console_sole = self._frames[foot].sole_in_console(T_vr_tracker)
             self._pose_pubs[foot].publish(

@@ -54,6 +54,7 @@ from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, existing_file, \
     in_range, length, non_negative, optional, positive
 from isle_academy_ros.shell.qos import EVENTS, STREAM
+from isle_academy_ros.shell.refusals import refusal_log
 
 __all__ = ['PedalDetectorNode', 'PARAMETERS', 'main', 'parse_block_offset', 'CLICK_TOPIC',
            'MINIMAP_IMAGE_TOPIC', 'MINIMAP_MARKERS_TOPIC']
@@ -68,6 +69,9 @@ WATCHDOG_PERIOD_S = 0.02
 #: Parameters that configure the core (the fields of DetectorConfig), run-time settable.
 _CORE_PARAMS = tuple(f.name for f in fields(DetectorConfig))
 _USABLE_LEVELS = (DiagnosticStatus.OK, DiagnosticStatus.WARN)
+#: Every level a DiagnosticStatus may have; another is refused (and changes nothing).
+_KNOWN_LEVELS = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR,
+                 DiagnosticStatus.STALE)
 
 #: The layout and the rates are read once (read-only); the block offset and the core's
 #: timing are settable at run time (checked again by ``_validate_parameters``).
@@ -135,21 +139,24 @@ class PedalDetectorNode(GraphNode):
 
     def _on_foot(self, foot: str, msg: PoseStamped) -> None:
         if msg.header.frame_id != CONSOLE_FRAME:
-            self.get_logger().warn(f'{foot} foot pose ignored: frame {msg.header.frame_id!r} '
-                                   f'is not {CONSOLE_FRAME!r}', throttle_duration_sec=1.0)
+            refusal_log(self).refused(foot_topic(foot), f'frame {msg.header.frame_id!r} is '
+                                      f'not {CONSOLE_FRAME!r}')
             return
         try:
             x, y, z = pose_to_matrix(msg.pose)[:3, 3]
             events = self._core.update_foot(foot, self._now_s(), x, y, z)
         except ValueError as err:
-            self.get_logger().warn(f'{foot} foot pose ignored: {err}', throttle_duration_sec=1.0)
+            refusal_log(self).refused(foot_topic(foot), str(err))
             return
         self._publish_events(events)
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
             foot = self._status_feet.get(status.name)
-            if foot is not None:
+            if foot is not None and status.level not in _KNOWN_LEVELS:
+                refusal_log(self).refused('/diagnostics', f'{status.name!r}: level '
+                                          f'{status.level!r} is not OK, WARN, ERROR or STALE')
+            elif foot is not None:
                 usable = status.level in _USABLE_LEVELS
                 self._publish_events(
                     self._core.set_foot_health(foot, self._now_s(), usable, status.message))

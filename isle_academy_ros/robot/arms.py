@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 __all__ = ['PSM_ARMS', 'ECM', 'ARMS', 'MASTERS', 'PSM_HOME_JOINTS',
-           'MTM_GRIPPER_OPEN_RAD', 'MTM_GRIPPER_CLOSED_RAD']
+           'MTM_GRIPPER_OPEN_RAD', 'MTM_GRIPPER_CLOSED_RAD', 'GRIPPER_JOINTS', 'JAW_JOINTS']
 
 #: The instrument arms (patient side manipulators), in console order.
 PSM_ARMS: tuple[str, ...] = ('PSM1', 'PSM2')
@@ -25,3 +25,7 @@ PSM_HOME_JOINTS: tuple[float, ...] = (0.0, 0.0, 0.12, 0.0, 0.0, 0.0)
 MTM_GRIPPER_OPEN_RAD = math.radians(60.0)
 #: Below this opening (rad) a master gripper counts as closed (``gripper/closed``).
 MTM_GRIPPER_CLOSED_RAD = 0.1
+#: The joint name of a master's gripper (``/<MTM>/gripper/measured_js``), as on a dVRK.
+GRIPPER_JOINTS: tuple[str, ...] = ('gripper',)
+#: The joint name of an instrument's jaw (``/<PSM>/jaw/*``), as on a dVRK.
+JAW_JOINTS: tuple[str, ...] = ('jaw',)

@@ -285,11 +285,13 @@ def load_scenario(path: str | Path) -> ScenarioDefinition:
 
 
 def scenario_path(name: str, directory: str | Path) -> Path:
-    path = Path(directory) / f'{name}.yaml'
-    if not path.is_file():
-        known = ', '.join(list_scenarios(directory)) or 'none'
-        raise ConfigError(f'{path}: no such scenario {name!r} (known: {known})')
-    return path
+    """The file of scenario ``name``: only a file of ``directory`` itself (a name with a
+    path in it, e.g. ``../x``, is no scenario)."""
+    known = list_scenarios(directory)
+    if name not in known:
+        raise ConfigError(f'{Path(directory) / (name[:80] + ".yaml")}: no such scenario '
+                          f'{name[:80]!r} (known: {", ".join(known) or "none"})')
+    return Path(directory) / f'{name}.yaml'
 
 
 def list_scenarios(directory: str | Path) -> list[str]:

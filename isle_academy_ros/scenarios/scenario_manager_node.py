@@ -23,6 +23,7 @@ from sensor_msgs.msg import Joy
 from std_msgs.msg import String
 
 from isle_academy_ros.config import ConfigError, ParameterError, share_path
+from isle_academy_ros.geometry.frames import ECM_TIP, WORLD
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS, pedal_topic
 from isle_academy_ros.interfaces.codec import to_text
 from isle_academy_ros.interfaces.events import SimEvent
@@ -31,13 +32,14 @@ from isle_academy_ros.scenarios.definition import definition_to_json, list_scena
 from isle_academy_ros.scenarios.session import CAMERA_CHECK_RATE_HZ, RESETTING, \
     STATUS_RATE_HZ, TERMINAL_STATES, WAITING, ScenarioSession
 from isle_academy_ros.shell.graph_node import GraphNode
-from isle_academy_ros.shell.messages import pose_to_matrix
+from isle_academy_ros.shell.messages import pedal_value, pose_to_matrix
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, \
     existing_directory, non_negative, optional, positive, required
 from isle_academy_ros.shell.polled import Polled, never_called, take_latest
 from isle_academy_ros.shell.corridor_edge import received
 from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED, STREAM
+from isle_academy_ros.shell.refusals import refusal_log
 
 __all__ = ['ScenarioManager', 'PARAMETERS', 'main']
 
@@ -152,12 +154,12 @@ class ScenarioManager(GraphNode):
         if words[0] == 'start':
             if len(words) > 1 and words[1] != self.session.definition.name:
                 if self.session.state not in (WAITING, *TERMINAL_STATES):
-                    self.get_logger().warn('a scenario is running; abort it first')
+                    self.refuse('/scenario/command', 'a scenario is running; abort it first')
                     return
                 try:
                     self.session = self._load(words[1])
                 except ConfigError as err:
-                    self.get_logger().error(str(err))
+                    self.refuse('/scenario/command', str(err))
                     return
             elif self.session.state in TERMINAL_STATES:
                 self.session = self._load(self.session.definition.name)
@@ -166,8 +168,8 @@ class ScenarioManager(GraphNode):
             reason = ' '.join(words[1:])[:MAX_ABORT_REASON_CHARS] or 'aborted by command'
             self.emit(self.session.abort(self.now_ns(), reason))
         else:
-            self.get_logger().warn(f'unknown scenario command {msg.data!r} '
-                                   '(start [name] | abort [reason])')
+            self.refuse('/scenario/command', f'unknown command {msg.data[:80]!r} '
+                        '(start [name] | abort [reason])')
 
     def on_sim_event(self, msg):
         event = received(self, SimEvent, msg, '/sim/events')
@@ -175,15 +177,33 @@ class ScenarioManager(GraphNode):
             return
         self.emit(self.session.on_contact(event, self.now_ns()))
 
+    def refuse(self, topic, why):
+        refusal_log(self).refused(topic, why)
+
+    def pose(self, msg, topic, frame):
+        """The 4×4 of a pose in ``frame``, or None (refused: NaN, not unit, other frame)."""
+        if msg.header.frame_id != frame:
+            self.refuse(topic, f'frame {msg.header.frame_id[:40]!r} is not {frame}')
+            return None
+        try:
+            return pose_to_matrix(msg.pose)
+        except ValueError as err:
+            self.refuse(topic, str(err))
+            return None
+
     def on_pedal(self, name, msg):
-        if msg.buttons:
-            self.emit(self.session.on_pedal(name, msg.buttons[0] == 1, self.now_ns()))
+        try:
+            value = pedal_value(msg)
+        except ValueError as err:
+            self.refuse(pedal_topic(name), str(err))
+            return
+        self.emit(self.session.on_pedal(name, value == 1, self.now_ns()))
 
     def on_scope(self, msg):
         try:
             degrees = int(msg.data.removesuffix('deg'))
         except ValueError:
-            self.get_logger().warn(f'unreadable /ECM/scope {msg.data!r} ignored')
+            self.refuse('/ECM/scope', f'{msg.data[:40]!r} is not <degrees>deg')
             return
         self.emit(self.session.on_scope(degrees, self.now_ns()))
 
@@ -192,25 +212,19 @@ class ScenarioManager(GraphNode):
         step = self.session.step
         if msg is None or step is None or step.kind != 'centre':
             return
-        try:
-            camera = pose_to_matrix(msg.pose)
-        except ValueError:
-            return
-        self.emit(self.session.on_camera_pose(camera, self.now_ns()))
+        camera = self.pose(msg, '/ECM/measured_cp', WORLD)
+        if camera is not None:
+            self.emit(self.session.on_camera_pose(camera, self.now_ns()))
 
     def on_ecm(self, msg):
-        try:
-            self.ecm_tip = pose_to_matrix(msg.pose)
-        except ValueError:
-            self.ecm_tip = None
+        self.ecm_tip = self.pose(msg, '/ECM/measured_cp', WORLD)
 
     def on_tip(self, msg):
-        if self.ecm_tip is None:
+        instrument = self.session.definition.instrument
+        tip = self.pose(msg, f'/{instrument}/measured_cp', ECM_TIP)
+        if self.ecm_tip is None or tip is None:
             return
-        try:
-            tip_world = self.ecm_tip @ pose_to_matrix(msg.pose)
-        except ValueError:
-            return
+        tip_world = self.ecm_tip @ tip
         self.emit(self.session.on_tip_position(tip_world[:3, 3], self.now_ns()))
 
     def on_timer(self):

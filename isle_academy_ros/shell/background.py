@@ -9,6 +9,7 @@ from __future__ import annotations
 import threading
 
 import rclpy
+import rclpy.parameter
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
@@ -21,12 +22,15 @@ class BackgroundNode:
     """``node`` lives in a private context on ``domain_id`` (default: ROS_DOMAIN_ID)
     and is spun until :meth:`close`. Signals are left to the owning program."""
 
-    def __init__(self, name: str, domain_id: int | None = None) -> None:
+    def __init__(self, name: str, domain_id: int | None = None,
+                 sim_time: bool = False) -> None:
         prepare_ros_environment()
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id,
                    signal_handler_options=rclpy.SignalHandlerOptions.NO)
-        self.node = rclpy.create_node(name, context=self.context)
+        overrides = [rclpy.parameter.Parameter('use_sim_time', value=True)] if sim_time else []
+        self.node = rclpy.create_node(name, context=self.context,
+                                      parameter_overrides=overrides)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, name=f'{name}-spin', daemon=True)

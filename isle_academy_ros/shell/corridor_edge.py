@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TypeVar
 
 from isle_academy_ros.interfaces.codec import CorridorError, from_text
+from isle_academy_ros.shell.refusals import refusal_log
 
 __all__ = ['received']
 
@@ -17,5 +18,5 @@ def received(node, kind: type[T], msg, topic: str) -> T | None:
     try:
         return from_text(kind, msg.data)
     except CorridorError as err:
-        node.get_logger().warn(f'{topic} ignored: {err}', throttle_duration_sec=1.0)
+        refusal_log(node).refused(topic, str(err)[:300])
         return None

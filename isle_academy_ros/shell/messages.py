@@ -12,7 +12,7 @@ from isle_academy_ros.geometry import quaternion_to_rotation, rotation_to_quater
 from isle_academy_ros.shell.stamps import stamp_to_ns  # noqa: F401 (re-exported)
 
 __all__ = ['pose_to_matrix', 'matrix_to_pose', 'pose_stamped', 'joint_state', 'stamp_to_ns',
-           'ns_to_stamp', 'joint_positions', 'rgb_image']
+           'ns_to_stamp', 'joint_positions', 'pedal_value', 'rgb_image']
 
 
 def pose_to_matrix(pose: Pose) -> np.ndarray:
@@ -55,14 +55,30 @@ def joint_state(names: Sequence[str], stamp: Time, position: Sequence[float] = (
     return msg
 
 
-def joint_positions(msg: JointState, expected: int) -> np.ndarray:
-    """The positions of a JointState, checked for length and finiteness (``ValueError``)."""
+def joint_positions(msg: JointState, expected: int,
+                    names: Sequence[str] | None = None) -> np.ndarray:
+    """The positions of a JointState, checked for length and finiteness and, when
+    ``names`` is given, for the joints it names (none named is taken as these, in order);
+    ``ValueError`` says what is wrong."""
+    if names is not None and len(msg.name) and list(msg.name) != list(names):
+        shown = list(msg.name[:len(names) + 1])
+        raise ValueError(f'joints named {shown}{" ..." if len(msg.name) > len(shown) else ""},'
+                         f' expected {list(names)}')
     q = np.asarray(msg.position, dtype=float)
     if q.shape != (expected,):
         raise ValueError(f'expected {expected} joint positions, got {len(msg.position)}')
     if not np.all(np.isfinite(q)):
         raise ValueError(f'joint positions are not finite: {q.tolist()}')
     return q
+
+
+def pedal_value(msg) -> int:
+    """``buttons[0]`` of a dVRK foot-pedal Joy: exactly one button, 0 released, 1 pressed
+    or 2 a quick tap, and no axes; ``ValueError`` otherwise."""
+    if len(msg.buttons) != 1 or msg.buttons[0] not in (0, 1, 2) or len(msg.axes):
+        raise ValueError(f'needs buttons=[v] with v 0, 1 or 2 and no axes, got '
+                         f'{len(msg.buttons)} buttons and {len(msg.axes)} axes')
+    return int(msg.buttons[0])
 
 
 def ns_to_stamp(ns: int) -> Time:

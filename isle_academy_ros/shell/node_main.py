@@ -50,8 +50,9 @@ def run_node(make_node: Callable[[], object], args: Sequence[str] | None = None,
         code = EXIT_CONFIG
     except Exception:  # noqa: BLE001
         # A signal that lands inside a message take surfaces as a RuntimeError from the
-        # bindings; once the context is shut down that is an orderly stop, not a fault.
-        if rclpy.ok():
+        # bindings, possibly a moment before rclpy's handler has shut the context down;
+        # once it is shut down that is an orderly stop, not a fault.
+        if not _shut_down_soon(rclpy.ok):
             raise
     finally:
         if node is not None:
@@ -63,6 +64,17 @@ def run_node(make_node: Callable[[], object], args: Sequence[str] | None = None,
         executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown()
     return code
+
+
+def _shut_down_soon(ok: Callable[[], bool], within_s: float = 1.0) -> bool:
+    """Whether ``ok()`` turns false within ``within_s`` (the context being shut down)."""
+    import time
+    deadline = time.monotonic() + within_s
+    while ok():
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.02)
+    return True
 
 
 def _error(text: str) -> None:

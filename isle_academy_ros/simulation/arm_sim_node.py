@@ -46,13 +46,14 @@ from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, in_range, length, \
     non_negative, positive
 from isle_academy_ros.shell.corridor_edge import received
+from isle_academy_ros.shell.refusals import refusal_log
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
 from isle_academy_ros.simulation.camera import CameraModel, camera_from_parameters
 from isle_academy_ros.simulation.markers import camera_info, marker_array
 from isle_academy_ros.simulation.pacing import Pacer
 from isle_academy_ros.simulation.world_config import SCENE_RATE_HZ, STATE_RATE_HZ, WorldConfig, \
     world_config
-from isle_academy_ros.robot.arms import PSM_HOME_JOINTS
+from isle_academy_ros.robot.arms import JAW_JOINTS, PSM_HOME_JOINTS
 
 if TYPE_CHECKING:
     from isle_academy_ros.simulation.world import World
@@ -185,6 +186,7 @@ class ArmSim(GraphNode):
         config = world_config(get, psm_urdf=_urdf('psm.urdf'), ecm_urdf=_urdf('ecm.urdf'),
                               bases=cart.bases, ecm_joint_positions=cart.ecm_joint_positions)
         self.world = physics.World(config, gui=p['gui'])
+        self.joint_names = {arm: self.world.arm_state(arm).names for arm in self.world.arms}
 
         def steps(rate_hz):
             return max(1, int(round(p['physics_rate_hz'] / rate_hz)))
@@ -241,17 +243,17 @@ class ArmSim(GraphNode):
         if f'/{arm}/servo_jp' in self.pace_topics:
             self.on_pace(f'/{arm}/servo_jp', msg)
         try:
-            q = joint_positions(msg, len(self.world.arms[arm].joints))
+            q = joint_positions(msg, len(self.world.arms[arm].joints), self.joint_names[arm])
         except ValueError as err:
-            self.get_logger().warn(f'/{arm}/servo_jp ignored: {err}', throttle_duration_sec=1.0)
+            refusal_log(self).refused(f'/{arm}/servo_jp', str(err))
             return
         self.loop.command(('joints', arm), q)
 
     def on_jaw(self, arm, msg):
         try:
-            (jaw,) = joint_positions(msg, 1)
+            (jaw,) = joint_positions(msg, 1, JAW_JOINTS)
         except ValueError as err:
-            self.get_logger().warn(f'/{arm}/jaw/servo_jp ignored: {err}', throttle_duration_sec=1.0)
+            refusal_log(self).refused(f'/{arm}/jaw/servo_jp', str(err))
             return
         self.loop.command(('jaw', arm), float(jaw))
 
@@ -272,8 +274,8 @@ class ArmSim(GraphNode):
             angle = int(msg.data.removesuffix('deg'))
             self.scope_tip = ECM_SCOPE_TIPS[angle]
         except (ValueError, KeyError):
-            self.get_logger().warn(f'/ECM/scope ignored: {msg.data!r} is not one of '
-                                   f'{[f"{a}deg" for a in sorted(ECM_SCOPE_TIPS)]}')
+            refusal_log(self).refused('/ECM/scope', f'{msg.data[:40]!r} is not one of '
+                                      f'{[f"{a}deg" for a in sorted(ECM_SCOPE_TIPS)]}')
 
     def on_pace(self, topic, msg):
         self.pacer.heard(topic, stamp_to_ns(msg.header.stamp), time.monotonic())
@@ -305,7 +307,7 @@ class ArmSim(GraphNode):
             else:
                 self.pubs[arm, 'measured_cp'].publish(
                     pose_stamped(world_to_camera @ state.tip_world, ECM_TIP, stamp))
-                self.pubs[arm, 'jaw'].publish(joint_state(['jaw'], stamp, [state.jaw_position]))
+                self.pubs[arm, 'jaw'].publish(joint_state(JAW_JOINTS, stamp, [state.jaw_position]))
         for name, T in props.items():
             if name in self.prop_pubs:
                 self.prop_pubs[name].publish(pose_stamped(T, WORLD, stamp))

@@ -28,6 +28,7 @@ from isle_academy_ros.geometry import quaternion_to_rotation, transform
 from isle_academy_ros.geometry import rotation_to_quaternion
 from isle_academy_ros.interfaces.events import SimEvent
 from isle_academy_ros.robot.arms import PSM_ARMS
+from isle_academy_ros.robot.kinematics import ECM_CHAIN, PSM_CHAIN
 from isle_academy_ros.simulation.camera import CameraModel
 from isle_academy_ros.simulation.world_config import WorldConfig
 from isle_academy_ros.simulation.world_contacts import WorldContacts
@@ -36,9 +37,8 @@ from isle_academy_ros.simulation.world_scene import ROLE_COLOURS, TOUCHED_COLOUR
 
 __all__ = ['World', 'PSM_JOINTS', 'ECM_JOINTS', 'JAW_JOINTS']
 
-PSM_JOINTS = ('outer_yaw', 'outer_pitch', 'outer_insertion', 'outer_roll',
-              'outer_wrist_pitch', 'outer_wrist_yaw')
-ECM_JOINTS = ('outer_yaw', 'outer_pitch', 'insertion', 'outer_roll')
+PSM_JOINTS = PSM_CHAIN.joint_names     # the URDF's joints are the kinematic chain's
+ECM_JOINTS = ECM_CHAIN.joint_names
 JAW_JOINTS = ('jaw_1_joint', 'jaw_2_joint')
 
 

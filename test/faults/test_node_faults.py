@@ -69,12 +69,13 @@ def kill_mid_session(domain, tmp_path, observer, victims, *extra, expect=0,
     return text
 
 
-@pytest.mark.parametrize('victim', ['trainee', 'analytics', 'arm_sim'])
+@pytest.mark.parametrize('victim', ['trainee', 'scenario_manager', 'analytics', 'arm_sim'])
 def test_another_node_killed_mid_session_ends_it_aborted_with_the_bag_kept(
         victim, ros_domain, tmp_path, observer):
     """Any other node: bringup says which died, has the run aborted with that reason when
     the scenario manager and the analytics still can (a partial run never scores as a
-    pass), stops everything and exits 1; the bag stays readable. On simulated time arm_sim
+    pass; for a dead scenario manager bringup sends the ``aborted`` event it would have
+    sent), stops everything and exits 1; the bag stays readable. On simulated time arm_sim
     is the clock: once it is dead nothing more happens on that clock, so, as without the
     analytics, there is no final, and none is claimed."""
     text = kill_mid_session(ros_domain, tmp_path, observer, [victim], expect=1)
@@ -93,6 +94,10 @@ def test_another_node_killed_mid_session_ends_it_aborted_with_the_bag_kept(
     final = json.loads((bag / 'score.json').read_text())
     assert final['state'] == 'aborted' and final['reason'] == f'{victim} (exit -9) died'
     assert len(finals) == 1
+    if victim == 'scenario_manager':   # the stand-in event is in the bag: rescored alike
+        rescored = score_bag(bag).final
+        assert rescored['state'] == 'aborted' and rescored['reason'] == final['reason']
+        assert rescored['total'] == final['total']
 
 
 def page_status(url: str) -> int | None:

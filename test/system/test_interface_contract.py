@@ -7,6 +7,7 @@ import pytest
 from rcl_interfaces.srv import ListParameters
 
 from isle_academy_ros.bringup.graph import GRAPH
+from interface_doc import documented_subscriptions
 from ros_harness import CONFIG, REPO
 
 pytestmark = pytest.mark.graph
@@ -58,6 +59,15 @@ def test_every_topic_and_parameter_of_the_running_graph_is_documented(launcher, 
     topics = stable_topics(observer)
     assert '/score/final' in topics and '/PSM1/servo_jp' in topics
     assert undocumented(topics) == []
+
+    # every subscription of every node is one the doc lists (the flood tests of
+    # test/faults take their topics from the doc, so a new one cannot be missed there); the
+    # recorder subscribes to whatever its `topics` parameter lists
+    subscribed = {(topic, name) for name in wanted if name != 'recorder'
+                  for topic, _ in observer.node.get_subscriber_names_and_types_by_node(name, '/')
+                  if topic not in ROS_BUILTIN_TOPICS}
+    documented = {(s.topic, s.node) for s in documented_subscriptions()}
+    assert sorted(subscribed - documented) == [], 'subscribed, not in docs/interfaces.md'
 
     missing = {}
     for name in sorted(wanted):
