@@ -195,31 +195,37 @@ def steps_across_the_longest_pauses(commands, count: int) -> list[tuple[float, f
     return found
 
 
-STALLED = ('ik_controller', 'master_input')
+#: Stalled: the node itself (master_input for less than arm_sim's pace_silence_s, 2 s: on
+#: simulated time the physics, and with it the trainee's hand, waits for it all along);
+#: its input dropped 1 s: the node upstream of it stopped (the trainee: master_input's VR
+#: poses and feet_trackers' tracker poses; feet_trackers: pedal_detector's feet).
+STALLED = (('ik_controller', 2.0), ('master_input', 1.5), ('trainee', 1.0),
+           ('feet_trackers', 1.0))
 
 
-def test_a_node_stalled_for_2_s_lets_the_arm_hold_and_go_on_without_a_jump(
+def test_a_node_stalled_for_2_s_or_its_input_dropped_for_1_s_lets_the_arm_hold(
         ros_domain, tmp_path, observer):
-    """SIGSTOP for 2 s, then SIGCONT, of ik_controller and later of master_input: the arm
-    holds while its commands or its master's poses stop (on simulated time the physics
-    waits too), and when they come back the first command is within 1 mm of the last one
-    before; the run goes on and passes."""
+    """SIGSTOP, then SIGCONT, of ik_controller (2 s) and later of master_input (1.5 s); then 1 s
+    without input for master_input and feet_trackers (the trainee stopped) and for
+    pedal_detector (feet_trackers stopped): the arm holds while its commands or its
+    master's poses stop (on simulated time the physics waits too), and when they come back
+    the first command is within 1 mm of the last one before; the run goes on and passes."""
     import time
     commands = observer.collect(JointState, '/PSM1/servo_jp')
 
     def stall(out):
-        for victim in STALLED:
+        for victim, seconds in STALLED:
             pid = node_pid(ros_domain, victim)
             os.kill(pid, signal.SIGSTOP)
-            time.sleep(2.0)              # the fault itself: two seconds unscheduled
+            time.sleep(seconds)              # the fault itself: unscheduled this long
             os.kill(pid, signal.SIGCONT)
             time.sleep(1.0)
     kill_mid_session(ros_domain, tmp_path, observer, [], while_down=stall)   # no kill: stalls
     final = json.loads((tmp_path / 'bags' / SESSION / 'score.json').read_text())
     assert final['state'] == 'passed'
-    for victim, (jump, pause) in zip(STALLED, steps_across_the_longest_pauses(
-            list(commands), len(STALLED)), strict=True):
-        print(f'\n{victim} stalled: PSM1 held {pause:.2f} s; the step across it '
+    steps = steps_across_the_longest_pauses(list(commands), len(STALLED))
+    for (victim, seconds), (jump, pause) in zip(STALLED, steps, strict=True):
+        print(f'\n{victim} stopped {seconds:g} s: PSM1 held {pause:.2f} s; the step across it '
               f'{jump * 1e3:.3f} mm')
-        assert pause > 1.0, f'{victim}: the commands never paused: the stall held nothing'
+        assert pause > seconds / 2, f'{victim}: the commands never paused: nothing held'
         assert jump < 1e-3, victim
