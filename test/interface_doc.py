@@ -42,8 +42,10 @@ def _expand(name: str, tracker_ids, props) -> list[str]:
 
 def documented_subscriptions(tracker_ids=('tracker_left_foot', 'tracker_right_foot'),
                              props=()) -> list[Subscription]:
-    """Every (topic, node) subscription of the topic tables, in document order."""
-    found = []
+    """Every (topic, node) subscription of the topic tables, in document order, then the
+    bridge's: each topic it forwards to browsers (with the type, rate and QoS its own row
+    gives)."""
+    found, rows = [], {}
     section = DOC.read_text().split('\n## Topics', 1)[1].split('\n## ', 1)[0]
     for line in section.splitlines():
         cells = [c.strip() for c in line.strip().strip('|').split('|')]
@@ -58,6 +60,9 @@ def documented_subscriptions(tracker_ids=('tracker_left_foot', 'tracker_right_fo
         rate_hz = float(rate.group(1)) * (1000 if rate and 'kHz' in rate.group(0) else 1) \
             if rate else EVENT_RATE_HZ
         qos = re.match(r"[A-Z_]+", cells[4]).group(0)
+        for name in names:
+            for topic in _expand(name, tracker_ids, props):
+                rows.setdefault(topic, (ros_type, rate_hz, qos))
         for node in NODES:
             said = re.search(rf'(?<![\w/`]){node}(?![\w/`])(?: \(((?:[^()]|\([^()]*\))*)\))?',
                              cells[6])
@@ -68,6 +73,17 @@ def documented_subscriptions(tracker_ids=('tracker_left_foot', 'tracker_right_fo
                 for topic in _expand(name, tracker_ids, props):
                     if _remark_allows(remark, topic):
                         found.append(Subscription(topic, ros_type, rate_hz, node, qos))
+    forwarded = section.split('Forwarded to clients', 1)[1].split('Accepted from clients', 1)[0]
+    for line in forwarded.splitlines():
+        cells = [c.strip() for c in line.strip().strip('|').split('|')]
+        if len(cells) != 2 or not cells[0].startswith('`/'):
+            continue
+        for name in re.findall(r'`(/[A-Za-z0-9_/<>]+)`', cells[0]):
+            for topic in _expand(name, tracker_ids, props):
+                if topic not in rows:
+                    raise AssertionError(f'the bridge forwards {topic}, which no table lists')
+                if not any(f.topic == topic and f.node == 'bridge' for f in found):
+                    found.append(Subscription(topic, *rows[topic][:2], 'bridge', rows[topic][2]))
     return found
 
 

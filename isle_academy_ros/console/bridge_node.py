@@ -27,6 +27,7 @@ from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Float64, String
 from std_srvs.srv import Trigger
 
+from isle_academy_ros.interfaces.events import TELEOP_STATES
 from isle_academy_ros.interfaces.scene import Scene
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.console.access import new_token
@@ -47,6 +48,7 @@ from isle_academy_ros.recording.definitions import DefinitionCache
 from isle_academy_ros.shell import qos as qos_profiles
 from isle_academy_ros.shell.corridor_edge import received
 from isle_academy_ros.shell.node_main import run_node
+from isle_academy_ros.shell.refusals import refusal_log
 
 __all__ = ['BridgeNode', 'main']
 
@@ -101,6 +103,10 @@ class _TabletDesk:
         self._publish()
 
     def _on_teleop(self, pair: str, msg: String) -> None:
+        if msg.data not in TELEOP_STATES:
+            refusal_log(self.node).refused(f'/{pair}/current_state', f'{msg.data[:40]!r} is '
+                                           f'not one of {", ".join(TELEOP_STATES)}')
+            return
         self.teleop[pair] = msg.data
         before, self.tablet = self.tablet, self.tablet.teleop(self.teleop)
         if self.tablet.following != before.following:

@@ -11,11 +11,12 @@ from dataclasses import dataclass, field
 from isle_academy_ros.interfaces.codec import OMIT_NONE
 
 __all__ = ['SimEventType', 'SimEvent', 'RunState', 'TERMINAL_STATES', 'ScenarioEventType',
-           'ScenarioEvent', 'DISABLED', 'FOLLOWING', 'CLUTCHED']
+           'ScenarioEvent', 'DISABLED', 'FOLLOWING', 'CLUTCHED', 'TELEOP_STATES']
 
 #: A master-arm pair's teleoperation state, as the dVRK publishes it on
 #: ``/<MTM>_<PSM>/current_state``: not driving, following the master, or clutched.
 DISABLED, FOLLOWING, CLUTCHED = 'DISABLED', 'ENABLED', 'CLUTCHED'
+TELEOP_STATES = (DISABLED, FOLLOWING, CLUTCHED)
 
 
 class SimEventType(enum.StrEnum):

@@ -100,7 +100,9 @@ class FeetTrackersNode(GraphNode):
             key = (h.state, h.level)
             if self._reported.get(h.foot) != key:
                 changed = True
-                text = f'{h.foot} foot tracker {h.tracker_id!r}: {h.state.value}: {h.reason}'
+                said = h.reason if h.reason.startswith(h.state.value) else \
+                    f'{h.state.value}: {h.reason}'
+                text = f'{h.foot} foot tracker {h.tracker_id!r}: {said}'
                 if h.usable:
                     self.get_logger().info(text)
                 else:

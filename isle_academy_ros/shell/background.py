@@ -33,19 +33,23 @@ class BackgroundNode:
                                       parameter_overrides=overrides)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
+        self._closing = threading.Event()
         self._thread = threading.Thread(target=self._spin, name=f'{name}-spin', daemon=True)
         self._thread.start()
 
     def _spin(self) -> None:
         try:
-            while self.context.ok():
+            while not self._closing.is_set() and self.context.ok():
                 self.executor.spin_once(timeout_sec=0.05)
         except Exception:  # noqa: BLE001 — the context is being torn down by close()
-            if self.context.ok():
+            if self.context.ok() and not self._closing.is_set():
                 raise
 
     def close(self) -> None:
+        # The spin thread stops first: destroying the node under a running wait would
+        # fail there ("destruction was requested").
+        self._closing.set()
+        self._thread.join(timeout=2.0)
         self.executor.shutdown(timeout_sec=1.0)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
-        self._thread.join(timeout=2.0)

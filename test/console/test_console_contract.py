@@ -7,6 +7,7 @@ import pytest
 from rcl_interfaces.srv import ListParameters
 
 from browser import WEB
+from interface_doc import documented_subscriptions
 from ros_harness import REPO
 
 pytestmark = pytest.mark.graph
@@ -29,6 +30,11 @@ def test_every_topic_and_parameter_of_the_bridge_is_documented(launcher, observe
     ours = {t for t in topics if t not in ('/rosout', '/parameter_events')}
     assert '/console/bridge/refusals' in ours and '/MTMR/measured_cp' in ours
     assert sorted(t for t in ours if not documented(t)) == []
+    # what it subscribes to is what docs/interfaces.md says (the flood tests read it there)
+    subscribed = {t for t, _ in observer.node.get_subscriber_names_and_types_by_node(
+        'bridge', '/') if t not in ('/rosout', '/parameter_events')}
+    listed = {s.topic for s in documented_subscriptions() if s.node == 'bridge'}
+    assert sorted(subscribed - listed) == [], 'subscribed, not in docs/interfaces.md'
     client = observer.node.create_client(ListParameters, '/bridge/list_parameters')
     assert client.wait_for_service(timeout_sec=20.0)
     future = client.call_async(ListParameters.Request())

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from sensor_msgs.msg import Image, JointState, Joy
 from std_msgs.msg import Bool, Float64, String
 
@@ -24,13 +24,23 @@ from isle_academy_ros.shell.messages import ns_to_stamp, pose_stamped
 #: Per topic at most this many messages a second, whatever 10× its rate would be.
 MAX_FLOOD_HZ = 1000.0
 FLOOD_FACTOR = 10.0
-#: A corrupt string far larger than any of the graph's (256 KiB).
+#: A corrupt string far larger than any of the graph's (256 KiB; the scenario JSON is ~10).
 HUGE_TEXT = 'x' * (1 << 18)
+#: The huge variants go out in the flood's first seconds only: a subscriber's DDS history
+#: keeps each slot's buffer at the largest sample it held, so they grow memory up to
+#: QoS depth × size and stay; after that any growth is the node's own.
+HUGE_FOR_S = 2.0
+
+
+def huge(make):
+    """Mark a variant as huge (sent only in the first HUGE_FOR_S)."""
+    make.huge = True
+    return make
 TYPES = {'geometry_msgs/msg/PoseStamped': PoseStamped, 'sensor_msgs/msg/JointState': JointState,
          'sensor_msgs/msg/Joy': Joy, 'std_msgs/msg/String': String,
          'std_msgs/msg/Float64': Float64, 'std_msgs/msg/Bool': Bool,
          'diagnostic_msgs/msg/DiagnosticArray': DiagnosticArray,
-         'sensor_msgs/msg/Image': Image}
+         'sensor_msgs/msg/Image': Image, 'geometry_msgs/msg/Vector3Stamped': Vector3Stamped}
 
 
 def _now(node):
@@ -69,7 +79,8 @@ def bad_joints(node, names, position, displaced=0.3) -> list:
         msg.name = list(names if names_ is None else names_)
         msg.position = [float(v) for v in values]
         return msg
-    return [lambda: joints([], []), lambda: joints([0.1] * 1000, [f'j{i}' for i in range(1000)]),
+    return [lambda: joints([], []),
+            huge(lambda: joints([0.1] * 1000, [f'j{i}' for i in range(1000)])),
             lambda: joints([math.nan, *moved[1:]]), lambda: joints([*moved[:-1], -math.inf]),
             lambda: joints(moved[:-1], names[:-1]),
             lambda: joints(moved, [f'wrong_{n}' for n in names]),
@@ -90,15 +101,23 @@ def bad_joys(node, pressing: bool = True) -> list:
 
 
 def bad_strings(extra=()) -> list:
-    """String variants: empty, not JSON, JSON of the wrong shape, NaN in JSON, 256 KiB."""
+    """String variants: empty, not JSON, JSON of the wrong shape, NaN in JSON, 64 KiB."""
     texts = ['', 'not json {', '[]', '{}', '{"type": "no_such_type", "stamp_ns": "soon"}',
-             '{"x": NaN}', 'null', '\u0000\u0001\u0002', HUGE_TEXT, *extra]
-    return [lambda t=t: String(data=t) for t in texts]
+             '{"x": NaN}', 'null', '\u0000\u0001\u0002', *extra]
+    return [lambda t=t: String(data=t) for t in texts] + [huge(lambda: String(data=HUGE_TEXT))]
 
 
 def bad_floats() -> list:
     return [lambda v=v: Float64(data=v) for v in (math.nan, math.inf, -math.inf, -1.0, 0.0,
                                                    1e9)]
+
+
+def bad_vectors() -> list:
+    def vector(x):
+        msg = Vector3Stamped()
+        msg.vector.x = x
+        return msg
+    return [lambda: vector(math.nan), lambda: vector(math.inf)]
 
 
 def bools() -> list:
@@ -112,11 +131,11 @@ def bad_diagnostics(status_names) -> list:
         msg = DiagnosticArray(status=statuses)
         return msg
     return [lambda: array([]),
-            lambda: array([DiagnosticStatus(name=f'unknown_{i}', level=b'\x00')
-                           for i in range(1000)]),
+            huge(lambda: array([DiagnosticStatus(name=f'unknown_{i}', level=b'\x00')
+                                for i in range(1000)])),
             *[lambda n=n: array([DiagnosticStatus(name=n, level=b'\x63', message='?')])
               for n in status_names],
-            lambda: array([DiagnosticStatus(name='', level=b'\x02', message=HUGE_TEXT)])]
+            huge(lambda: array([DiagnosticStatus(name='', level=b'\x02', message=HUGE_TEXT)]))]
 
 
 def bad_images() -> list:
@@ -155,7 +174,9 @@ class Flood:
                 self.samples.append(sample())
                 next_sample += every_s
             if now - made_at >= self.REMAKE_S:
-                made = {t: [make() for make in v] for t, (_, _, v) in self.topics.items()}
+                late = now - start > HUGE_FOR_S
+                made = {t: [make() for make in v if not (late and getattr(make, 'huge', False))]
+                        for t, (_, _, v) in self.topics.items()}
                 made_at = now
             for topic, period in plan.items():
                 burst, messages, pub = 0, made[topic], self.pubs[topic]

@@ -22,9 +22,9 @@ from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import String
 
 from floods import HUGE_TEXT, TYPES, Flood, bad_diagnostics, bad_images, bad_joints, bad_joys, \
-    bad_poses, bad_strings, bad_floats, bools, flood_rate
+    bad_poses, bad_strings, bad_floats, bad_vectors, bools, flood_rate
 from interface_doc import documented_subscriptions
-from isle_academy_ros.bringup.graph import GRAPH
+from isle_academy_ros.bringup.graph import CONSOLE_NODE, GRAPH
 from isle_academy_ros.geometry import transform
 from isle_academy_ros.pedals.layout import load_pedal_layout
 from isle_academy_ros.pedals.trackers import load_feet_trackers_config
@@ -34,18 +34,21 @@ from isle_academy_ros.shell.processes import StopTimeouts
 from isle_academy_ros.interfaces.events import FOLLOWING
 from isle_academy_ros.shell import qos
 from isle_academy_ros.shell.qos import EVENTS
-from ros_harness import CONFIG
+from ros_harness import CONFIG, REPO
 
 pytestmark = pytest.mark.graph
 
 FLOOD_S = 10.0
-#: RSS a node may gain over the flood (MB; its queues are bounded by their QoS depth), and
-#: in the flood's last third over its first two (bounded queues are full by then).
-MAX_RSS_GAIN_MB = 60.0
+#: RSS a node may gain over the flood (MB; its queues are bounded by their QoS depth, and
+#: DDS keeps each history slot's buffer at the largest sample it held: a base and so much
+#: per topic), and in the flood's last third over its first two (the huge variants go out
+#: in the first 2 s only: a node's own growth would go on).
+MAX_RSS_GAIN_MB = 20.0
+MAX_RSS_GAIN_PER_TOPIC_MB = 2.5
 MAX_LATE_RSS_GAIN_MB = 10.0
 #: Warnings naming a topic per second of flood, at most (one a second per check site).
 MAX_WARNINGS_PER_S = 4.0
-PARAM_FILES = {node.executable: node.param_files for node in GRAPH}
+PARAM_FILES = {node.executable: node.param_files for node in (*GRAPH, CONSOLE_NODE)}
 SUBSCRIPTIONS = documented_subscriptions()
 FEET = load_feet_trackers_config(CONFIG / 'console.yaml')
 CLUTCH = next(p for p in load_pedal_layout(CONFIG / 'pedals.yaml').pedals if p.name == 'clutch')
@@ -127,12 +130,18 @@ def variants_for(sub, node, context) -> list:
         return bad_diagnostics(['feet_trackers: left foot', 'feet_trackers: right foot'])
     if kind == 'sensor_msgs/msg/Image':
         return bad_images()
+    if kind == 'geometry_msgs/msg/Vector3Stamped':
+        return bad_vectors()
     raise AssertionError(f'no malformed variants for {kind} ({topic})')
 
 
-#: Subscriptions a node does not read while idle (polled only when a step needs them):
-#: flooded, no warning asked.
+#: Subscriptions a node does not read while idle (polled only when a step needs them) or
+#: passes on as they are: flooded, no warning asked.
 NOT_READ_IDLE = {('scenario_manager', '/ECM/measured_cp'): 'sampled during a centre step'}
+#: What the bridge reads itself; every other topic it forwards to browsers as raw CDR,
+#: throttled, without reading it.
+BRIDGE_READS = {'/scenario/scene', '/MTMR_PSM1/current_state', '/MTML_PSM2/current_state',
+                '/MTMR_PSM2/current_state', '/MTML_PSM1/current_state'}
 #: Topics whose every variant is well-formed (a Bool is a Bool): flooded, no warning asked.
 NO_WARNING_TYPES = {'std_msgs/msg/Bool', 'sensor_msgs/msg/Image'}
 
@@ -162,7 +171,11 @@ def setup_node(node, context, launcher, tmp_path):
     """Start ``node`` (and what it needs beside it) with its valid streams; return a
     check ``holds()`` for after the flood and the process."""
     observer = context.observer
-    params = [f'bag_root:={tmp_path}', 'session_name:=flood'] if node == 'recorder' else []
+    params = {'recorder': [f'bag_root:={tmp_path}', 'session_name:=flood'],
+              'bridge': ['port:=0', f'url_file:={tmp_path / "url"}']}.get(node, [])
+    if node == 'bridge' and not (REPO / 'isle_academy_ros' / 'console' / 'web' / 'dist' /
+                                 'app.js').is_file():
+        pytest.skip('the page is not built (make console-web)')
     extra = {}
     if node == 'ik_controller':          # the real arm beside it: measured and setpoints
         extra['arm_sim'] = launcher.start(
@@ -274,14 +287,23 @@ def setup_node(node, context, launcher, tmp_path):
                 kept = sum(1 for _ in reader.messages(['/PSM1/measured_js']))
             assert kept > 100, 'the flood was not recorded'
         return process, holds
+    if node == 'bridge':
+        url_file = tmp_path / 'url'
+        assert observer.wait_for(url_file.exists, 60.0), 'the bridge printed no URL'
+
+        def holds():     # the page still opens: its HTTP and the executor are not starved
+            import urllib.request
+            with urllib.request.urlopen(url_file.read_text().strip(), timeout=10) as page:
+                assert page.status == 200
+        return process, holds
     raise AssertionError(f'no flood set-up for {node}')
 
 
-FLOODED_NODES = sorted({s.node for s in SUBSCRIPTIONS if s.node in PARAM_FILES})
+FLOODED_NODES = sorted({s.node for s in SUBSCRIPTIONS})
 
 
 def test_every_node_the_doc_names_as_a_subscriber_is_flooded():
-    assert set(FLOODED_NODES) == set(PARAM_FILES), set(PARAM_FILES) - set(FLOODED_NODES)
+    assert set(FLOODED_NODES) == set(PARAM_FILES)
 
 
 @pytest.mark.parametrize('node', FLOODED_NODES)
@@ -308,7 +330,7 @@ def test_a_node_flooded_with_malformed_messages_stays_up_bounded_and_holds(
         holds()
         # queues bounded by their QoS depth: memory levels off once they are full
         assert max(rss[2 * third:]) - max(rss[:2 * third]) < MAX_LATE_RSS_GAIN_MB, rss
-        assert max(rss) - before < MAX_RSS_GAIN_MB, rss
+        assert max(rss) - before < MAX_RSS_GAIN_MB + MAX_RSS_GAIN_PER_TOPIC_MB * len(mine), rss
         for s in mine:
             assert reached[s.topic] >= min(3 * s.rate_hz, 0.3 * flood_rate(s.rate_hz)), \
                 f'the flood of {s.topic} reached only {reached[s.topic]:.0f}/s'
@@ -318,7 +340,8 @@ def test_a_node_flooded_with_malformed_messages_stays_up_bounded_and_holds(
     assert 'Traceback' not in log, log[-3000:]
     for s in mine:
         if s.ros_type in NO_WARNING_TYPES or s.topic not in subscribed or node == 'recorder' \
-                or (node, s.topic) in NOT_READ_IDLE:
+                or (node, s.topic) in NOT_READ_IDLE or \
+                (node == 'bridge' and s.topic not in BRIDGE_READS):
             continue
         said = [line for line in log.splitlines()
                 if 'WARN' in line and re.search(rf'{re.escape(s.topic)}(?![\w/])', line)]
