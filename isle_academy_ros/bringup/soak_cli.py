@@ -2,8 +2,8 @@
 with the emulated trainee, every node's resident memory and open file descriptors
 sampled from /proc; a JSON report, RSS over time as a PNG and a verdict on growth
 (:mod:`isle_academy_ros.study.soak`). Exit 0 when nothing grew beyond the bounds, every
-session ended with a final and no node log holds a traceback; 1 otherwise, 2 for bad
-arguments.
+session ended with a final, no node died and no node log holds a traceback; 1
+otherwise, 2 for bad arguments.
 
     soak --duration-s 3600 --out soak/        # the twelve scenarios in turn, wall time
     soak --duration-s 180 --scenario wrist_articulation_1 --out /tmp/soak
@@ -29,8 +29,10 @@ __all__ = ['main', 'node_processes', 'sample_processes']
 
 #: bringup's own waits (nodes up, recorder, stopping them) on top of a session's time limit.
 SESSION_GUARD_S = 900.0
-#: What bringup prints once every node is up and the run has started.
+#: What bringup prints once every node is up and the run has started, and when it starts
+#: a node again that died.
 RUN_STARTED = '[bringup] scenario {}: started'
+RESTARTED = 'exited early'
 
 
 def node_processes(parent: int) -> dict[int, str]:
@@ -145,11 +147,14 @@ def run_session(args, index: int, scenario: str, started: float,
     code, _ = process.stop(StopTimeouts(sigint_s=120.0))
     final = json.loads(summary.read_text()) if summary.is_file() else None
     warnings, tracebacks = _log_findings(logs)
+    died = tuple(line.split('] ', 1)[-1] for line in out.read_text(
+        errors='replace').splitlines() if RESTARTED in line)
     return SessionRecord(index, scenario, round(start_s, 2),
                          None if run_start_s is None else round(run_start_s, 2),
                          round(time.monotonic() - started, 2), code,
                          final['state'] if final else None,
-                         _folder_bytes(args.out / 'bags' / name), warnings, tuple(tracebacks))
+                         _folder_bytes(args.out / 'bags' / name), warnings, tuple(tracebacks),
+                         died)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -193,7 +198,8 @@ def main(argv: list[str] | None = None) -> None:
         f'session {s.index} ({s.scenario}) ended without a final (exit {s.exit_code})'
         for s in sessions if s.state is None] + [
         f'session {s.index} ({s.scenario}): a traceback in {", ".join(s.tracebacks)}'
-        for s in sessions if s.tracebacks]
+        for s in sessions if s.tracebacks] + [
+        f'session {s.index} ({s.scenario}): {line}' for s in sessions for line in s.died]
     for line in problems:
         print(f'[soak] {line}', flush=True)
     print(f'[soak] report: {args.out / "soak.json"}, plot: {args.out / "rss.png"}', flush=True)

@@ -42,7 +42,8 @@ class SessionRecord:
     """One session of the soak: scenario, when (s since the start: bringup started, the
     run started with every node up, or None if it never did, bringup ended), how it ended
     (bringup's exit code, the final's state or None), bag size, warnings and errors in
-    its node logs, and the logs that hold a Python traceback."""
+    its node logs, the logs that hold a Python traceback, and what bringup said of each
+    node that died (and was restarted or ended the session)."""
     index: int
     scenario: str
     start_s: float
@@ -53,6 +54,7 @@ class SessionRecord:
     bag_bytes: int
     warnings: int
     tracebacks: tuple[str, ...] = ()
+    died: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

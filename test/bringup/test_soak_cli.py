@@ -28,6 +28,7 @@ def test_a_short_soak_finds_no_growth_and_reports_every_node(ros_domain, tmp_pat
     report = json.loads((out / 'soak.json').read_text())
     assert len(report['sessions']) >= 2 and report['growth'] == []
     assert all(s['state'] is not None and s['bag_bytes'] > 0 and s['tracebacks'] == []
+               and s['died'] == []
                for s in report['sessions'])
     scenarios = [s['scenario'] for s in report['sessions']]
     assert len(set(scenarios)) == len(scenarios), 'the scenarios are taken in turn'
