@@ -6,7 +6,7 @@ nanoseconds since the Unix epoch; durations int nanoseconds.
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,7 +16,7 @@ from isle_academy_ros.recording.bag_qos import OfferedQos
 from isle_academy_ros.recording.errors import BagReadError
 
 __all__ = ['SAFE_LOADER', 'METADATA_VERSION', 'METADATA_FILE', 'ROOT_KEY', 'TopicEntry',
-           'FileEntry', 'recorded_span_ns',
+           'merge_topics', 'FileEntry', 'recorded_span_ns',
            'bag_information', 'dump_metadata', 'dump_yaml', 'read_metadata']
 
 METADATA_VERSION = 9
@@ -48,6 +48,23 @@ class TopicEntry:
             },
             'message_count': self.message_count,
         }
+
+
+def merge_topics(*files: Mapping[str, TopicEntry]) -> dict[str, TopicEntry]:
+    """The topics of a bag made of ``files`` (each a mapping of name to its entry there),
+    in order: each topic's first entry (its type and QoS as first recorded) with the
+    message counts summed; the entries given are not changed."""
+    merged: dict[str, TopicEntry] = {}
+    for topics in files:
+        for name, entry in topics.items():
+            if name in merged:
+                merged[name].message_count += entry.message_count
+            else:
+                merged[name] = TopicEntry(entry.name, entry.type_name,
+                                          entry.offered_qos_profiles,
+                                          entry.type_description_hash,
+                                          entry.serialization_format, entry.message_count)
+    return merged
 
 
 @dataclass

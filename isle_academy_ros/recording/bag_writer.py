@@ -30,7 +30,8 @@ from mcap.writer import CompressionType, Writer
 
 from isle_academy_ros import __version__
 from isle_academy_ros.recording.bag_metadata import (
-    METADATA_FILE, FileEntry, TopicEntry, bag_information, dump_metadata, dump_yaml)
+    METADATA_FILE, FileEntry, TopicEntry, bag_information, dump_metadata, dump_yaml,
+    merge_topics)
 from isle_academy_ros.recording.bag_qos import OfferedQos, dump_qos_profiles
 from isle_academy_ros.recording.definitions import MessageDefinition
 from isle_academy_ros.recording.errors import BagExistsError, BagStateError, BagWriteError, \
@@ -354,15 +355,7 @@ class BagWriter:
     def information(self) -> dict:
         """The ``rosbag2_bagfile_information`` mapping of the bag as written so far."""
         with self._lock:
-            topics = {name: TopicEntry(e.name, e.type_name, e.offered_qos_profiles,
-                                       e.type_description_hash, e.serialization_format,
-                                       e.message_count)
-                      for name, e in self._prior_topics.items()}
-            for name, entry in self._topics.items():
-                if name in topics:
-                    topics[name].message_count += entry.message_count
-                else:
-                    topics[name] = entry
+            topics = merge_topics(self._prior_topics, self._topics)
             return bag_information(list(topics.values()), self._prior_files + self._files,
                                    self._custom or None)
 

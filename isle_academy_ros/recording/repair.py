@@ -30,7 +30,7 @@ from mcap.writer import CompressionType, Writer
 
 from isle_academy_ros.recording.bag_metadata import (METADATA_FILE, FileEntry, TopicEntry,
                                                      bag_information, dump_metadata,
-                                                     dump_yaml)
+                                                     dump_yaml, merge_topics)
 from isle_academy_ros.recording.bag_qos import load_qos_profiles
 from isle_academy_ros.recording.bag_reader import _CUT, _DAMAGE, mcap_files
 from isle_academy_ros.recording.bag_writer import DEFAULT_CHUNK_SIZE_BYTES, ROSBAG2_RECORD
@@ -199,17 +199,7 @@ def repair_bag(path: str | Path, *, backup: bool = True) -> RepairResult:
     one bare ``.mcap`` file (no metadata.yaml is written next to a bare file)."""
     path = Path(path)
     files = [repair_file(f, backup=backup) for f in mcap_files_on_disk(path)]
-    topics: dict[str, TopicEntry] = {}
-    for file in files:
-        for name, entry in file.topics.items():
-            known = topics.get(name)
-            if known is None:
-                topics[name] = TopicEntry(entry.name, entry.type_name,
-                                          entry.offered_qos_profiles,
-                                          entry.type_description_hash,
-                                          entry.serialization_format, entry.message_count)
-            else:
-                known.message_count += entry.message_count
+    topics = merge_topics(*(file.topics for file in files))
     information = bag_information(list(topics.values()), [f.entry for f in files])
     if path.is_dir():
         target = path / METADATA_FILE
