@@ -24,6 +24,7 @@ EXECUTABLES = {
     'report': 'reports.report_cli',
     'cohort': 'bringup.cohort_engines',
     'soak': 'bringup.soak_cli',
+    'faults': 'bringup.faults_cli',
     'ingest': 'store.ingest',
     'portal': 'portal.portal_cli',
     'admin': 'portal.admin_cli',

@@ -11,8 +11,9 @@ bounded by ``max_joint_velocity`` × period) and commanded. IK runs only when an
 changed or the last solve had not arrived yet; an unchanged command is repeated every
 ``1 / hold_publish_rate_hz``. A fresh external ``servo_cp`` takes precedence over the
 master for that arm. Clutch or camera pedal, a stale or invalid input (NaN/inf, non-unit
-quaternion, older than ``input_timeout_s``) make the arm hold; following resumes with
-every anchor re-taken so nothing jumps.
+quaternion, older than ``input_timeout_s``) make the arm hold, and so does a gap in the
+periods themselves (:meth:`Console.after_gap`: the controller's process stalled);
+following resumes with every anchor re-taken so nothing jumps.
 
 Frames: masters in ``HRSV`` (axes of ``camera_view``), instrument commands as joint
 vectors (rad, m) and as tip poses in ``ECM_tip``; times are ns of the caller's clock.
@@ -215,6 +216,20 @@ class Console:
                            'known yet)')]
         self.external[psm].set(T, now_ns)
         return []
+
+    def after_gap(self, gap_ns: int) -> list[Output]:
+        """The loop ran nothing for ``gap_ns`` (the process stalled): longer than
+        ``input_timeout_s`` and the pairs that followed hold, to re-anchor at the next
+        period, as after a silent master; the arm goes on from where it is, not to where
+        the master went meanwhile."""
+        if gap_ns <= self.timeout_ns:
+            return []
+        out: list[Output] = []
+        for mtm, psm in self.assignment():
+            if self.pairs[psm].state == FOLLOWING:
+                self.pairs[psm].set_clutch(True, None)
+                out += self._state(mtm, psm, self.pairs[psm].state)
+        return out
 
     def set_scale(self, scale: float) -> list[Output]:
         """A new motion scale (already validated): following re-anchors at it."""

@@ -68,6 +68,7 @@ class IKController(GraphNode):
     def __init__(self):
         super().__init__('ik_controller')
         self.lock = threading.Lock()        # the console is shared by callbacks and the loop
+        self.last_wake_ns = None            # the loop's last wake-up (node clock, ns)
         self.console = Console(self._console_config(declare_parameters(self, PARAMETERS)))
         self._create_endpoints()
         self.send(self.console.announcements())
@@ -226,6 +227,11 @@ class IKController(GraphNode):
     def on_periods(self, now_ns, periods):
         period = self.console.period_ns
         with self.lock:
+            # A gap since the last wake-up (the process stalled): hold and re-anchor,
+            # rather than jump to where the master went meanwhile.
+            if self.last_wake_ns is not None:
+                self.send(self.console.after_gap(now_ns - self.last_wake_ns))
+            self.last_wake_ns = now_ns
             for sub, handler, key in self.sampled:
                 msg = take_latest(sub)
                 if msg is not None:

@@ -134,3 +134,19 @@ def test_a_bad_configuration_is_refused():
         ConsoleConfig(bases=CART.bases, scope_angle_deg=45)
     with pytest.raises(ValueError, match='max_joint_velocity'):
         ConsoleConfig(bases=CART.bases, max_joint_velocity=(1.0, 1.0))
+
+
+def test_a_gap_in_the_periods_holds_the_arm_and_following_resumes_without_a_jump():
+    """The controller's process stalled while the master moved on: the first period after
+    the gap re-anchors at the master's new pose, so the instrument stays where it was."""
+    c = console()
+    run(c, 0, 20, MASTER)
+    assert c.pairs['PSM1'].state == 'ENABLED'
+    before = c.commanded['PSM1'].copy()
+    assert c.after_gap(50 * MS) == []                     # shorter than input_timeout_s
+    said = c.after_gap(2000 * MS)                         # 2 s without a period
+    assert Output('state', ('MTMR', 'PSM1'), 'CLUTCHED') in said
+    moved = transform(None, [0.40, -0.12, -0.25])         # 5 cm while it was stalled
+    run(c, 2020 * MS, 5, moved)
+    assert c.pairs['PSM1'].state == 'ENABLED'
+    assert np.allclose(c.commanded['PSM1'], before, atol=1e-9)

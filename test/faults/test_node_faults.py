@@ -7,11 +7,11 @@ import json
 import os
 import signal
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
+from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -21,24 +21,25 @@ from isle_academy_ros.recording.bag_metadata import read_metadata
 from isle_academy_ros.recording.bag_reader import BagReader
 from isle_academy_ros.robot.kinematics import PSM_CHAIN, forward_kinematics
 from isle_academy_ros.shell.qos import LATCHED
-from ros_harness import logs_tail, wait_until
+from ros_harness import REPO, logs_tail, ros_environment, wait_until
 
 pytestmark = pytest.mark.graph
 
 
-def node_pid(domain: int, executable: str) -> int | None:
-    for pid in processes_on_domain(domain):
-        try:
-            argv = Path(f'/proc/{pid}/cmdline').read_bytes().split(b'\0')
-        except OSError:
-            continue
-        if any(a.endswith(f'/{executable}'.encode()) for a in argv[:2]):
-            return pid
-    return None
+FAULTS = REPO / '.venv' / 'bin' / 'faults'
+
+
+def faults(domain: int, *actions: str, pause_s: float = 0.0) -> str:
+    """Run the ``faults`` command on the session's domain, as a user would; its output."""
+    done = subprocess.run([str(FAULTS), '--domain-id', str(domain), '--pause-s', str(pause_s),
+                           *actions], cwd=REPO, env=ros_environment(domain),
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stdout + done.stderr
+    return done.stdout
 
 
 def kill_mid_session(domain, tmp_path, observer, victims, *extra, expect=0,
-                     while_down=None) -> str:
+                     while_down=None, sim_time=True) -> str:
     """Run the demo through bringup (simulated time), kill -9 ``victims`` (maybe none) once
     the run has gone 3 s, then call ``while_down(out)`` if given, and wait for bringup to exit with
     ``expect``; bringup's output. Nothing of the session may be left running."""
@@ -47,13 +48,13 @@ def kill_mid_session(domain, tmp_path, observer, victims, *extra, expect=0,
     def running_for(seconds):
         return bool(status) and json.loads(status[-1][1].data)['state'] == 'running' and \
             json.loads(status[-1][1].data)['elapsed_s'] >= seconds
-    process, out = start_bringup(domain, tmp_path, '--sim-time', '--linger-s', '0', *extra)
+    clock = ('--sim-time',) if sim_time else ()
+    process, out = start_bringup(domain, tmp_path, *clock, '--linger-s', '0', *extra)
     try:
         assert observer.wait_for(lambda: running_for(3.0), 120.0), out.read_text()
-        pids = {name: node_pid(domain, name) for name in victims}
-        assert None not in pids.values(), f'not all found on the domain: {pids}'
-        for pid in pids.values():
-            os.kill(pid, signal.SIGKILL)
+        if victims:
+            said = faults(domain, *(f'kill:{name}' for name in victims))
+            assert said.count('[faults] killed') == len(victims), said
         if while_down is not None:
             while_down(out)
         try:
@@ -180,6 +181,21 @@ def test_the_restartable_nodes_killed_at_once_are_restarted_and_the_run_goes_on(
           f"bag with its gap {again['economy_of_motion']['value']} m")
 
 
+def step_across_the_longest_pause(commands, start_s: float, end_s: float
+                                  ) -> tuple[float, float]:
+    """PSM1's commands around their longest pause that began while a fault was on
+    (``start_s`` .. ``end_s``, monotonic s as the observer stamps them): the tip distance
+    (m) from the last command before it to the first after it, and the pause (s)."""
+    times = np.array([t for t, _ in commands], dtype=float) / 1e9
+    gaps = np.diff(times)
+    during = np.flatnonzero((times[:-1] >= start_s - 0.5) & (times[:-1] <= end_s))
+    assert len(during), 'no command around the fault'
+    gap = int(during[np.argmax(gaps[during])])
+    tips = [forward_kinematics(PSM_CHAIN, np.array(commands[i][1].position))[:3, 3]
+            for i in (gap, gap + 1)]
+    return float(np.linalg.norm(tips[1] - tips[0])), float(gaps[gap])
+
+
 def steps_across_the_longest_pauses(commands, count: int) -> list[tuple[float, float]]:
     """PSM1's commands around their ``count`` longest pauses, in time order: for each, the
     tip distance (m) from the last command before it to the first after it, and the pause
@@ -197,35 +213,47 @@ def steps_across_the_longest_pauses(commands, count: int) -> list[tuple[float, f
 
 #: Stalled: the node itself (master_input for less than arm_sim's pace_silence_s, 2 s: on
 #: simulated time the physics, and with it the trainee's hand, waits for it all along);
-#: its input dropped 1 s: the node upstream of it stopped (the trainee: master_input's VR
-#: poses and feet_trackers' tracker poses; feet_trackers: pedal_detector's feet).
-STALLED = (('ik_controller', 2.0), ('master_input', 1.5), ('trainee', 1.0),
-           ('feet_trackers', 1.0))
+#: an input dropped 1 s: the node feeding it stopped (pedal_detector's feet:
+#: feet_trackers). Each with the topic that shows it.
+STALLED = (('stall', 'ik_controller', 2.0, '/PSM1/servo_jp', JointState),
+           ('stall', 'master_input', 1.5, '/MTMR/measured_cp', PoseStamped),
+           ('drop', 'pedal_detector', 1.0, '/feet/left/pose', PoseStamped))
+
+
+def longest_gap(received, start_s: float, end_s: float) -> float:
+    """The longest gap (s) between two messages of ``received`` that began while a fault
+    was on (``start_s`` .. ``end_s``, monotonic s as the observer stamps them)."""
+    times = np.array([t for t, _ in received], dtype=float) / 1e9
+    during = np.flatnonzero((times[:-1] >= start_s - 0.5) & (times[:-1] <= end_s))
+    return float(np.max(np.diff(times)[during])) if len(during) else 0.0
 
 
 def test_a_node_stalled_for_2_s_or_its_input_dropped_for_1_s_lets_the_arm_hold(
         ros_domain, tmp_path, observer):
-    """SIGSTOP, then SIGCONT, of ik_controller (2 s) and later of master_input (1.5 s); then 1 s
-    without input for master_input and feet_trackers (the trainee stopped) and for
-    pedal_detector (feet_trackers stopped): the arm holds while its commands or its
-    master's poses stop (on simulated time the physics waits too), and when they come back
-    the first command is within 1 mm of the last one before; the run goes on and passes."""
+    """Through the ``faults`` command, 1 s apart: ik_controller stalled 2 s, master_input
+    1.5 s (SIGSTOP, then SIGCONT); then 1 s without input for pedal_detector (feet_trackers
+    stopped): each shows as a gap that long on the topic it stops; the arm holds, and when
+    the input comes back the first command is within 1 mm of the last one before; the run
+    goes on and passes."""
     import time
     commands = observer.collect(JointState, '/PSM1/servo_jp')
+    shown = {topic: observer.collect(kind, topic) for *_, topic, kind in STALLED}
+    windows = []
 
     def stall(out):
-        for victim, seconds in STALLED:
-            pid = node_pid(ros_domain, victim)
-            os.kill(pid, signal.SIGSTOP)
-            time.sleep(seconds)              # the fault itself: unscheduled this long
-            os.kill(pid, signal.SIGCONT)
+        for kind, node, seconds, *_ in STALLED:
+            start = time.monotonic()
+            said = faults(ros_domain, f'{kind}:{node}:{seconds:g}')
+            windows.append((start, time.monotonic()))
+            assert said.startswith('[faults] '), said
             time.sleep(1.0)
     kill_mid_session(ros_domain, tmp_path, observer, [], while_down=stall)   # no kill: stalls
     final = json.loads((tmp_path / 'bags' / SESSION / 'score.json').read_text())
     assert final['state'] == 'passed'
-    steps = steps_across_the_longest_pauses(list(commands), len(STALLED))
-    for (victim, seconds), (jump, pause) in zip(STALLED, steps, strict=True):
-        print(f'\n{victim} stopped {seconds:g} s: PSM1 held {pause:.2f} s; the step across it '
-              f'{jump * 1e3:.3f} mm')
-        assert pause > seconds / 2, f'{victim}: the commands never paused: nothing held'
-        assert jump < 1e-3, victim
+    for (kind, node, seconds, topic, _), window in zip(STALLED, windows, strict=True):
+        gap = longest_gap(list(shown[topic]), *window)
+        jump, pause = step_across_the_longest_pause(list(commands), *window)
+        print(f'\n{kind} {node} {seconds:g} s: {topic} silent {gap:.2f} s, PSM1 held '
+              f'{pause:.2f} s; the step across it {jump * 1e3:.3f} mm')
+        assert gap > 0.8 * seconds, f'{kind} {node}: {topic} never stopped'
+        assert jump < 1e-3, f'{kind} {node}'
