@@ -3,7 +3,7 @@ with the emulated trainee, every node's resident memory and open file descriptor
 sampled from /proc; a JSON report, RSS over time as a PNG and a verdict on growth
 (:mod:`isle_academy_ros.study.soak`). Exit 0 when nothing grew beyond the bounds, every
 session ended with a final, no node died and no node log holds a traceback; 1
-otherwise, 2 for bad arguments.
+otherwise, 2 for bad arguments, 130 after Ctrl-C (the sessions so far are reported).
 
     soak --duration-s 3600 --out soak/        # the twelve scenarios in turn, wall time
     soak --duration-s 180 --scenario wrist_articulation_1 --out /tmp/soak
@@ -20,7 +20,7 @@ from pathlib import Path
 from isle_academy_ros.bringup.graph import resolve_executable
 from isle_academy_ros.config import share_path
 from isle_academy_ros.scenarios.loader import list_scenarios
-from isle_academy_ros.shell.exit_codes import EXIT_CONFIG
+from isle_academy_ros.shell.exit_codes import EXIT_CONFIG, EXIT_INTERRUPTED
 from isle_academy_ros.shell.processes import StopTimeouts, start_process
 from isle_academy_ros.study.soak import Sample, SessionRecord, SoakBounds, node_trends, report, \
     rss_plot_png, verdict
@@ -137,13 +137,17 @@ def run_session(args, index: int, scenario: str, started: float,
     out = logs / 'bringup.out'
     process = start_process('bringup', argv, log_path=out)
     guard = time.monotonic() + SESSION_GUARD_S
-    while process.running() and time.monotonic() < guard:
-        now = time.monotonic() - started
-        samples += sample_processes(node_processes(process.pid), now, index)
-        if run_start_s is None and RUN_STARTED.format(scenario) in out.read_text(
-                errors='replace'):
-            run_start_s = now            # the graph is up and the run goes on
-        time.sleep(args.sample_period_s)
+    try:
+        while process.running() and time.monotonic() < guard:
+            now = time.monotonic() - started
+            samples += sample_processes(node_processes(process.pid), now, index)
+            if run_start_s is None and RUN_STARTED.format(scenario) in out.read_text(
+                    errors='replace'):
+                run_start_s = now            # the graph is up and the run goes on
+            time.sleep(args.sample_period_s)
+    except KeyboardInterrupt:
+        process.stop(StopTimeouts(sigint_s=120.0))    # its session ends with it
+        raise
     code, _ = process.stop(StopTimeouts(sigint_s=120.0))
     final = json.loads(summary.read_text()) if summary.is_file() else None
     warnings, tracebacks = _log_findings(logs)
@@ -168,6 +172,7 @@ def main(argv: list[str] | None = None) -> None:
     started = time.monotonic()
     samples: list[Sample] = []
     sessions: list[SessionRecord] = []
+    interrupted = False
     try:
         while time.monotonic() - started < args.duration_s:
             scenario = args.scenarios[len(sessions) % len(args.scenarios)]
@@ -180,6 +185,7 @@ def main(argv: list[str] | None = None) -> None:
                      else ''),
                   flush=True)
     except KeyboardInterrupt:
+        interrupted = True
         print('[soak] interrupted: reporting the sessions so far', flush=True)
     duration = time.monotonic() - started
     trends = node_trends(samples, {s.index: (s.run_start_s, s.end_s) for s in sessions
@@ -203,7 +209,7 @@ def main(argv: list[str] | None = None) -> None:
     for line in problems:
         print(f'[soak] {line}', flush=True)
     print(f'[soak] report: {args.out / "soak.json"}, plot: {args.out / "rss.png"}', flush=True)
-    sys.exit(1 if problems or not sessions else 0)
+    sys.exit(1 if problems or not sessions else EXIT_INTERRUPTED if interrupted else 0)
 
 
 if __name__ == '__main__':
