@@ -43,6 +43,10 @@ def _quanta(values: np.ndarray) -> int:
     return int(np.rint(np.asarray(values, dtype=float) / MOTION_QUANTUM).astype(np.int64).sum())
 
 
+#: Samples whose link frames the final's recompute takes at once.
+RECOMPUTE_SLICE = 4096
+
+
 @dataclass
 class MotionTally:
     """Economy of motion of one arm, as the VR Isle Academy paper defines it: the summed
@@ -297,7 +301,10 @@ class SessionScorer:
             stamps, rows = samples.ordered()
             inside = rows[self._inside_mask(stamps)]
             if batch is not None and len(inside):
-                tally.add_batch(batch(inside))
+                # in slices: the frames of a long run at once would be N×L×4×4 floats
+                # (~130 MB for 5 minutes at 250 Hz); the sums are in quanta, so exact
+                for start in range(0, len(inside), RECOMPUTE_SLICE):
+                    tally.add_batch(batch(inside[start:start + RECOMPUTE_SLICE]))
             else:
                 for q in inside:
                     tally.add(self._frames_of(q))

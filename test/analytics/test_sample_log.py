@@ -24,3 +24,19 @@ def test_a_sample_costs_eight_bytes_a_number():
     chunks = log._full + [(log._stamps, log._rows)]
     kept = sum(s.nbytes + r.nbytes for s, r in chunks)
     assert kept == 3 * SampleLog.CHUNK_ROWS * (8 + 6 * 8)     # 56 bytes a sample
+
+
+def test_the_final_recompute_in_slices_gives_the_sums_of_one_batch():
+    """A run longer than one recompute slice: the motion sums are exact (in quanta), so
+    the slices change nothing."""
+    from isle_academy_ros.analytics.scoring import RECOMPUTE_SLICE, MotionTally
+    from isle_academy_ros.robot.kinematics import PSM_CHAIN, link_frames_batch
+    rng = np.random.default_rng(3)
+    q = np.cumsum(rng.normal(0, 1e-3, (RECOMPUTE_SLICE * 2 + 123, PSM_CHAIN.dof)), axis=0)
+    q[:, 2] += 0.12
+    whole, sliced = MotionTally(), MotionTally()
+    whole.add_batch(link_frames_batch(PSM_CHAIN, q))
+    for start in range(0, len(q), RECOMPUTE_SLICE):
+        sliced.add_batch(link_frames_batch(PSM_CHAIN, q[start:start + RECOMPUTE_SLICE]))
+    assert (whole.link_translation_m, whole.link_rotation_rad, whole.tip_path_m) == \
+        (sliced.link_translation_m, sliced.link_rotation_rad, sliced.tip_path_m)
