@@ -167,6 +167,20 @@ def master_pose(context):
     return lambda: pose_stamped(transform(None, MASTER_HOME), 'HRSV', now_stamp(context.observer))
 
 
+def stays_put(observer, topic: str, spread_m: float):
+    """Wait for ``topic``'s poses; a check that every one from now on is finite and within
+    ``spread_m`` of the others (more than 100 of them)."""
+    poses = observer.collect(PoseStamped, topic)
+    assert observer.wait_for(lambda: len(poses) > 20, 60.0), f'no {topic}'
+    start = len(poses) - 1
+
+    def holds():
+        p = np.array([pose_to_matrix(m.pose)[:3, 3] for _, m in poses[start:]])
+        assert len(p) > 100 and np.all(np.isfinite(p))
+        assert float(np.max(np.ptp(p, axis=0))) < spread_m, f'{topic} moved during the flood'
+    return holds
+
+
 def setup_node(node, context, launcher, tmp_path):
     """Start ``node`` (and what it needs beside it) with its valid streams; return a
     check ``holds()`` for after the flood and the process."""
@@ -218,15 +232,7 @@ def setup_node(node, context, launcher, tmp_path):
         context.stream(PoseStamped, '/vr/right_controller/pose',
                        lambda: pose_stamped(T, 'vr_world', now_stamp(observer)))
         context.stream(Joy, '/vr/right_controller/joy', lambda: Joy(axes=[0.0], buttons=[]))
-        masters = observer.collect(PoseStamped, '/MTMR/measured_cp')
-        assert observer.wait_for(lambda: len(masters) > 20, 60.0), 'no /MTMR/measured_cp'
-        start = len(masters) - 1
-
-        def holds():
-            p = np.array([pose_to_matrix(m.pose)[:3, 3] for _, m in masters[start:]])
-            assert len(p) > 100 and np.all(np.isfinite(p))
-            assert float(np.max(np.ptp(p, axis=0))) < 1e-9, 'MTMR moved during the flood'
-        return process, holds
+        return process, stays_put(observer, '/MTMR/measured_cp', 1e-9)
     if node == 'feet_trackers':
         rng = np.random.default_rng(1)
         for foot in FLAT:
@@ -235,15 +241,7 @@ def setup_node(node, context, launcher, tmp_path):
                            lambda xyz=xyz: pose_stamped(
                                transform(None, xyz + rng.normal(0, 1e-5, 3)), 'vr_world',
                                now_stamp(observer)))
-        soles = observer.collect(PoseStamped, '/feet/left/pose')
-        assert observer.wait_for(lambda: len(soles) > 20, 60.0), 'no /feet/left/pose'
-        start = len(soles) - 1
-
-        def holds():
-            p = np.array([pose_to_matrix(m.pose)[:3, 3] for _, m in soles[start:]])
-            assert len(p) > 100 and np.all(np.isfinite(p))
-            assert float(np.max(np.ptp(p, axis=0))) < 1e-3, 'the left sole moved'
-        return process, holds
+        return process, stays_put(observer, '/feet/left/pose', 1e-3)   # the trackers' jitter
     if node == 'pedal_detector':
         for foot in FLAT:
             T = transform(None, FLAT[foot])
