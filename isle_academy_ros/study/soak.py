@@ -61,11 +61,13 @@ class SessionRecord:
 class SoakBounds:
     """What counts as growth: RSS slope (MB per minute, median over sessions) and open
     descriptors gained within a session (median over sessions). The analytics keep every
-    arm sample of a run for its final (~2 MB a minute), by design and bounded by the
-    scenario's time limit: the RSS bound sits above that."""
+    arm sample of a run for its final, by design and bounded by the scenario's time limit:
+    1.75 MB a minute of Python objects (tracemalloc), 2.9–4.6 MB a minute of RSS as
+    measured; the RSS bound sits above that and below what keeping one message per sample
+    would cost (≥ 7.5 MB a minute at 2 × 250 Hz)."""
     warmup_s: float = 5.0
     tail_s: float = 3.0
-    max_rss_slope_mb_per_min: float = 4.0
+    max_rss_slope_mb_per_min: float = 6.0
     max_fd_growth: int = 8
 
 

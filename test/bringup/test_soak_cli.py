@@ -1,7 +1,7 @@
 """The short soak: sessions of the whole graph back to back for 150 s on wall time, the
 scenarios in turn, through the ``soak`` command as a user runs it; every node of the graph
 is sampled in every session, nothing grows beyond the stated bounds (SoakBounds: RSS
-slope within a session ≤ 4 MB/min, descriptors ≤ 8), every session ends with a final,
+slope within a session ≤ 6 MB/min, descriptors ≤ 8), every session ends with a final,
 and the report and the plot are written."""
 import json
 import subprocess
