@@ -17,6 +17,7 @@ from geometry_msgs.msg import Vector3Stamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
+from isle_academy_ros.shell.processes import running_processes
 from isle_academy_ros.shell.qos import EVENT_LOG, LATCHED
 from ros_harness import REPO, DomainLease, Observer, logs_tail, ros_environment
 
@@ -38,17 +39,7 @@ def start_bringup(domain, tmp_path, *extra):
 
 def processes_on_domain(domain):
     """PIDs of processes (other than this one) running with our ROS_DOMAIN_ID."""
-    found = []
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit() or int(entry.name) == os.getpid():
-            continue
-        try:
-            environ = (entry / 'environ').read_bytes().split(b'\0')
-        except OSError:
-            continue
-        if f'ROS_DOMAIN_ID={domain}'.encode() in environ:
-            found.append(int(entry.name))
-    return found
+    return [p.pid for p in running_processes() if p.domain_id == domain]
 
 
 @dataclass

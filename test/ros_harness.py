@@ -108,16 +108,25 @@ class Observer:
         self.node = self.background.node
         self._lock = threading.Lock()
 
-    def collect(self, msg_type, topic: str, qos=None, raw: bool = False) -> list:
+    def collect(self, msg_type, topic: str, qos=None, raw: bool = False,
+                sent: bool = False) -> list:
         """Subscribe and return the list that received messages are appended to, each as
-        ``(receive_monotonic_ns, message)``."""
+        ``(receive_monotonic_ns, message)``; with ``sent``, the time is when the publisher
+        sent it (DDS source timestamp, on the monotonic clock): a sample that a stopped
+        publisher left on its way arrives late but keeps its time."""
         from isle_academy_ros.shell.qos import STREAM
         received: list = []
 
         def on_message(msg):
             with self._lock:
                 received.append((time.monotonic_ns(), msg))
-        self.node.create_subscription(msg_type, topic, on_message, qos or STREAM, raw=raw)
+
+        def on_sent(msg, info):
+            to_monotonic = time.monotonic_ns() - time.time_ns()
+            with self._lock:
+                received.append((info['source_timestamp'] + to_monotonic, msg))
+        self.node.create_subscription(msg_type, topic, on_sent if sent else on_message,
+                                      qos or STREAM, raw=raw)
         return received
 
     def publisher(self, msg_type, topic: str, qos=None):

@@ -10,7 +10,6 @@ killed, so nothing is left running.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import signal
 import sys
@@ -35,6 +34,7 @@ from isle_academy_ros.shell.processes import ManagedProcess, StopTimeouts, start
 from isle_academy_ros.shell.background import BackgroundNode
 from isle_academy_ros.shell.exit_codes import EXIT_CONFIG, EXIT_FAILURE, EXIT_INTERRUPTED, \
     EXIT_OK, EXIT_SESSION_TIMEOUT
+from isle_academy_ros.shell.messages import json_object
 from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED
 
 __all__ = ['main', 'parse_args', 'Bringup']
@@ -201,15 +201,10 @@ class SessionMonitor:
     def _json_object(self, topic: str, msg) -> dict | None:
         """``msg.data`` as a JSON object, or None with a warning (at most one a second)."""
         try:
-            value = json.loads(msg.data)
+            return json_object(msg.data)
         except ValueError as err:
-            value, why = None, f'not JSON ({err})'
-        else:
-            why = None if isinstance(value, dict) else 'not a JSON object'
-        if why is None:
-            return value
-        self.node.get_logger().warn(f'{topic} ignored: {why}', throttle_duration_sec=1.0)
-        return None
+            self.node.get_logger().warn(f'{topic} ignored: {err}', throttle_duration_sec=1.0)
+            return None
 
     def _on_status(self, msg) -> None:
         status = self._json_object('/scenario/status', msg)

@@ -17,10 +17,10 @@ import signal
 import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 from isle_academy_ros.bringup.graph import CONSOLE_NODE, GRAPH
 from isle_academy_ros.shell.exit_codes import EXIT_CONFIG
+from isle_academy_ros.shell.processes import process_state, running_processes
 
 __all__ = ['Action', 'UPSTREAM', 'parse_action', 'node_pids', 'main']
 
@@ -61,20 +61,8 @@ def parse_action(text: str) -> Action:
 
 def node_pids(domain_id: int, executable: str) -> list[int]:
     """The processes on ``domain_id`` (their ROS_DOMAIN_ID) running ``executable``."""
-    found = []
-    wanted = f'ROS_DOMAIN_ID={domain_id}'.encode()
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit() or int(entry.name) == os.getpid():
-            continue
-        try:
-            if wanted not in (entry / 'environ').read_bytes().split(b'\0'):
-                continue
-            argv = (entry / 'cmdline').read_bytes().split(b'\0')
-        except OSError:
-            continue
-        if any(a.endswith(f'/{executable}'.encode()) for a in argv[:2]):
-            found.append(int(entry.name))
-    return found
+    return [p.pid for p in running_processes()
+            if p.domain_id == domain_id and p.name == executable]
 
 
 def _signal_all(pids: list[int], sig: int) -> None:
@@ -83,6 +71,16 @@ def _signal_all(pids: list[int], sig: int) -> None:
             os.kill(pid, sig)
         except ProcessLookupError:
             pass
+
+
+def _stopped(pids: list[int], timeout_s: float = 1.0) -> list[str]:
+    """Wait until every one of ``pids`` shows as stopped; each pid with its state."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        states = {pid: process_state(pid) for pid in pids}
+        if all(s in ('T', 'gone') for s in states.values()) or time.monotonic() > deadline:
+            return [f'{pid} {s}' for pid, s in states.items()]
+        time.sleep(0.01)
 
 
 def run(action: Action, domain_id: int) -> str:
@@ -98,13 +96,15 @@ def run(action: Action, domain_id: int) -> str:
         return f'killed {action.node} (pid {", ".join(map(str, every))})'
     _signal_all(every, signal.SIGSTOP)
     try:
+        states = _stopped(every)
         time.sleep(action.seconds)
     finally:
         _signal_all(every, signal.SIGCONT)
+    seen = f'(pid {", ".join(states)})'
     if action.kind == 'stall':
-        return f'stalled {action.node} for {action.seconds:g} s'
+        return f'stalled {action.node} for {action.seconds:g} s {seen}'
     return (f'dropped the input of {action.node} for {action.seconds:g} s '
-            f'({", ".join(targets)} stopped)')
+            f'({", ".join(targets)} stopped) {seen}')
 
 
 def main(argv: list[str] | None = None) -> None:

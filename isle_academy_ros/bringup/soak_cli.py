@@ -21,7 +21,7 @@ from isle_academy_ros.bringup.graph import resolve_executable
 from isle_academy_ros.config import share_path
 from isle_academy_ros.scenarios.loader import list_scenarios
 from isle_academy_ros.shell.exit_codes import EXIT_CONFIG, EXIT_INTERRUPTED
-from isle_academy_ros.shell.processes import StopTimeouts, start_process
+from isle_academy_ros.shell.processes import StopTimeouts, running_processes, start_process
 from isle_academy_ros.study.soak import Sample, SessionRecord, SoakBounds, node_trends, report, \
     rss_plot_png, verdict
 
@@ -36,26 +36,8 @@ RESTARTED = 'exited early'
 
 
 def node_processes(parent: int) -> dict[int, str]:
-    """The children of ``parent`` by pid, each named by its executable (``ik_controller``
-    for ``python …/bin/ik_controller``)."""
-    found = {}
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / 'stat').read_text()
-            ppid = int(stat.rsplit(')', 1)[1].split()[1])
-            if ppid != parent:
-                continue
-            argv = [a.decode(errors='replace')
-                    for a in (entry / 'cmdline').read_bytes().split(b'\0') if a]
-        except (OSError, ValueError, IndexError):
-            continue
-        if not argv:
-            continue
-        script = argv[1] if len(argv) > 1 and 'python' in Path(argv[0]).name else argv[0]
-        found[int(entry.name)] = Path(script).name
-    return found
+    """The children of ``parent`` by pid, each named by its executable."""
+    return {p.pid: p.name for p in running_processes() if p.parent == parent}
 
 
 def sample_processes(processes: dict[int, str], t_s: float, session: int) -> list[Sample]:

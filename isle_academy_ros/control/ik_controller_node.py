@@ -31,8 +31,7 @@ from isle_academy_ros.geometry.frames import ECM_TIP, HRSV
 from isle_academy_ros.shell.fixed_rate import FixedRateLoop
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_positions, joint_state, ns_to_stamp, \
-    pedal_value, \
-    pose_stamped, pose_to_matrix, stamp_to_ns
+    pedal_value, pose_in_frame, pose_stamped, pose_to_matrix, stamp_to_ns
 from isle_academy_ros.shell.cart_parameters import CART_PARAMETERS, cart_from_values
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, all_of, declare_parameters, each, \
@@ -166,11 +165,11 @@ class IKController(GraphNode):
             return None
 
     def on_master(self, mtm, msg):
-        if msg.header.frame_id != HRSV:
-            self.refuse(f'/{mtm}/measured_cp', f'frame {msg.header.frame_id!r} is not {HRSV}')
-            return
-        T = self.pose(msg, f'/{mtm}/measured_cp')
-        if T is not None:
+        try:
+            T = pose_in_frame(msg, HRSV)
+        except ValueError as err:
+            self.refuse(f'/{mtm}/measured_cp', str(err))
+        else:
             self.send(self.console.master(mtm, T, stamp_to_ns(msg.header.stamp), self.now_ns()))
 
     def on_gripper(self, mtm, msg):

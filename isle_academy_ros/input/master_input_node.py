@@ -19,10 +19,10 @@ from isle_academy_ros.input.vr_mapping import ViewerPlacement, gripper_from_trig
 from isle_academy_ros.robot.arms import GRIPPER_JOINTS, MTM_GRIPPER_CLOSED_RAD, \
     MTM_GRIPPER_OPEN_RAD
 from isle_academy_ros.shell.graph_node import GraphNode
-from isle_academy_ros.shell.messages import joint_state, pose_stamped, pose_to_matrix
+from isle_academy_ros.shell.messages import joint_state, pose_stamped, pose_in_frame
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, length, positive
-from isle_academy_ros.shell.qos import STREAM
+from isle_academy_ros.shell.qos import SCORED_STREAM, STREAM
 from isle_academy_ros.shell.refusals import refusal_log
 
 __all__ = ['MasterInput', 'PARAMETERS', 'MASTERS', 'main']
@@ -59,7 +59,8 @@ class MasterInput(GraphNode):
     def _create_endpoints(self):
         self.pose_pubs, self.gripper_pubs, self.closed_pubs = {}, {}, {}
         for side, arm in MASTERS.items():
-            self.pose_pubs[side] = self.create_publisher(PoseStamped, f'/{arm}/measured_cp', STREAM)
+            self.pose_pubs[side] = self.create_publisher(PoseStamped, f'/{arm}/measured_cp',
+                                                         SCORED_STREAM)   # scored: kept
             self.gripper_pubs[side] = self.create_publisher(
                 JointState, f'/{arm}/gripper/measured_js', STREAM)
             self.closed_pubs[side] = self.create_publisher(Bool, f'/{arm}/gripper/closed', STREAM)
@@ -70,11 +71,8 @@ class MasterInput(GraphNode):
 
     def on_pose(self, side, msg):
         topic = f'/vr/{side}_controller/pose'
-        if msg.header.frame_id != VR_WORLD:
-            refusal_log(self).refused(topic, f'frame {msg.header.frame_id!r} is not {VR_WORLD}')
-            return
         try:
-            T = pose_to_matrix(msg.pose)
+            T = pose_in_frame(msg, VR_WORLD)
         except ValueError as err:
             refusal_log(self).refused(topic, str(err))
             return

@@ -21,7 +21,6 @@ replays tracker faults (``'<foot> dropout|frozen|no_position|wrong_id <start_s>
 <duration_s>; ...'``, see :mod:`isle_academy_ros.input.tracker_faults`); times are
 seconds since the trainee started.
 """
-import json
 import sys
 
 from geometry_msgs.msg import PoseStamped
@@ -43,7 +42,7 @@ from isle_academy_ros.pedals.layout import ENERGY_PEDALS, load_pedal_layout, ped
 from isle_academy_ros.pedals.trackers import PARAMETER_DEFAULTS, feet_trackers_config
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.robot.arms import PSM_ARMS
-from isle_academy_ros.shell.messages import pedal_value, pose_stamped, pose_to_matrix
+from isle_academy_ros.shell.messages import json_object, pedal_value, pose_in_frame, pose_stamped
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, at_least, declare_parameters, \
     existing_file, length, non_negative, one_of, optional, positive, unit_interval
@@ -181,11 +180,11 @@ class TraineeNode(GraphNode):
 
     def on_status(self, msg):
         try:
-            status = json.loads(msg.data)
+            status = json_object(msg.data)
         except ValueError as err:
-            refusal_log(self).refused('/scenario/status', f'not JSON ({err})')
+            refusal_log(self).refused('/scenario/status', str(err))
             return
-        if not isinstance(status, dict) or not isinstance(status.get('state', ''), str) or \
+        if not isinstance(status.get('state', ''), str) or \
                 not isinstance(status.get('current_step') or {}, dict):
             refusal_log(self).refused('/scenario/status', 'not a status object')
             return
@@ -210,11 +209,8 @@ class TraineeNode(GraphNode):
     def seen_pose(self, msg, topic, frame):
         """The 4×4 of a pose the person sees, or None (refused: NaN, not unit, other
         frame); the last good one then stays."""
-        if msg.header.frame_id != frame:
-            refusal_log(self).refused(topic, f'frame {msg.header.frame_id[:40]!r} is not {frame}')
-            return None
         try:
-            return pose_to_matrix(msg.pose)
+            return pose_in_frame(msg, frame)
         except ValueError as err:
             refusal_log(self).refused(topic, str(err))
             return None

@@ -49,7 +49,7 @@ from isle_academy_ros.pedals.minimap import Minimap, minimap_style
 from isle_academy_ros.pedals.minimap_messages import marker_array
 from isle_academy_ros.pedals.trackers import foot_topic, status_name
 from isle_academy_ros.shell.graph_node import GraphNode
-from isle_academy_ros.shell.messages import pose_to_matrix, rgb_image
+from isle_academy_ros.shell.messages import pose_in_frame, rgb_image
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, existing_file, \
     in_range, length, non_negative, optional, positive
@@ -138,12 +138,8 @@ class PedalDetectorNode(GraphNode):
         return self._steady.now().nanoseconds * 1e-9
 
     def _on_foot(self, foot: str, msg: PoseStamped) -> None:
-        if msg.header.frame_id != CONSOLE_FRAME:
-            refusal_log(self).refused(foot_topic(foot), f'frame {msg.header.frame_id!r} is '
-                                      f'not {CONSOLE_FRAME!r}')
-            return
         try:
-            x, y, z = pose_to_matrix(msg.pose)[:3, 3]
+            x, y, z = pose_in_frame(msg, CONSOLE_FRAME)[:3, 3]
             events = self._core.update_foot(foot, self._now_s(), x, y, z)
         except ValueError as err:
             refusal_log(self).refused(foot_topic(foot), str(err))

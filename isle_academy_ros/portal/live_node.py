@@ -3,13 +3,13 @@
 topics of a graph on this ROS domain."""
 from __future__ import annotations
 
-import json
 
 from geometry_msgs.msg import Vector3Stamped
 from std_msgs.msg import String
 
 from isle_academy_ros.portal.live import LiveBoard
 from isle_academy_ros.shell.background import BackgroundNode
+from isle_academy_ros.shell.messages import json_object
 from isle_academy_ros.shell.qos import LATCHED, STREAM
 
 __all__ = ['LiveScores']
@@ -32,12 +32,12 @@ class LiveScores(LiveBoard):
 
     def _json(self, text: str, handler) -> None:
         try:
-            value = json.loads(text)
-        except ValueError:
-            self.background.node.get_logger().warning('ignored a message that is not JSON')
+            value = json_object(text)
+        except ValueError as err:
+            self.background.node.get_logger().warning(f'ignored a message: {err}',
+                                                      throttle_duration_sec=1.0)
             return
-        if isinstance(value, dict):
-            handler(value)
+        handler(value)
 
     def close(self) -> None:
         self.background.close()

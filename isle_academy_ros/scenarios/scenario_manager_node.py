@@ -32,7 +32,7 @@ from isle_academy_ros.scenarios.definition import definition_to_json, list_scena
 from isle_academy_ros.scenarios.session import CAMERA_CHECK_RATE_HZ, RESETTING, \
     STATUS_RATE_HZ, TERMINAL_STATES, WAITING, ScenarioSession
 from isle_academy_ros.shell.graph_node import GraphNode
-from isle_academy_ros.shell.messages import pedal_value, pose_to_matrix
+from isle_academy_ros.shell.messages import pedal_value, pose_in_frame
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, \
     existing_directory, non_negative, optional, positive, required
@@ -182,11 +182,8 @@ class ScenarioManager(GraphNode):
 
     def pose(self, msg, topic, frame):
         """The 4×4 of a pose in ``frame``, or None (refused: NaN, not unit, other frame)."""
-        if msg.header.frame_id != frame:
-            self.refuse(topic, f'frame {msg.header.frame_id[:40]!r} is not {frame}')
-            return None
         try:
-            return pose_to_matrix(msg.pose)
+            return pose_in_frame(msg, frame)
         except ValueError as err:
             self.refuse(topic, str(err))
             return None

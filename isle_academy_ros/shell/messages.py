@@ -1,6 +1,7 @@
 """Conversions between ROS messages and the numpy types of the pure cores."""
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 
 import numpy as np
@@ -12,7 +13,8 @@ from isle_academy_ros.geometry import quaternion_to_rotation, rotation_to_quater
 from isle_academy_ros.shell.stamps import stamp_to_ns  # noqa: F401 (re-exported)
 
 __all__ = ['pose_to_matrix', 'matrix_to_pose', 'pose_stamped', 'joint_state', 'stamp_to_ns',
-           'ns_to_stamp', 'joint_positions', 'pedal_value', 'rgb_image']
+           'ns_to_stamp', 'joint_positions', 'json_object', 'pedal_value', 'pose_in_frame',
+           'rgb_image']
 
 
 def pose_to_matrix(pose: Pose) -> np.ndarray:
@@ -22,6 +24,26 @@ def pose_to_matrix(pose: Pose) -> np.ndarray:
         raise ValueError(f'position is not finite: {p.tolist()}')
     o = pose.orientation
     return transform(quaternion_to_rotation([o.x, o.y, o.z, o.w]), p)
+
+
+def json_object(text: str) -> dict:
+    """A String message's JSON object; ``ValueError`` saying why not (not JSON, or JSON
+    that is not an object)."""
+    try:
+        value = json.loads(text)
+    except ValueError as err:
+        raise ValueError(f'not JSON ({err})') from None
+    if not isinstance(value, dict):
+        raise ValueError(f'not a JSON object but {type(value).__name__}')
+    return value
+
+
+def pose_in_frame(msg: PoseStamped, frame: str) -> np.ndarray:
+    """The 4×4 of a PoseStamped given in ``frame``; ``ValueError`` saying why not (another
+    frame, NaN, a non-unit orientation)."""
+    if msg.header.frame_id != frame:
+        raise ValueError(f'frame {msg.header.frame_id[:40]!r} is not {frame}')
+    return pose_to_matrix(msg.pose)
 
 
 def matrix_to_pose(T: np.ndarray) -> Pose:

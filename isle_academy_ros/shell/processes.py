@@ -1,4 +1,5 @@
-"""Starting node processes and stopping them the way ``ros2 launch`` does.
+"""Starting node processes and stopping them the way ``ros2 launch`` does, and finding
+the ones running (``/proc``: which node, on which ROS domain, whose child).
 
 Each child gets its own process group and dies with its parent (Linux
 ``PR_SET_PDEATHSIG``), so a killed bring-up leaves no orphans. Stopping escalates
@@ -11,11 +12,12 @@ import os
 import signal
 import subprocess
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ['ManagedProcess', 'StopTimeouts', 'start_process', 'wait_until']
+__all__ = ['ManagedProcess', 'RunningProcess', 'StopTimeouts', 'process_state',
+           'running_processes', 'start_process', 'wait_until']
 
 _PR_SET_PDEATHSIG = 1
 
@@ -116,3 +118,44 @@ def wait_until(predicate, timeout_s: float, interval_s: float = 0.05) -> bool:
         if time.monotonic() >= deadline:
             return False
         time.sleep(interval_s)
+
+
+@dataclass(frozen=True)
+class RunningProcess:
+    """A process as ``/proc`` shows it: ``name`` is its executable's (``ik_controller``
+    for ``python …/bin/ik_controller``), ``domain_id`` its ``ROS_DOMAIN_ID`` (None
+    without one)."""
+    pid: int
+    parent: int
+    name: str
+    domain_id: int | None
+
+
+def process_state(pid: int) -> str:
+    """The state letter of ``pid`` (``R``, ``S``, ``T`` stopped, ``Z``…), or ``gone``."""
+    try:
+        stat = Path(f'/proc/{pid}/stat').read_text()
+    except OSError:
+        return 'gone'
+    return stat.rsplit(')', 1)[1].split()[0]
+
+
+def running_processes() -> Iterator[RunningProcess]:
+    """Every process this user may read, but this one."""
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+            continue
+        try:
+            parent = int((entry / 'stat').read_text().rsplit(')', 1)[1].split()[1])
+            argv = [a for a in (entry / 'cmdline').read_bytes().split(b'\0') if a]
+            environ = (entry / 'environ').read_bytes().split(b'\0')
+        except (OSError, ValueError, IndexError):
+            continue
+        if not argv:
+            continue
+        names = [Path(a.decode(errors='replace')).name for a in argv[:2]]
+        name = names[1] if len(names) > 1 and 'python' in names[0] else names[0]
+        domain = next((v[len(b'ROS_DOMAIN_ID='):] for v in environ
+                       if v.startswith(b'ROS_DOMAIN_ID=')), None)
+        yield RunningProcess(int(entry.name), parent, name,
+                             int(domain) if domain and domain.isdigit() else None)

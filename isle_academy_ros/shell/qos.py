@@ -8,9 +8,11 @@ STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                     reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.VOLATILE)
 
-#: A stream whose every sample counts (the arm states the score follows), for a subscriber
-#: that takes it in batches: 4 s of a 250 Hz stream wait in its queue, so a busy machine
-#: delays the score but never thins it (STREAM's 10 would drop samples the bag keeps).
+#: A stream whose every sample counts (the arm and master states the score follows): its
+#: publisher keeps 4 s of a 250 Hz stream, so a reader that lost a sample on a busy machine
+#: gets it again, and a subscriber that takes it in batches keeps as many in its queue: a
+#: busy machine delays the score but never thins it (STREAM's 10 would lose samples one
+#: reader got and another did not: the live score and the bag's would differ).
 SCORED_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                            reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.VOLATILE)

@@ -12,6 +12,9 @@ On simulated time the physics can outrun the rest of the graph on a small machin
 ``publish_clock`` the loop therefore holds while the newest stamp on any of
 ``pace_topics`` (heard within the last ``pace_silence_s`` of wall time) lags the simulation by more
 than ``pace_max_lead_s``, so every node keeps up and a session plays out as on wall time.
+While it holds, ``/clock`` is said again every ``CLOCK_REPEAT_S``: a node that missed the
+last one (stopped or starved meanwhile) would otherwise wait for a time that never comes,
+and hold the physics with it until its topic counts as silent.
 
 The PyBullet world module is imported only once the parameters have passed their checks:
 importing pybullet prints its build time on stderr, which would spoil the one-line error
@@ -47,7 +50,7 @@ from isle_academy_ros.shell.parameters import Parameter, declare_parameters, in_
     non_negative, positive
 from isle_academy_ros.shell.corridor_edge import received
 from isle_academy_ros.shell.refusals import refusal_log
-from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
+from isle_academy_ros.shell.qos import EVENTS, LATCHED, SCORED_STREAM, STREAM
 from isle_academy_ros.simulation.camera import CameraModel, camera_from_parameters
 from isle_academy_ros.simulation.markers import camera_info, marker_array
 from isle_academy_ros.simulation.pacing import Pacer
@@ -59,6 +62,11 @@ if TYPE_CHECKING:
     from isle_academy_ros.simulation.world import World
 
 __all__ = ['ArmSim', 'SimLoop', 'PARAMETERS', 'main']
+
+
+#: While the physics is held (simulated time), ``/clock`` is published again this often
+#: (wall s), unchanged.
+CLOCK_REPEAT_S = 0.05
 
 
 class SimLoop(threading.Thread):
@@ -96,8 +104,14 @@ class SimLoop(threading.Thread):
         period_s = world.step_ns / 1e9 / self.real_time_factor if self.real_time_factor else 0.0
         next_step = time.monotonic()
         steps = 0
+        clock_told = time.monotonic()
         while not self.stop_requested.is_set():
             if self.may_advance is not None and not self.may_advance(world.time_ns):
+                # Held: say the time again now and then, so a node that missed the last
+                # /clock (stopped, or starved, while it went out) catches up and lets go.
+                if self.every['clock'] and time.monotonic() - clock_told >= CLOCK_REPEAT_S:
+                    sink.publish_clock(world.time_ns)
+                    clock_told = time.monotonic()
                 time.sleep(0.001)
                 continue
             with self.lock:
@@ -113,6 +127,7 @@ class SimLoop(threading.Thread):
             steps += 1
             if self._due('clock', steps):
                 sink.publish_clock(world.time_ns)
+                clock_told = time.monotonic()
             if self._due('state', steps):
                 sink.publish_state(world.time_ns, {a: world.arm_state(a) for a in world.arms},
                                    world.prop_poses())
@@ -212,9 +227,12 @@ class ArmSim(GraphNode):
     def _create_endpoints(self, every):
         self.pubs = {}
         for arm in self.world.arms:
-            for topic, kind in (('measured_js', JointState), ('setpoint_js', JointState),
-                                ('measured_cp', PoseStamped), ('local/measured_cp', PoseStamped)):
-                self.pubs[arm, topic] = self.create_publisher(kind, f'/{arm}/{topic}', STREAM)
+            # the arm states are scored: every sample is kept for a reader to repair
+            for topic, kind, qos in (('measured_js', JointState, SCORED_STREAM),
+                                     ('setpoint_js', JointState, STREAM),
+                                     ('measured_cp', PoseStamped, STREAM),
+                                     ('local/measured_cp', PoseStamped, STREAM)):
+                self.pubs[arm, topic] = self.create_publisher(kind, f'/{arm}/{topic}', qos)
             self.create_subscription(JointState, f'/{arm}/servo_jp',
                                      lambda msg, a=arm: self.on_servo_jp(a, msg), STREAM)
         for arm in self.psm_arms:

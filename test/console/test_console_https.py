@@ -126,7 +126,7 @@ def test_https_mode_makes_its_certificate_once_and_serves_the_page_and_wss_behin
 
 
 def test_without_openssl_https_mode_says_what_to_install(tmp_path, monkeypatch):
-    from isle_academy_ros.console.bridge_node import ensure_self_signed
+    from isle_academy_ros.console.tls import ensure_self_signed
     monkeypatch.setenv('PATH', str(tmp_path / 'empty'))
     with pytest.raises(ConfigError, match='no openssl command .*make system-deps'):
         ensure_self_signed(tmp_path / 'tls')

@@ -10,6 +10,7 @@ import subprocess
 
 import numpy as np
 import pytest
+import yaml
 from rosbags.highlevel import AnyReader
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
@@ -20,6 +21,7 @@ from isle_academy_ros.analytics.rescore import score_bag
 from isle_academy_ros.recording.bag_metadata import read_metadata
 from isle_academy_ros.recording.bag_reader import BagReader
 from isle_academy_ros.robot.kinematics import PSM_CHAIN, forward_kinematics
+from isle_academy_ros.shell.messages import stamp_to_ns
 from isle_academy_ros.shell.qos import LATCHED
 from ros_harness import REPO, logs_tail, ros_environment, wait_until
 
@@ -36,6 +38,11 @@ def faults(domain: int, *actions: str, pause_s: float = 0.0) -> str:
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr
     return done.stdout
+
+
+def sent_at(pair):
+    """The time of a ``(time, message)`` pair that ``observer.collect`` gives."""
+    return pair[0]
 
 
 def kill_mid_session(domain, tmp_path, observer, victims, *extra, expect=0,
@@ -121,7 +128,8 @@ def test_the_restartable_nodes_killed_at_once_are_restarted_and_the_run_goes_on(
     the recorder goes on in the next file of the same bag (everything before the fault and
     after the restart in it), PSM1 holds and does not jump when its controller is back,
     the printed console URL opens the page again."""
-    commands = observer.collect(JointState, '/PSM1/servo_jp')
+    commands = observer.collect(JointState, '/PSM1/servo_jp', sent=True)
+    setpoints = observer.collect(JointState, '/PSM1/setpoint_js', sent=True)
     url_file = tmp_path / 'logs' / SESSION / 'console_url.txt'
 
     def reopen(out):   # the restarted bridge keeps its port and token: the URL opens again
@@ -135,11 +143,20 @@ def test_the_restartable_nodes_killed_at_once_are_restarted_and_the_run_goes_on(
         assert f'{name} exited early (code -9); restarting it {how}' in text, name
     assert text.count(f'web console: {url}') == 1
 
-    # ik_controller was down: PSM1's commands stop, then go on. The step across the
-    # restart is printed, not bounded: on simulated time it was 0 mm in most runs but
-    # 5.7 and 11.5 mm in two, for a reason not found yet (docs/safety.md)
-    [(jump, pause)] = steps_across_the_longest_pauses(list(commands), 1)
-    print(f'\ncommands paused {pause:.2f} s; the step across the pause {jump * 1e3:.3f} mm')
+    # ik_controller was down: PSM1's commands stop, then go on. The arm's setpoint (what
+    # arm_sim took, published all along) holds, and its first step once the restarted
+    # controller takes over is no jump. (The commands themselves can reach this observer
+    # seconds after arm_sim, which may discover the new controller sooner: the first
+    # command seen is then not the first sent, and the step to it is the motion between.)
+    [(_, pause, down_s, up_s)] = steps_across_the_longest_pauses(
+        sorted(commands, key=sent_at), 1)
+    steps = setpoint_steps(sorted(setpoints, key=sent_at), down_s, up_s + 0.5)
+    assert steps, 'the setpoint never moved on after the restart'
+    print(f'\ncommands paused {pause:.2f} s; the setpoint\'s first step after it '
+          f'{steps[0] * 1e3:.3f} mm (the largest of the {len(steps)} next: '
+          f'{max(steps) * 1e3:.3f} mm)')
+    assert no_jump(steps[0], max(steps[1:4], default=0.0)), \
+        'the arm jumped when its restarted controller took over'
     assert pause > 0.3, 'no pause in the commands while it was down'
 
     bag = tmp_path / 'bags' / SESSION
@@ -185,24 +202,37 @@ def test_the_restartable_nodes_killed_at_once_are_restarted_and_the_run_goes_on(
 
 
 def step_across_the_longest_pause(commands, start_s: float, end_s: float
-                                  ) -> tuple[float, float]:
+                                  ) -> tuple[float, float, float, float]:
     """PSM1's commands around their longest pause that began while a fault was on
     (``start_s`` .. ``end_s``, monotonic s as the observer stamps them): the tip distance
-    (m) from the last command before it to the first after it, and the pause (s)."""
+    (m) from the last command before it to the first after it, the pause (s), the time
+    between their stamps (s, the node's clock), and the largest of the next three steps
+    (m: the motion right after)."""
     times = np.array([t for t, _ in commands], dtype=float) / 1e9
     gaps = np.diff(times)
     during = np.flatnonzero((times[:-1] >= start_s - 0.5) & (times[:-1] <= end_s))
     assert len(during), 'no command around the fault'
     gap = int(during[np.argmax(gaps[during])])
-    tips = [forward_kinematics(PSM_CHAIN, np.array(commands[i][1].position))[:3, 3]
-            for i in (gap, gap + 1)]
-    return float(np.linalg.norm(tips[1] - tips[0])), float(gaps[gap])
+    tips = [forward_kinematics(PSM_CHAIN, np.array(m.position))[:3, 3]
+            for _, m in commands[gap:gap + 5]]
+    steps = np.linalg.norm(np.diff(tips, axis=0), axis=1)
+    stamps = [stamp_to_ns(commands[i][1].header.stamp) / 1e9 for i in (gap, gap + 1)]
+    return (float(steps[0]), float(gaps[gap]), stamps[1] - stamps[0],
+            float(max(steps[1:], default=0.0)))
 
 
-def steps_across_the_longest_pauses(commands, count: int) -> list[tuple[float, float]]:
+def no_jump(step: float, after: float) -> bool:
+    """A step under 1 mm, or no larger than the motion right after it (``after``: a hand
+    moving fast makes ordinary steps of more than 1 mm, the largest seen 3.95 mm, p99
+    0.8 mm, as the controller sends one command per 10-ms step of the simulated clock)."""
+    return step < 1e-3 or step <= after
+
+
+def steps_across_the_longest_pauses(commands, count: int
+                                    ) -> list[tuple[float, float, float, float]]:
     """PSM1's commands around their ``count`` longest pauses, in time order: for each, the
-    tip distance (m) from the last command before it to the first after it, and the pause
-    (s)."""
+    tip distance (m) from the last command before it to the first after it, the pause (s),
+    and when it began and ended (s, the times of ``commands``)."""
     times = np.array([t for t, _ in commands], dtype=float) / 1e9
     gaps = sorted(np.argsort(np.diff(times))[::-1][:count])
     found = []
@@ -210,40 +240,66 @@ def steps_across_the_longest_pauses(commands, count: int) -> list[tuple[float, f
         tips = [forward_kinematics(PSM_CHAIN, np.array(commands[i][1].position))[:3, 3]
                 for i in (gap, gap + 1)]
         found.append((float(np.linalg.norm(tips[1] - tips[0])),
-                      float(times[gap + 1] - times[gap])))
+                      float(times[gap + 1] - times[gap]), times[gap], times[gap + 1]))
     return found
 
 
+def setpoint_steps(setpoints, start_s: float, end_s: float) -> list[float]:
+    """The tip distances (m) between consecutive ones of PSM1's ``setpoints`` sent within
+    ``start_s`` .. ``end_s``, from the first that moved on: while no controller commands
+    the arm, its setpoint holds; the first step is where the restarted one took over."""
+    tips = [forward_kinematics(PSM_CHAIN, np.array(m.position))[:3, 3]
+            for t, m in setpoints if start_s <= t / 1e9 <= end_s]
+    steps = [float(np.linalg.norm(b - a)) for a, b in zip(tips, tips[1:], strict=False)]
+    moved = next((k for k, step in enumerate(steps) if step > 1e-7), len(steps))
+    return steps[moved:]
+
+
 #: Stalled: the node itself (master_input for less than arm_sim's pace_silence_s, 2 s: on
-#: simulated time the physics, and with it the trainee's hand, waits for it all along),
-#: each with the topic that shows it. (Dropping an input, ``faults drop:NODE:S``, is not
-#: asserted here yet: in one fresh-clone run /feet/left/pose did not go silent while
-#: feet_trackers was stopped, cause not found.)
-STALLED = (('stall', 'ik_controller', 2.0, '/PSM1/servo_jp', JointState),
-           ('stall', 'master_input', 1.5, '/MTMR/measured_cp', PoseStamped))
+#: simulated time the physics, and with it the trainee's hand, waits for it all along);
+#: dropped: the input of pedal_detector (feet_trackers stopped); each with the topic that
+#: shows it.
+INJECTED = (('stall', 'ik_controller', 2.0, '/PSM1/servo_jp', JointState),
+            ('stall', 'master_input', 1.5, '/MTMR/measured_cp', PoseStamped),
+            ('drop', 'pedal_detector', 1.0, '/feet/left/pose', PoseStamped))
+
+
+#: arm_sim's pace_silence_s: a pace topic silent this long no longer holds the physics.
+PACE_SILENCE_S = yaml.safe_load((REPO / 'config' / 'arm_sim.yaml').read_text())[
+    '/**']['ros__parameters']['pace_silence_s']
+
+
+def silences(received, start_s: float, end_s: float, shortest_s: float = 0.1) -> list[float]:
+    """The gaps (s) longer than ``shortest_s`` between two messages of ``received`` that
+    overlap ``start_s`` .. ``end_s`` (monotonic s as the observer stamps them)."""
+    times = np.sort(np.array([t for t, _ in received], dtype=float)) / 1e9
+    gaps = np.diff(times)
+    overlap = (times[1:] >= start_s) & (times[:-1] <= end_s) & (gaps > shortest_s)
+    return [float(g) for g in gaps[overlap]]
 
 
 def longest_gap(received, start_s: float, end_s: float) -> float:
-    """The longest gap (s) between two messages of ``received`` that began while a fault
-    was on (``start_s`` .. ``end_s``, monotonic s as the observer stamps them)."""
-    times = np.array([t for t, _ in received], dtype=float) / 1e9
-    during = np.flatnonzero((times[:-1] >= start_s - 0.5) & (times[:-1] <= end_s))
-    return float(np.max(np.diff(times)[during])) if len(during) else 0.0
+    """The longest gap (s) between two messages of ``received`` that overlaps a fault
+    (``start_s`` .. ``end_s``, monotonic s as the observer stamps them)."""
+    return max(silences(received, start_s, end_s, 0.0), default=0.0)
 
 
-def test_a_node_stalled_lets_the_arm_hold_and_go_on_without_a_jump(
+def test_a_node_stalled_or_its_input_dropped_lets_the_arm_hold_and_go_on_without_a_jump(
         ros_domain, tmp_path, observer):
     """Through the ``faults`` command, 1 s apart: ik_controller stalled 2 s, master_input
-    1.5 s (SIGSTOP, then SIGCONT): each shows as a gap that long on the topic it stops; the
-    arm holds, and when the input comes back the first command is within 1 mm of the last
-    one before; the run goes on and passes."""
+    1.5 s (SIGSTOP, then SIGCONT), pedal_detector's input dropped 1 s: each shows as a gap
+    that long on the topic it stops; the arm holds, and when the input comes back the first
+    command is within 1 mm of the last one before; the physics, which waits for the graph
+    on simulated time, steps on once the node is back; the run goes on and passes."""
     import time
-    commands = observer.collect(JointState, '/PSM1/servo_jp')
-    shown = {topic: observer.collect(kind, topic) for *_, topic, kind in STALLED}
+    # the times the nodes sent them: what a stopped node had on its way arrives late
+    commands = observer.collect(JointState, '/PSM1/servo_jp', sent=True)
+    states = observer.collect(JointState, '/PSM1/measured_js', sent=True)
+    shown = {topic: observer.collect(kind, topic, sent=True) for *_, topic, kind in INJECTED}
     windows = []
 
     def stall(out):
-        for kind, node, seconds, *_ in STALLED:
+        for kind, node, seconds, *_ in INJECTED:
             start = time.monotonic()
             said = faults(ros_domain, f'{kind}:{node}:{seconds:g}')
             windows.append((start, time.monotonic()))
@@ -252,10 +308,26 @@ def test_a_node_stalled_lets_the_arm_hold_and_go_on_without_a_jump(
     kill_mid_session(ros_domain, tmp_path, observer, [], while_down=stall)   # no kill: stalls
     final = json.loads((tmp_path / 'bags' / SESSION / 'score.json').read_text())
     assert final['state'] == 'passed'
-    for (kind, node, seconds, topic, _), window in zip(STALLED, windows, strict=True):
+    tips = np.array([forward_kinematics(PSM_CHAIN, np.array(m.position))[:3, 3]
+                     for _, m in sorted(commands, key=sent_at)])
+    steps = np.linalg.norm(np.diff(tips, axis=0), axis=1)
+    print(f'\nthe steps between two commands of the run: p99 {np.percentile(steps, 99) * 1e3:.3f}'
+          f' mm, largest {steps.max() * 1e3:.3f} mm')
+    for (kind, node, seconds, topic, _), window in zip(INJECTED, windows, strict=True):
         gap = longest_gap(list(shown[topic]), *window)
-        jump, pause = step_across_the_longest_pause(list(commands), *window)
+        jump, pause, stamped, after = step_across_the_longest_pause(
+            sorted(commands, key=sent_at), *window)
+        # on simulated time the physics waits for the stalled node, and not much longer:
+        # once it is back, every node hears the time again (arm_sim says it again while
+        # it holds) and the world steps on; what the stopped node's input lost on the
+        # way holds it at most until its topic counts as silent, PACE_SILENCE_S after it
+        # stopped (the pacing's usual short holds, under 0.5 s, are not counted)
+        held = silences(list(states), window[0], window[1] + 1.0, shortest_s=0.5)
         print(f'\n{kind} {node} {seconds:g} s: {topic} silent {gap:.2f} s, PSM1 held '
-              f'{pause:.2f} s; the step across it {jump * 1e3:.3f} mm')
+              f'{pause:.2f} s ({stamped:.3f} s of its clock); the step across it '
+              f'{jump * 1e3:.3f} mm (then {after * 1e3:.3f}); the physics held '
+              f'{" + ".join(f"{h:.2f}" for h in held)} s')
         assert gap > 0.8 * seconds, f'{kind} {node}: {topic} never stopped'
-        assert jump < 1e-3, f'{kind} {node}'
+        assert no_jump(jump, after), f'{kind} {node}: PSM1 jumped'
+        assert sum(held) < max(seconds, PACE_SILENCE_S) + 0.5, \
+            f'{kind} {node}: the physics held on after it'

@@ -35,3 +35,27 @@ def test_a_process_that_exits_on_sigint_stops_at_the_first_step(tmp_path):
                             log_path=tmp_path / 'polite.log')
     code, how = process.stop(StopTimeouts(sigint_s=10.0))
     assert how == 'SIGINT' and code != 0
+
+
+def test_a_running_node_is_found_by_its_executable_domain_and_parent_and_seen_stopped(
+        tmp_path):
+    import os
+    import signal
+
+    from isle_academy_ros.shell.processes import process_state, running_processes
+    script = tmp_path / 'some_node'
+    script.write_text('import time\nprint("ready", flush=True)\ntime.sleep(60)\n')
+    process = start_process('some_node', [sys.executable, str(script)],
+                            env={**os.environ, 'ROS_DOMAIN_ID': '77'},
+                            log_path=tmp_path / 'some_node.log')
+    try:
+        assert wait_until(lambda: 'ready' in (tmp_path / 'some_node.log').read_text(), 20.0)
+        [found] = [p for p in running_processes() if p.name == 'some_node']
+        assert (found.pid, found.parent, found.domain_id) == (process.pid, os.getpid(), 77)
+        assert all(p.pid != os.getpid() for p in running_processes())
+        os.kill(process.pid, signal.SIGSTOP)
+        assert wait_until(lambda: process_state(process.pid) == 'T', 5.0)
+        os.kill(process.pid, signal.SIGCONT)
+    finally:
+        process.stop(StopTimeouts(sigint_s=5.0))
+    assert process_state(process.pid) == 'gone'

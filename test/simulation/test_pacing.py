@@ -39,3 +39,42 @@ def test_unstamped_messages_do_not_pace_and_bad_limits_are_refused():
         Pacer(0, 2.0)
     with pytest.raises(ValueError):
         Pacer(50 * MS, 0.0)
+
+
+class _StillWorld:
+    """A world the pacer never lets step: only its time is read."""
+    step_ns = MS
+    time_ns = 7_230 * MS
+
+    def step(self):
+        raise AssertionError('a held world must not step')
+
+
+class _Sink:
+    def __init__(self):
+        self.clocks = []
+
+    def publish_clock(self, sim_ns):
+        self.clocks.append(sim_ns)
+
+
+def test_while_the_physics_holds_the_clock_is_said_again():
+    """A node that missed the last /clock (stopped or starved while it went out) hears the
+    held time again within CLOCK_REPEAT_S, rather than wait for a time that never comes
+    (and hold the physics, by lagging, until its topic counts as silent: 2 s)."""
+    import time
+
+    from isle_academy_ros.shell.processes import wait_until
+    from isle_academy_ros.simulation.arm_sim_node import CLOCK_REPEAT_S, SimLoop
+    sink = _Sink()
+    loop = SimLoop(_StillWorld(), sink, {'clock': 10, 'state': 0, 'scene': 0, 'image': 0},
+                   1.0, may_advance=lambda sim_ns: False)
+    loop.start()
+    try:
+        start = time.monotonic()
+        assert wait_until(lambda: len(sink.clocks) >= 3, 20 * CLOCK_REPEAT_S)
+        assert time.monotonic() - start >= 2 * CLOCK_REPEAT_S * 0.9   # again, not a flood
+    finally:
+        loop.stop_requested.set()
+        loop.join(timeout=2.0)
+    assert set(sink.clocks) == {7_230 * MS} and loop.error is None

@@ -81,10 +81,10 @@ def test_the_scoring_scenario_and_robot_cores_import_no_ros_module(path):
 
 def test_every_node_file_is_the_only_rclpy_user_of_its_subsystem():
     """Within a subsystem only its ``*_node.py`` (and the shell, the recorder's bridge and
-    decoding, the bringup) touch rclpy or messages."""
+    decoding, the bringup, the bridge's tablet desk) touch rclpy or messages."""
     shells = {'shell', 'bringup'}
     allowed_files = {'rclpy_bridge.py', 'decoding.py', 'minimap_messages.py', 'markers.py',
-                     'cli.py'}
+                     'cli.py', 'tablet_desk.py'}
     bad = []
     for p in modules():
         sub = p.relative_to(PACKAGE).parts
