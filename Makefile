@@ -15,7 +15,7 @@ export AMENT_PREFIX_PATH := $(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PAT
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export PYTHONUNBUFFERED := 1
 
-.PHONY: venv demo check test bench clean system-deps portal console console-web chromium
+.PHONY: venv demo check test study bench clean system-deps portal console console-web chromium
 
 # The web console's page: npm packages pinned by package-lock.json (npm ci), bundled by
 # esbuild into $(WEB)/dist (served by the bridge; nothing comes from a CDN at run time).
@@ -64,7 +64,12 @@ check: venv
 # packages it needs (tools/install-system-deps.sh: chromium, postgresql, openssl, iproute2)
 # are installed first when missing (as root).
 test: venv console-web system-deps
-	$(VPY) -m pytest
+	$(VPY) -m pytest -m "not study"
+
+# The paper's cohort study in full (three scenarios, about 8 min), left out of make test,
+# which runs it on one scenario.
+study: venv
+	$(VPY) -m pytest -m study
 
 # Debian packages of the browser, store, HTTPS and two-host tests, installed only when missing.
 system-deps:
