@@ -17,6 +17,9 @@ pytestmark = pytest.mark.graph
 DURATION_S = 150
 
 
+# the soak lets the session running at its deadline end (up to its scenario's time limit):
+# the run's own timeout, not the suite's 300 s, bounds it
+@pytest.mark.timeout(DURATION_S + 960)
 def test_a_short_soak_finds_no_growth_and_reports_every_node(ros_domain, tmp_path):
     out = tmp_path / 'soak'
     run = subprocess.run([str(REPO / '.venv' / 'bin' / 'soak'), '--duration-s', str(DURATION_S),
