@@ -34,6 +34,12 @@ PSM_HOME = np.array([0.0, 0.0, 0.12, 0.0, 0.0, 0.0])   # config/arm_sim.yaml
 #: (repetition 1) near 0.18 m of insertion, tear it off its weld and by 0.21 m have laid
 #: it down beside the ring (checked in PyBullet; the table is reached near 0.22 m).
 TOPPLING_INSERTION_M = 0.212
+#: How the tower falls depends on the insertion's speed (checked in PyBullet, one command
+#: every 12-16 physics steps of 1 ms: laid down 22-26 mm from its place; 20-28 steps: it
+#: mostly rolls 22-25 cm across the table, at 28-30 it stays leaning, and with a command every
+#: 20 steps exactly it is pressed through the table): the test steps on 3 states (12 ms and the
+#: observer's latency), and asserts the tower moved, not how it lies.
+STATES_PER_STEP = 3
 
 
 def start_graph(launcher, tmp: Path, *, scenario: str | None) -> str:
@@ -173,7 +179,8 @@ def test_a_torn_off_tower_follows_its_simulated_pose_on_the_page(launcher, obser
         np.testing.assert_allclose(upright['position'], scene.prop('start_tower').position_m,
                                    atol=5e-4)
 
-        # Straight in, paced on the simulation's state stream (250 Hz): 2 cm/s.
+        # Straight in, 0.4 mm a step paced on the simulation's state stream (250 Hz): one
+        # step per STATES_PER_STEP states, about 3 cm/s.
         servo = observer.publisher(JointState, '/PSM1/servo_jp')
         steps = int((TOPPLING_INSERTION_M - PSM_HOME[2]) / 0.0004)
         for k in range(1, steps + 1):
@@ -181,12 +188,14 @@ def test_a_torn_off_tower_follows_its_simulated_pose_on_the_page(launcher, obser
             q[2] += (TOPPLING_INSERTION_M - PSM_HOME[2]) * k / steps
             seen = len(states)
             servo.publish(joint_state(JOINTS, observer.node.get_clock().now().to_msg(), q))
-            assert wait_until(lambda n=seen: len(states) >= n + 5, 5.0)
+            assert wait_until(lambda n=seen: len(states) >= n + STATES_PER_STEP, 5.0)
         detached = [json.loads(m.data) for _, m in list(events)]
         detached = [e for e in detached if e['type'] == 'tower_detached']
         assert detached and detached[0]['body'] == 'start_tower', 'the weld held'
-        assert wait_until(lambda: z_axis_up(tower[-1][1].pose) < 0.5, 10.0), \
-            'the torn-off tower did not fall over'
+        start = np.array(scene.prop('start_tower').position_m)
+        assert wait_until(lambda: np.linalg.norm(
+            pose_to_matrix(tower[-1][1].pose)[:3, 3] - start) > 5e-3, 10.0), \
+            'the torn-off tower did not move'
 
         def settled():
             now = time.monotonic_ns()

@@ -14,6 +14,8 @@ from sensor_msgs.msg import Joy
 
 from browser import Browser, BrowserError, browser_available
 from console_graph import ConsoleGraph, open_page
+from isle_academy_ros.console.policy import INPUT_TOPICS
+from isle_academy_ros.console.tablet import TABLET_COMMAND_TOPIC
 from isle_academy_ros.geometry import transform
 from isle_academy_ros.pedals.layout import load_pedal_layout
 from isle_academy_ros.pedals.trackers import load_feet_trackers_config
@@ -86,18 +88,27 @@ def tablet_says(page, fragment: str, timeout_s: float = 15.0) -> None:
 def calibrate_floor(page, timeout_s: float = 20.0) -> None:
     """Press "calibrate floor" as a person would: again while the answer is that a foot has
     no current pose (a sample older than foot_timeout_s, 0.2 s: a stutter of a loaded
-    machine between page and pedal_detector), until it says ✓; any other answer fails."""
+    machine between page and pedal_detector), until it says ✓; any other answer fails.
+    Not faster than a person, nor than the bridge lets tablet commands through (a click
+    over its rate limit is refused and never answered)."""
     status = "document.getElementById('tablet-status')"
     deadline = time.monotonic() + timeout_s
+    pause_s = 2.0 / INPUT_TOPICS[TABLET_COMMAND_TOPIC].rate_hz
+    clicks = 0
     while True:
         page.evaluate(f"{status}.textContent = ''")
         page.call('click', selector='#calibrate-floor')
-        page.wait_for(f"{status}.textContent.includes('calibrate_floor')", 15.0)
+        clicks += 1
+        try:
+            page.wait_for(f"{status}.textContent.includes('calibrate_floor')", 15.0)
+        except BrowserError as err:
+            raise AssertionError(f'no answer to click {clicks} on calibrate floor') from err
         said = page.evaluate(f"{status}.textContent")
         if said.startswith('✓ calibrate_floor: floor at'):
             return
         assert 'no current pose' in said and time.monotonic() < deadline, \
             f'the tablet says {said!r}'
+        time.sleep(pause_s)
 
 
 def clutch_pixel_black(page) -> bool:
