@@ -15,7 +15,7 @@ export AMENT_PREFIX_PATH := $(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PAT
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export PYTHONUNBUFFERED := 1
 
-.PHONY: venv demo check test study bench clean system-deps portal console console-web chromium
+.PHONY: venv demo check test study bench profile clean system-deps portal console console-web chromium
 
 # The web console's page: npm packages pinned by package-lock.json (npm ci), bundled by
 # esbuild into $(WEB)/dist (served by the bridge; nothing comes from a CDN at run time).
@@ -80,6 +80,11 @@ portal: venv
 
 bench: venv
 	$(VPY) bench/bench.py
+
+# Where each node of the demo graph spends its time: py-spy on every node at once
+# (bench/results/profile/summary.txt; as root).
+profile: venv
+	$(VPY) bench/profile_graph.py
 
 clean:
 	rm -rf $(VENV) build install log .pytest_cache

@@ -25,6 +25,10 @@ same run on the same machine (absolute numbers drift with load; ratios much less
 - simulated-time demo: the whole demo through bringup on wall time and with
   ``--sim-time``, wall seconds of each as a ratio (>1: faster than real time), and both
   final totals.
+- graph budget (bench/graph_budget.py): the whole demo graph on wall time, measured from
+  outside: each node's CPU share and the sum, resident memory, how soon it is ready,
+  ik_controller's wake-up gaps, arm_sim's real-time factor and state rate, the busiest
+  topics' message rates (issue 14's goals beside them).
 - portal: the trainee dashboard of a real ``portal`` process over 10,000 stored sessions
   in pages/s against a static file of the same server, and ingest throughput in
   sessions/s against scoring the same bags alone (``bench/portal_bench.py``).
@@ -559,6 +563,14 @@ def portal():
     from portal_bench import portal as run
     result = run()
     _write('portal', result)
+def _graph_budget():
+    sys.path.insert(0, str(REPO / 'bench'))
+    from graph_budget import graph_budget
+    result = graph_budget()
+    _write('graph_budget', result)
+    return result
+
+
 def _console_latency():
     sys.path.insert(0, str(REPO / 'bench'))
     from console_latency import console_latency
@@ -575,6 +587,7 @@ def main():
                         ('teleop latency', teleop_latency),
                         ('scoring', scoring), ('offline score', offline_score),
                         ('replay timing', replay_timing),
+                        ('graph budget', _graph_budget),
                         ('simulated-time demo', simulated_time_demo),
                         ('headless session (cohort engine)', headless_session),
                         ('portal', portal),
@@ -583,7 +596,7 @@ def main():
             continue
         print(f'== {name}')
         for key, value in bench().items():
-            print(f'  {key:<44} {value:12.3f}')
+            print(f'  {key:<56} {value:12.3f}')
 
 
 if __name__ == '__main__':

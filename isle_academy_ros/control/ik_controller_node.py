@@ -38,7 +38,7 @@ from isle_academy_ros.shell.parameters import Parameter, all_of, declare_paramet
     in_range, length, one_of, optional, positive
 from isle_academy_ros.shell.polled import Polled, never_called, take_latest
 from isle_academy_ros.shell.refusals import refusal_log
-from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
+from isle_academy_ros.shell.qos import EVENTS, LATCHED, LATEST, STREAM
 
 __all__ = ['IKController', 'PARAMETERS', 'main']
 
@@ -99,7 +99,7 @@ class IKController(GraphNode):
         self.sampled = []                   # (subscription, handler, key), read by the loop
 
         def sample(kind, topic, handler, key):
-            sub = self.create_subscription(kind, topic, never_called, STREAM,
+            sub = self.create_subscription(kind, topic, never_called, LATEST,
                                            callback_group=polled)
             self.sampled.append((sub, handler, key))
             return sub
@@ -119,7 +119,7 @@ class IKController(GraphNode):
             self.measured_subs[psm] = sample(JointState, f'/{psm}/setpoint_js',
                                              self.on_measured, psm)
             self.create_subscription(PoseStamped, f'/{psm}/servo_cp',
-                                     self.locked(self.on_servo_cp, psm), STREAM)
+                                     self.locked(self.on_servo_cp, psm), LATEST)
             self.pubs['servo_jp', psm] = self.create_publisher(JointState, f'/{psm}/servo_jp',
                                                                STREAM)
             self.pubs['setpoint_cp', psm] = self.create_publisher(

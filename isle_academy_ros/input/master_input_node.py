@@ -22,7 +22,7 @@ from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_state, pose_stamped, pose_in_frame
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, length, positive
-from isle_academy_ros.shell.qos import SCORED_STREAM, STREAM
+from isle_academy_ros.shell.qos import LATEST, SCORED_STREAM, STREAM
 from isle_academy_ros.shell.refusals import refusal_log
 
 __all__ = ['MasterInput', 'PARAMETERS', 'MASTERS', 'main']
@@ -65,9 +65,9 @@ class MasterInput(GraphNode):
                 JointState, f'/{arm}/gripper/measured_js', STREAM)
             self.closed_pubs[side] = self.create_publisher(Bool, f'/{arm}/gripper/closed', STREAM)
             self.create_subscription(PoseStamped, f'/vr/{side}_controller/pose',
-                                     lambda msg, s=side: self.on_pose(s, msg), STREAM)
+                                     lambda msg, s=side: self.on_pose(s, msg), LATEST)
             self.create_subscription(Joy, f'/vr/{side}_controller/joy',
-                                     lambda msg, s=side: self.on_joy(s, msg), STREAM)
+                                     lambda msg, s=side: self.on_joy(s, msg), LATEST)
 
     def on_pose(self, side, msg):
         topic = f'/vr/{side}_controller/pose'

@@ -48,7 +48,7 @@ from isle_academy_ros.shell.parameters import Parameter, at_least, declare_param
     existing_file, length, non_negative, one_of, optional, positive, unit_interval
 from isle_academy_ros.shell.polled import Polled, never_called, take_latest
 from isle_academy_ros.shell.corridor_edge import received
-from isle_academy_ros.shell.qos import EVENTS, LATCHED, STREAM
+from isle_academy_ros.shell.qos import EVENTS, LATCHED, LATEST, STREAM
 from isle_academy_ros.shell.refusals import refusal_log
 
 __all__ = ['TraineeNode', 'PARAMETERS', 'WATCHED_PEDALS', 'main']
@@ -141,10 +141,10 @@ class TraineeNode(GraphNode):
         # than dispatched at the arms' 250 Hz.
         self.polled = Polled()
         self.seen = [(self.create_subscription(PoseStamped, '/ECM/measured_cp', never_called,
-                                               STREAM, callback_group=self.polled),
+                                               LATEST, callback_group=self.polled),
                       self.on_ecm, '/ECM/measured_cp', WORLD),
                      (self.create_subscription(PoseStamped, f'/{self.instrument}/measured_cp',
-                                               never_called, STREAM, callback_group=self.polled),
+                                               never_called, LATEST, callback_group=self.polled),
                       self.on_tip, f'/{self.instrument}/measured_cp', ECM_TIP)]
         for pedal in WATCHED_PEDALS:
             self.create_subscription(Joy, pedal_topic(pedal),
@@ -197,7 +197,7 @@ class TraineeNode(GraphNode):
         for name in self.view.set_scene(scene):
             if name not in self.prop_subs:
                 self.prop_subs[name] = self.create_subscription(
-                    PoseStamped, f'/sim/props/{name}/pose', never_called, STREAM,
+                    PoseStamped, f'/sim/props/{name}/pose', never_called, LATEST,
                     callback_group=self.polled)
 
     def on_scope(self, msg):

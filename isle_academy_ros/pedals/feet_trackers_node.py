@@ -17,7 +17,6 @@ from functools import partial
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from rclpy.clock import Clock, ClockType
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from isle_academy_ros.pedals.layout import CONSOLE_FRAME, FOOT_NAMES
 from isle_academy_ros.pedals.trackers import (PARAMETER_DEFAULTS, RejectedSample, TrackerHealth,
@@ -27,13 +26,12 @@ from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import pose_stamped
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, length, positive
-from isle_academy_ros.shell.qos import EVENTS, STREAM
+from isle_academy_ros.shell.qos import EVENTS, LATEST, STREAM
 from isle_academy_ros.shell.refusals import refusal_log
 
-__all__ = ['FeetTrackersNode', 'PARAMETERS', 'TRACKER_QOS', 'main']
+__all__ = ['FeetTrackersNode', 'PARAMETERS', 'main']
 
 #: Tracker input: best effort matches both reliable and best-effort publishers.
-TRACKER_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 _CHECKS = {'timeout_s': positive, 'stuck_timeout_s': positive, 'check_rate_hz': positive,
@@ -71,7 +69,7 @@ class FeetTrackersNode(GraphNode):
         self._topics = {foot: tracker_topic(config.tracker_id(foot)) for foot in FOOT_NAMES}
         for foot in FOOT_NAMES:
             self.create_subscription(PoseStamped, self._topics[foot],
-                                     partial(self._on_tracker, foot), TRACKER_QOS)
+                                     partial(self._on_tracker, foot), LATEST)
         self.create_timer(1.0 / config.check_rate_hz, self._check)
         self.create_timer(config.diagnostics_period_s, self._publish_diagnostics)
 

@@ -53,7 +53,7 @@ from isle_academy_ros.shell.messages import pose_in_frame, rgb_image
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, existing_file, \
     in_range, length, non_negative, optional, positive
-from isle_academy_ros.shell.qos import EVENTS, STREAM
+from isle_academy_ros.shell.qos import EVENTS, LATEST, STREAM
 from isle_academy_ros.shell.refusals import refusal_log
 
 __all__ = ['PedalDetectorNode', 'PARAMETERS', 'main', 'parse_block_offset', 'CLICK_TOPIC',
@@ -125,7 +125,7 @@ class PedalDetectorNode(GraphNode):
                       for name in layout.names}
         for foot in FOOT_NAMES:
             self.create_subscription(PoseStamped, foot_topic(foot),
-                                     partial(self._on_foot, foot), STREAM)
+                                     partial(self._on_foot, foot), LATEST)
         self._status_feet = {status_name(foot): foot for foot in FOOT_NAMES}
         self._click = self.create_publisher(String, CLICK_TOPIC, EVENTS)
         self._image = self.create_publisher(Image, MINIMAP_IMAGE_TOPIC, STREAM)

@@ -38,7 +38,7 @@ from isle_academy_ros.shell.parameters import Parameter, declare_parameters, \
     existing_directory, non_negative, optional, positive, required
 from isle_academy_ros.shell.polled import Polled, never_called, take_latest
 from isle_academy_ros.shell.corridor_edge import received
-from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED, STREAM
+from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED, LATEST, STREAM
 from isle_academy_ros.shell.refusals import refusal_log
 
 __all__ = ['ScenarioManager', 'PARAMETERS', 'main']
@@ -120,10 +120,10 @@ class ScenarioManager(GraphNode):
         """Subscribe to the tip pose while it matters, and only then."""
         if wanted and not self.tip_subs:
             self.tip_subs = [
-                self.create_subscription(PoseStamped, '/ECM/measured_cp', self.on_ecm, STREAM),
+                self.create_subscription(PoseStamped, '/ECM/measured_cp', self.on_ecm, LATEST),
                 self.create_subscription(
                     PoseStamped, f'/{self.session.definition.instrument}/measured_cp',
-                    self.on_tip, STREAM)]
+                    self.on_tip, LATEST)]
         elif not wanted and self.tip_subs:
             for sub in self.tip_subs:
                 self.destroy_subscription(sub)

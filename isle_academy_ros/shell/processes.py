@@ -16,8 +16,13 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ['ManagedProcess', 'RunningProcess', 'StopTimeouts', 'process_state',
-           'running_processes', 'start_process', 'wait_until']
+__all__ = ['ManagedProcess', 'ProcessUsage', 'RunningProcess', 'StopTimeouts',
+           'process_state', 'process_usage', 'running_processes', 'start_process',
+           'wait_until']
+
+#: Clock ticks per second of /proc's CPU times, and the size of a memory page (bytes).
+_TICKS_PER_S = os.sysconf('SC_CLK_TCK')
+_PAGE_BYTES = os.sysconf('SC_PAGE_SIZE')
 
 _PR_SET_PDEATHSIG = 1
 
@@ -131,13 +136,37 @@ class RunningProcess:
     domain_id: int | None
 
 
+def _stat_fields(pid: int | str) -> list[str]:
+    """The fields of ``/proc/<pid>/stat`` after the command name: [0] the state, [1] the
+    parent, [11] and [12] user and system CPU (ticks), [21] resident pages (proc(5));
+    OSError when the process is gone."""
+    return Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+
+
 def process_state(pid: int) -> str:
     """The state letter of ``pid`` (``R``, ``S``, ``T`` stopped, ``Z``…), or ``gone``."""
     try:
-        stat = Path(f'/proc/{pid}/stat').read_text()
+        return _stat_fields(pid)[0]
     except OSError:
         return 'gone'
-    return stat.rsplit(')', 1)[1].split()[0]
+
+
+@dataclass(frozen=True)
+class ProcessUsage:
+    """What a process has used so far: CPU seconds (user + system, all its threads) and
+    its resident memory now (bytes)."""
+    cpu_s: float
+    rss_bytes: int
+
+
+def process_usage(pid: int) -> ProcessUsage | None:
+    """``pid``'s CPU time and resident memory, from ``/proc``; None when it is gone."""
+    try:
+        fields = _stat_fields(pid)
+    except OSError:
+        return None
+    return ProcessUsage((int(fields[11]) + int(fields[12])) / _TICKS_PER_S,
+                        int(fields[21]) * _PAGE_BYTES)
 
 
 def running_processes() -> Iterator[RunningProcess]:
@@ -146,7 +175,7 @@ def running_processes() -> Iterator[RunningProcess]:
         if not entry.name.isdigit() or int(entry.name) == os.getpid():
             continue
         try:
-            parent = int((entry / 'stat').read_text().rsplit(')', 1)[1].split()[1])
+            parent = int(_stat_fields(entry.name)[1])
             argv = [a for a in (entry / 'cmdline').read_bytes().split(b'\0') if a]
             environ = (entry / 'environ').read_bytes().split(b'\0')
         except (OSError, ValueError, IndexError):

@@ -1,11 +1,21 @@
 """The QoS profiles of the graph, named for what they carry."""
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ['STREAM', 'SCORED_STREAM', 'EVENTS', 'EVENT_LOG', 'LATCHED']
+__all__ = ['STREAM', 'LATEST', 'SCORED_STREAM', 'EVENTS', 'EVENT_LOG', 'LATCHED']
 
 #: Streamed state and commands (poses, joint states): latest wins, reliable on loopback.
 STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                     reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.VOLATILE)
+
+#: Subscribing to a stream of which only the newest sample matters (device poses,
+#: commands, the arms' state for control): best effort, so it matches any publisher and
+#: a lost sample is just gone. A reliable reader hands samples over in order: one lost
+#: while its process was stopped holds every later one until the writer repairs it, which
+#: takes until the writer's next heartbeat (seconds) when the writer has gone quiet, as a
+#: graph on simulated time does while it waits for that very reader.
+LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                    reliability=ReliabilityPolicy.BEST_EFFORT,
                     durability=DurabilityPolicy.VOLATILE)
 
 #: A stream whose every sample counts (the arm and master states the score follows): its

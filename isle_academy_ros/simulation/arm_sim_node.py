@@ -50,10 +50,10 @@ from isle_academy_ros.shell.parameters import Parameter, declare_parameters, in_
     non_negative, positive
 from isle_academy_ros.shell.corridor_edge import received
 from isle_academy_ros.shell.refusals import refusal_log
-from isle_academy_ros.shell.qos import EVENTS, LATCHED, SCORED_STREAM, STREAM
+from isle_academy_ros.shell.qos import EVENTS, LATCHED, LATEST, SCORED_STREAM, STREAM
 from isle_academy_ros.simulation.camera import CameraModel, camera_from_parameters
 from isle_academy_ros.simulation.markers import camera_info, marker_array
-from isle_academy_ros.simulation.pacing import Pacer
+from isle_academy_ros.simulation.pacing import Pacer, PhysicsCounts, physics_timing
 from isle_academy_ros.simulation.world_config import SCENE_RATE_HZ, STATE_RATE_HZ, WorldConfig, \
     world_config
 from isle_academy_ros.robot.arms import JAW_JOINTS, PSM_HOME_JOINTS
@@ -85,6 +85,7 @@ class SimLoop(threading.Thread):
         self.lock = threading.Lock()
         self.stop_requested = threading.Event()
         self.error = None
+        self.counts = PhysicsCounts()   # replaced whole by the physics thread, read by the node
 
     def command(self, key, value):
         with self.lock:
@@ -112,7 +113,10 @@ class SimLoop(threading.Thread):
                 if self.every['clock'] and time.monotonic() - clock_told >= CLOCK_REPEAT_S:
                     sink.publish_clock(world.time_ns)
                     clock_told = time.monotonic()
+                held = time.monotonic()
                 time.sleep(0.001)
+                self.counts = replace(self.counts,
+                                      held_s=self.counts.held_s + time.monotonic() - held)
                 continue
             with self.lock:
                 commands, self.commands = self.commands, {}
@@ -128,9 +132,12 @@ class SimLoop(threading.Thread):
             if self._due('clock', steps):
                 sink.publish_clock(world.time_ns)
                 clock_told = time.monotonic()
-            if self._due('state', steps):
+            state = self._due('state', steps)
+            if state:
                 sink.publish_state(world.time_ns, {a: world.arm_state(a) for a in world.arms},
                                    world.prop_poses())
+            c = self.counts
+            self.counts = PhysicsCounts(c.steps + 1, c.states + state, c.behind, c.held_s)
             if events:
                 sink.publish_events(world.time_ns, events)
             if self._due('scene', steps):
@@ -144,6 +151,7 @@ class SimLoop(threading.Thread):
                     time.sleep(delay)
                 elif delay < -0.1:  # far behind (machine busy): drop the debt, do not sprint
                     next_step = time.monotonic()
+                    self.counts = replace(self.counts, behind=self.counts.behind + 1)
             elif steps % 50 == 0:
                 time.sleep(0)  # let the executor thread take the commands
 
@@ -213,6 +221,10 @@ class ArmSim(GraphNode):
                             self.may_advance if self.sim_clock else None)
         self._create_endpoints(every)
         self.create_timer(0.5, self.check_loop)
+        self.state_rate_hz = p['physics_rate_hz'] / every['state']
+        self.timing_pub = self.create_publisher(String, '/arm_sim/timing', STREAM)
+        self.timing_since = (time.monotonic(), self.loop.counts)
+        self.create_timer(1.0, self.report_timing)
         self.loop.start()
 
     def _pace_subscriptions(self, p):
@@ -222,7 +234,7 @@ class ArmSim(GraphNode):
         own = {f'/{arm}/servo_jp' for arm in self.world.arms}
         for topic in self.pace_topics - own:
             kind = JointState if topic.endswith(('servo_jp', '_js')) else PoseStamped
-            self.create_subscription(kind, topic, lambda m, t=topic: self.on_pace(t, m), STREAM)
+            self.create_subscription(kind, topic, lambda m, t=topic: self.on_pace(t, m), LATEST)
 
     def _create_endpoints(self, every):
         self.pubs = {}
@@ -234,13 +246,13 @@ class ArmSim(GraphNode):
                                      ('local/measured_cp', PoseStamped, STREAM)):
                 self.pubs[arm, topic] = self.create_publisher(kind, f'/{arm}/{topic}', qos)
             self.create_subscription(JointState, f'/{arm}/servo_jp',
-                                     lambda msg, a=arm: self.on_servo_jp(a, msg), STREAM)
+                                     lambda msg, a=arm: self.on_servo_jp(a, msg), LATEST)
         for arm in self.psm_arms:
             self.pubs[arm, 'jaw'] = self.create_publisher(JointState, f'/{arm}/jaw/measured_js',
                                                           STREAM)
             self.pubs[arm, 'in_view'] = self.create_publisher(Bool, f'/{arm}/in_view', EVENTS)
             self.create_subscription(JointState, f'/{arm}/jaw/servo_jp',
-                                     lambda msg, a=arm: self.on_jaw(a, msg), STREAM)
+                                     lambda msg, a=arm: self.on_jaw(a, msg), LATEST)
         self.events_pub = self.create_publisher(String, '/sim/events', EVENTS)
         self.counters_pub = self.create_publisher(String, '/sim/counters', LATCHED)
         self.markers_pub = self.create_publisher(MarkerArray, '/sim/scene_markers', STREAM)
@@ -301,6 +313,14 @@ class ArmSim(GraphNode):
     def may_advance(self, sim_ns):
         """Whether the physics may step on: no live pace topic lags too far behind."""
         return self.pacer.may_advance(sim_ns, time.monotonic())
+
+    def report_timing(self):
+        """How the physics kept up over the last second (wall), JSON on /arm_sim/timing."""
+        now, counts = time.monotonic(), self.loop.counts
+        (since, before), self.timing_since = self.timing_since, (now, counts)
+        if now > since:
+            self.timing_pub.publish(String(data=json.dumps(physics_timing(
+                before, counts, now - since, self.world.step_ns / 1e9, self.state_rate_hz))))
 
     def check_loop(self):
         if self.loop.error is not None:

@@ -6,12 +6,43 @@ clock (monotonic), both given by the caller. A *pace topic* is heard with the si
 stamp it carries; the physics holds while one heard within the last ``silence_s`` of
 wall time is stamped more than ``max_lead_ns`` behind the simulation. A topic silent
 longer (its node gone, or starved for that long) no longer holds it.
+
+:func:`physics_timing` says how the physics kept up over a stretch of wall time (what
+arm_sim publishes on ``/arm_sim/timing``).
 """
 from __future__ import annotations
 
 import threading
+from dataclasses import dataclass
 
-__all__ = ['Pacer']
+__all__ = ['Pacer', 'PhysicsCounts', 'physics_timing']
+
+
+@dataclass(frozen=True)
+class PhysicsCounts:
+    """What the physics loop has done so far: steps, state batches published, times it
+    fell more than 0.1 s behind wall time and dropped the debt, and wall seconds held
+    (waiting for the graph on simulated time)."""
+    steps: int = 0
+    states: int = 0
+    behind: int = 0
+    held_s: float = 0.0
+
+
+def physics_timing(before: PhysicsCounts, after: PhysicsCounts, wall_s: float,
+                   step_s: float, state_rate_hz: float) -> dict[str, float]:
+    """The physics over ``wall_s`` of wall time between two counts: steps per wall second,
+    the real-time factor (simulated s per wall s), state batches per second against
+    ``state_rate_hz``, how often it dropped the debt of being behind, and the share of
+    the time it was held."""
+    if wall_s <= 0:
+        raise ValueError(f'wall_s must be > 0, got {wall_s}')
+    steps = after.steps - before.steps
+    return {'steps_per_s': steps / wall_s, 'real_time_factor': steps * step_s / wall_s,
+            'state_rate_hz': (after.states - before.states) / wall_s,
+            'target_state_rate_hz': state_rate_hz,
+            'fell_behind': float(after.behind - before.behind),
+            'held_fraction': (after.held_s - before.held_s) / wall_s}
 
 
 class Pacer:

@@ -1,7 +1,7 @@
 """The console tablet and tracked feet at the web console (``bringup --console
---tracked-feet``), in headless Chromium against a real graph: foot-tracker poses a browser
-sends press the pedals through feet_trackers and pedal_detector (the page's pedal keys send
-nothing); the tablet recalibrates the floor, moves the pedal block and sets the head height
+--tracked-feet``), in headless Chromium against a real graph: foot-tracker poses (a browser's through the
+bridge, then a tracker node's) press the pedals through feet_trackers and pedal_detector
+(the page's pedal keys send nothing); the tablet recalibrates the floor, moves the pedal block and sets the head height
 on the nodes themselves, and refuses the head height while a master drives its arm."""
 import json
 import time
@@ -59,12 +59,12 @@ def parameter(graph, node: str, name: str):
         graph.observer.node.destroy_client(client)
 
 
-def stream_feet(page) -> None:
-    """The page publishes both trackers at 60 Hz from ``window.feet`` (what a tracker relay
-    connected to the bridge would do), with 0.1 mm of jitter so they never look frozen."""
+def stream_feet_from_page(page) -> None:
+    """The page publishes both trackers at 60 Hz (as a headset page may), with 0.1 mm of
+    jitter so they never look frozen; ``stop_page_feet`` ends it."""
     feet = {foot: tracker_position(foot, FLAT[foot]) for foot in FLAT}
-    page.evaluate(f"""(() => {{ window.feet = {json.dumps(feet)};
-      setInterval(() => {{ for (const [foot, p] of Object.entries(window.feet)) {{
+    page.evaluate(f"""(() => {{ const feet = {json.dumps(feet)};
+      window.feetTimer = setInterval(() => {{ for (const [foot, p] of Object.entries(feet)) {{
         const j = () => (Math.random() - 0.5) * 2e-4;
         consoleApp.connection.publish(`/vr/trackers/tracker_${{foot}}_foot/pose`,
           'geometry_msgs/msg/PoseStamped', {{header: {{stamp: {{sec: 0, nanosec: 0}},
@@ -72,8 +72,41 @@ def stream_feet(page) -> None:
           orientation: {{x: 0, y: 0, z: 0, w: 1}}}}}}); }} }}, 16); }})()""")
 
 
-def put_foot(page, foot: str, sole_xyz) -> None:
-    page.evaluate(f"window.feet.{foot} = {json.dumps(tracker_position(foot, sole_xyz))}")
+def stop_page_feet(page) -> None:
+    page.evaluate("clearInterval(window.feetTimer)")
+
+
+class TrackerRelay:
+    """Both trackers at 60 Hz on DDS, as a tracker driver node would publish them (frame
+    vr_world, stamped now, 0.1 mm of jitter): steadier than the page's timers, which wait
+    while its main thread renders, on a loaded machine longer than the pedals' foot
+    timeout (0.2 s). ``put`` moves a foot's sole, ``drop`` silences its tracker."""
+
+    def __init__(self, observer) -> None:
+        from geometry_msgs.msg import PoseStamped
+        self.node = observer.node
+        self.feet = {foot: tracker_position(foot, FLAT[foot]) for foot in FLAT}
+        self.pubs = {foot: observer.publisher(PoseStamped, f'/vr/trackers/tracker_{foot}_foot/pose')
+                     for foot in FLAT}
+        self.rng = np.random.default_rng(7)
+        self.timer = self.node.create_timer(1 / 60, self._publish)
+
+    def _publish(self) -> None:
+        from isle_academy_ros.shell.messages import pose_stamped
+        stamp = self.node.get_clock().now().to_msg()
+        for foot, p in list(self.feet.items()):
+            jitter = np.append(self.rng.uniform(-1e-4, 1e-4, 2), 0.0)
+            self.pubs[foot].publish(pose_stamped(transform(np.eye(3), np.array(p) + jitter),
+                                                 'vr_world', stamp))
+
+    def put(self, foot: str, sole_xyz) -> None:
+        self.feet = {**self.feet, foot: tracker_position(foot, sole_xyz)}
+
+    def drop(self, foot: str) -> None:
+        self.feet = {f: p for f, p in self.feet.items() if f != foot}
+
+    def close(self) -> None:
+        self.node.destroy_timer(self.timer)
 
 
 def tablet_says(page, fragment: str, timeout_s: float = 15.0) -> None:
@@ -120,7 +153,7 @@ def clutch_pixel_black(page) -> bool:
 def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_height(
         feet_graph):
     graph = feet_graph
-    page = Browser()
+    page, relay = Browser(), None
     try:
         open_page(page, graph)
         page.wait_for("consoleApp.tablet.state.viewer_position_m !== null && "
@@ -128,9 +161,12 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
         assert page.evaluate("document.getElementById('head-now').textContent") == '1.20 m'
         assert page.evaluate("document.getElementById('block').hidden") is False
 
-        # feet flat on the floor beside the block: both shown, nothing pressed
-        stream_feet(page)
+        # feet flat on the floor beside the block, their trackers published by the page
+        # through the bridge: both shown, nothing pressed; then by a tracker node on DDS
+        stream_feet_from_page(page)
         page.wait_for("consoleApp.minimap.feet.left && consoleApp.minimap.feet.right", 15.0)
+        relay = TrackerRelay(graph.observer)
+        stop_page_feet(page)
         calibrate_floor(page)
 
         # the pedal keys send nothing, and a pedal message from the page is refused
@@ -148,7 +184,7 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
         assert parameter(graph, 'master_input', 'viewer_position_m')[2] == pytest.approx(1.2)
 
         # the left foot presses the clutch: black on the mini-map, PSM1 clutched
-        put_foot(page, 'left', (CLUTCH.centre_x_m, CLUTCH.centre_y_m, 0.03))
+        relay.put('left', (CLUTCH.centre_x_m, CLUTCH.centre_y_m, 0.03))
         assert wait_until(lambda: graph.pedals and graph.pedals[-1][1].buttons[0] == 1, 10.0)
         assert wait_until(lambda: teleop_state(graph) == 'CLUTCHED', 10.0)
         assert wait_until(lambda: clutch_pixel_black(page), 10.0)
@@ -164,7 +200,7 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
         assert page.evaluate("document.getElementById('head-now').textContent") == '1.21 m'
 
         # lift the foot: released, following again
-        put_foot(page, 'left', FLAT['left'])
+        relay.put('left', FLAT['left'])
         assert wait_until(lambda: graph.pedals[-1][1].buttons[0] == 0, 10.0)
         assert wait_until(lambda: teleop_state(graph) == 'ENABLED', 10.0)
 
@@ -178,9 +214,11 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
         assert after[1] == before[1] - 3 and after[0] == before[0]   # 300 px/m, x up the map
 
         # a tracker that goes silent: its foot leaves the mini-map
-        page.evaluate("delete window.feet.right")
+        relay.drop('right')
         page.wait_for("(() => { const f = consoleApp.minimap.feet.right;"
                       " return performance.now() - f.t > 500; })()", 10.0)
     finally:
+        if relay is not None:
+            relay.close()
         page.close()
         time.sleep(0.2)

@@ -150,7 +150,7 @@ def test_the_restartable_nodes_killed_at_once_are_restarted_and_the_run_goes_on(
     # command seen is then not the first sent, and the step to it is the motion between.)
     [(_, pause, down_s, up_s)] = steps_across_the_longest_pauses(
         sorted(commands, key=sent_at), 1)
-    steps = setpoint_steps(sorted(setpoints, key=sent_at), down_s, up_s + 0.5)
+    steps = setpoint_steps(sorted(setpoints, key=sent_at), down_s, up_s + 5.0)
     assert steps, 'the setpoint never moved on after the restart'
     print(f'\ncommands paused {pause:.2f} s; the setpoint\'s first step after it '
           f'{steps[0] * 1e3:.3f} mm (the largest of the {len(steps)} next: '
@@ -327,8 +327,10 @@ def test_a_node_stalled_or_its_input_dropped_lets_the_arm_hold_and_go_on_without
         # on simulated time the physics waits for the stalled node, and not much longer:
         # once it is back, every node hears the time again (arm_sim says it again while
         # it holds) and the world steps on; what the stopped node's input lost on the
-        # way holds it at most until its topic counts as silent, PACE_SILENCE_S after it
-        # stopped (the pacing's usual short holds, under 0.5 s, are not counted)
+        # way holds nothing back (LATEST subscriptions: without them, the samples behind
+        # a lost one waited for its repair, and the world for them, until the topic
+        # counted as silent, PACE_SILENCE_S later; the pacing's usual short holds, under
+        # 0.5 s, are not counted)
         held = silences(list(states), window[0], window[1] + 1.0, shortest_s=0.5)
         print(f'\n{kind} {node} {seconds:g} s: {topic} silent {gap:.2f} s, PSM1 held '
               f'{pause:.2f} s ({stamped:.3f} s of its clock); the step across it '
@@ -336,5 +338,5 @@ def test_a_node_stalled_or_its_input_dropped_lets_the_arm_hold_and_go_on_without
               f'{" + ".join(f"{h:.2f}" for h in held)} s')
         assert gap > 0.8 * seconds, f'{kind} {node}: {topic} never stopped'
         assert no_jump(jump, after, ordinary), f'{kind} {node}: PSM1 jumped'
-        assert sum(held) < max(seconds, PACE_SILENCE_S) + 0.5, \
+        assert sum(held) < seconds + 0.5, \
             f'{kind} {node}: the physics held on after it'

@@ -59,3 +59,27 @@ def test_a_running_node_is_found_by_its_executable_domain_and_parent_and_seen_st
     finally:
         process.stop(StopTimeouts(sigint_s=5.0))
     assert process_state(process.pid) == 'gone'
+
+
+def test_a_process_usage_counts_its_cpu_time_and_memory(tmp_path):
+    import os
+
+    from isle_academy_ros.shell.processes import process_usage
+    script = tmp_path / 'busy'
+    # about 0.3 s of CPU and 50 MB held, then idle until stopped
+    script.write_text('import time\nblock = bytearray(50 * 2**20)\nblock[::4096] = b"x" * '
+                      'len(block[::4096])\nend = time.process_time() + 0.3\n'
+                      'while time.process_time() < end: pass\n'
+                      'print("done", flush=True)\ntime.sleep(60)\n')
+    process = start_process('busy', [sys.executable, str(script)], env=dict(os.environ),
+                            log_path=tmp_path / 'busy.log')
+    try:
+        assert wait_until(lambda: 'done' in (tmp_path / 'busy.log').read_text(), 20.0)
+        usage = process_usage(process.pid)
+        assert 0.3 <= usage.cpu_s < 5.0
+        assert usage.rss_bytes > 50 * 2**20
+        mine = process_usage(os.getpid())
+        assert mine.cpu_s > 0 and mine.rss_bytes > 0
+    finally:
+        process.stop(StopTimeouts(sigint_s=5.0))
+    assert process_usage(process.pid) is None

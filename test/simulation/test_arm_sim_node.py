@@ -3,6 +3,7 @@ commands are ignored; an outside process breaks the glass of Wrist Articulation 
 touches its ball gently; the scene, the endoscope image and the clock are published."""
 import json
 import math
+import time
 
 import numpy as np
 import pytest
@@ -214,3 +215,24 @@ def test_with_publish_clock_the_stamps_are_simulation_time(launcher, observer):
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
     assert all(s % 4_000_000 == 0 for s in stamps), 'states every 4 ms of simulated time'
     assert stamp_to_ns(clock[-1][1].clock) % 10_000_000 == 0, '/clock every 10 ms (100 Hz)'
+
+
+def test_the_physics_timing_agrees_with_the_states_an_outside_subscriber_counts(observer, sim):
+    timing = observer.collect(String, '/arm_sim/timing')
+    assert observer.wait_for(lambda: len(timing) >= 2, 10.0), 'no /arm_sim/timing'
+    counted_from, states_before = time.monotonic(), len(sim)
+    reports_before = len(timing)
+    assert observer.wait_for(lambda: len(timing) >= reports_before + 4, 10.0)
+    counted_rate = (len(sim) - states_before) / (time.monotonic() - counted_from)
+    reports = [json.loads(m.data) for _, m in list(timing)[reports_before:]]
+    assert set(reports[0]) == {'steps_per_s', 'real_time_factor', 'state_rate_hz',
+                               'target_state_rate_hz', 'fell_behind', 'held_fraction'}
+    reported_rate = float(np.mean([r['state_rate_hz'] for r in reports]))
+    print(f'\nstates: {reported_rate:.1f}/s reported, {counted_rate:.1f}/s counted; real-time '
+          f'factor {np.mean([r["real_time_factor"] for r in reports]):.2f}')
+    assert reported_rate == pytest.approx(counted_rate, rel=0.25)
+    for r in reports:    # one state batch every 4 steps of 1 ms (250 Hz at 1 kHz)
+        assert r['target_state_rate_hz'] == 250.0 and r['held_fraction'] == 0.0
+        assert r['steps_per_s'] == pytest.approx(4 * r['state_rate_hz'], abs=8.0)
+        assert r['real_time_factor'] == pytest.approx(r['steps_per_s'] / 1000.0)
+        assert 0.0 < r['real_time_factor'] < 1.1    # paced on wall time: never ahead of it

@@ -78,3 +78,16 @@ def test_while_the_physics_holds_the_clock_is_said_again():
         loop.stop_requested.set()
         loop.join(timeout=2.0)
     assert set(sink.clocks) == {7_230 * MS} and loop.error is None
+
+
+def test_the_physics_timing_says_how_it_kept_up_with_wall_time():
+    from isle_academy_ros.simulation.pacing import PhysicsCounts, physics_timing
+    before = PhysicsCounts(steps=1000, states=250, behind=0, held_s=0.0)
+    after = PhysicsCounts(steps=2400, states=600, behind=1, held_s=0.5)
+    timing = physics_timing(before, after, 2.0, 1e-3, 250.0)
+    assert timing == {'steps_per_s': 700.0, 'real_time_factor': pytest.approx(0.7),
+                      'state_rate_hz': 175.0,
+                      'target_state_rate_hz': 250.0, 'fell_behind': 1.0,
+                      'held_fraction': 0.25}
+    with pytest.raises(ValueError, match='wall_s'):
+        physics_timing(before, after, 0.0, 1e-3, 250.0)
