@@ -36,6 +36,28 @@ WINDOW_S = 20.0
 TOPICS_SHOWN = 8
 
 
+def start_demo(domain_id: int, session: str):
+    """The demo through bringup on wall time, on ``domain_id``, recorded as ``session``
+    under a new temporary folder: (the bringup process, that folder)."""
+    sys.path.insert(0, str(REPO / 'test'))
+    from ros_harness import ros_environment
+
+    from isle_academy_ros.shell.processes import start_process
+    root = Path(tempfile.mkdtemp(prefix=f'bench_{session}_'))
+    bringup = start_process('bringup', [
+        str(Path(sys.prefix) / 'bin' / 'bringup'), '--domain-id', str(domain_id),
+        '--bag-root', str(root), '--log-dir', str(root / 'logs'), '--session-name', session,
+        '--linger-s', '0'], env=ros_environment(domain_id), cwd=REPO,
+        log_path=root / 'bringup.log')
+    return bringup, root
+
+
+def demo_nodes(bringup) -> dict[str, int]:
+    """The node processes bringup started, by name: their pids."""
+    from isle_academy_ros.shell.processes import running_processes
+    return {p.name: p.pid for p in running_processes() if p.parent == bringup.pid}
+
+
 def cpu_shares(first: dict, last: dict, wall_s: float) -> dict[str, float]:
     """Cores used by each process over ``wall_s``, from two usage samples by name (a
     process gone, or new, in between is left out)."""
@@ -45,35 +67,26 @@ def cpu_shares(first: dict, last: dict, wall_s: float) -> dict[str, float]:
 
 def graph_budget(window_s: float = WINDOW_S, warmup_s: float = WARMUP_S) -> dict[str, float]:
     sys.path.insert(0, str(REPO / 'test'))
-    from ros_harness import DomainLease, Observer, ros_environment
+    from ros_harness import DomainLease, Observer
     from sensor_msgs.msg import JointState
     from std_msgs.msg import String
 
     from isle_academy_ros.recording.bag_metadata import read_metadata
-    from isle_academy_ros.shell.processes import process_usage, running_processes, \
-        start_process, wait_until
+    from isle_academy_ros.shell.processes import process_usage, wait_until
 
     lease = DomainLease()
-    root = Path(tempfile.mkdtemp(prefix='bench_budget_'))
     observer = Observer(lease.domain_id, 'bench_budget')
     ik_timing = observer.collect(String, '/ik_controller/timing')
     sim_timing = observer.collect(String, '/arm_sim/timing')
     commands = observer.collect(JointState, '/PSM1/servo_jp', raw=True)
     started = time.monotonic()
-    bringup = start_process('bringup', [
-        str(Path(sys.prefix) / 'bin' / 'bringup'), '--domain-id', str(lease.domain_id),
-        '--bag-root', str(root), '--log-dir', str(root / 'logs'), '--session-name', 'budget',
-        '--linger-s', '0'], env=ros_environment(lease.domain_id), cwd=REPO,
-        log_path=root / 'bringup.log')
+    bringup, root = start_demo(lease.domain_id, 'budget')
     try:
         if not wait_until(lambda: commands, 120.0):
             return {'error: no /PSM1/servo_jp within 120 s': 1.0}
         ready_s = commands[0][0] / 1e9 - started
         time.sleep(max(0.0, warmup_s - (time.monotonic() - started)))
-
-        def nodes() -> dict[str, int]:
-            return {p.name: p.pid for p in running_processes() if p.parent == bringup.pid}
-        pids = nodes()
+        pids = demo_nodes(bringup)
         first = {name: process_usage(pid) for name, pid in pids.items()}
         opened, reports = time.monotonic(), (len(ik_timing), len(sim_timing))
         rss_peak = dict.fromkeys(pids, 0)

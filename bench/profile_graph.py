@@ -21,7 +21,6 @@ import argparse
 import collections
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -63,24 +62,21 @@ def main(argv=None) -> int:
     parser.add_argument('--out', type=Path, default=REPO / 'bench' / 'results' / 'profile')
     args = parser.parse_args(argv)
     sys.path.insert(0, str(REPO / 'test'))
-    from ros_harness import DomainLease, ros_environment
+    sys.path.insert(0, str(REPO / 'bench'))
+    from graph_budget import demo_nodes, start_demo
+    from ros_harness import DomainLease
 
-    from isle_academy_ros.shell.processes import running_processes, start_process, wait_until
+    from isle_academy_ros.shell.processes import wait_until
     py_spy = Path(sys.prefix) / 'bin' / 'py-spy'
     if not py_spy.is_file():
         print(f'profile: {py_spy} is missing: make venv', file=sys.stderr)
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
     lease = DomainLease()
-    root = Path(tempfile.mkdtemp(prefix='profile_graph_'))
-    bringup = start_process('bringup', [
-        str(Path(sys.prefix) / 'bin' / 'bringup'), '--domain-id', str(lease.domain_id),
-        '--bag-root', str(root), '--log-dir', str(root / 'logs'), '--session-name', 'profile',
-        '--linger-s', '0'], env=ros_environment(lease.domain_id), cwd=REPO,
-        log_path=root / 'bringup.log')
+    bringup, _ = start_demo(lease.domain_id, 'profile')
     try:
         time.sleep(args.warmup_s)
-        nodes = {p.name: p.pid for p in running_processes() if p.parent == bringup.pid}
+        nodes = demo_nodes(bringup)
         samplers = {name: subprocess.Popen(
             [str(py_spy), 'record', '--pid', str(pid), '--duration', str(int(args.seconds)),
              '--rate', str(args.rate), '--format', 'raw', '--threads',

@@ -85,7 +85,9 @@ class SimLoop(threading.Thread):
         self.lock = threading.Lock()
         self.stop_requested = threading.Event()
         self.error = None
-        self.counts = PhysicsCounts()   # replaced whole by the physics thread, read by the node
+        # counted by the physics thread, read once a second by the node (counts())
+        self.steps = self.states = self.behind = 0
+        self.held_s = 0.0
 
     def command(self, key, value):
         with self.lock:
@@ -96,6 +98,9 @@ class SimLoop(threading.Thread):
             self._loop()
         except Exception as err:  # noqa: BLE001 — reported by the node, which then exits
             self.error = err
+
+    def counts(self) -> PhysicsCounts:
+        return PhysicsCounts(self.steps, self.states, self.behind, self.held_s)
 
     def _due(self, what, steps):
         return self.every[what] and steps % self.every[what] == 0
@@ -115,8 +120,7 @@ class SimLoop(threading.Thread):
                     clock_told = time.monotonic()
                 held = time.monotonic()
                 time.sleep(0.001)
-                self.counts = replace(self.counts,
-                                      held_s=self.counts.held_s + time.monotonic() - held)
+                self.held_s += time.monotonic() - held
                 continue
             with self.lock:
                 commands, self.commands = self.commands, {}
@@ -132,12 +136,11 @@ class SimLoop(threading.Thread):
             if self._due('clock', steps):
                 sink.publish_clock(world.time_ns)
                 clock_told = time.monotonic()
-            state = self._due('state', steps)
-            if state:
+            self.steps = steps
+            if self._due('state', steps):
                 sink.publish_state(world.time_ns, {a: world.arm_state(a) for a in world.arms},
                                    world.prop_poses())
-            c = self.counts
-            self.counts = PhysicsCounts(c.steps + 1, c.states + state, c.behind, c.held_s)
+                self.states += 1
             if events:
                 sink.publish_events(world.time_ns, events)
             if self._due('scene', steps):
@@ -151,7 +154,7 @@ class SimLoop(threading.Thread):
                     time.sleep(delay)
                 elif delay < -0.1:  # far behind (machine busy): drop the debt, do not sprint
                     next_step = time.monotonic()
-                    self.counts = replace(self.counts, behind=self.counts.behind + 1)
+                    self.behind += 1
             elif steps % 50 == 0:
                 time.sleep(0)  # let the executor thread take the commands
 
@@ -223,7 +226,7 @@ class ArmSim(GraphNode):
         self.create_timer(0.5, self.check_loop)
         self.state_rate_hz = p['physics_rate_hz'] / every['state']
         self.timing_pub = self.create_publisher(String, '/arm_sim/timing', STREAM)
-        self.timing_since = (time.monotonic(), self.loop.counts)
+        self.timing_since = (time.monotonic(), self.loop.counts())
         self.create_timer(1.0, self.report_timing)
         self.loop.start()
 
@@ -316,7 +319,7 @@ class ArmSim(GraphNode):
 
     def report_timing(self):
         """How the physics kept up over the last second (wall), JSON on /arm_sim/timing."""
-        now, counts = time.monotonic(), self.loop.counts
+        now, counts = time.monotonic(), self.loop.counts()
         (since, before), self.timing_since = self.timing_since, (now, counts)
         if now > since:
             self.timing_pub.publish(String(data=json.dumps(physics_timing(
