@@ -12,7 +12,7 @@ included), measured from outside while its session runs:
 
 It only subscribes to the two timing topics and ``/PSM1/servo_jp`` (raw), so it adds
 little to what it measures. The goals (issue 14, 2-core machine): the sum ≤ 1.0 core,
-wake-up gap p99 ≤ 2 ms, real-time factor 1.0 at 250 state batches/s, RSS ≤ 600 MB in all,
+wake-up gap p99 ≤ 2 ms, real-time factor 1.0 at the documented state rate (100 batches/s), RSS ≤ 600 MB in all,
 ready ≤ 5 s.
 """
 from __future__ import annotations
@@ -124,7 +124,8 @@ def graph_budget(window_s: float = WINDOW_S, warmup_s: float = WARMUP_S) -> dict
         result['ik solves/s'] = statistics.median(r['ik_solves_per_s'] for r in ik)
     if sim:
         result['arm_sim real-time factor'] = statistics.median(r['real_time_factor'] for r in sim)
-        result['arm_sim state batches/s (of 250)'] = statistics.median(
+        target = statistics.median(r['target_state_rate_hz'] for r in sim)
+        result[f'arm_sim state batches/s (of {target:g})'] = statistics.median(
             r['state_rate_hz'] for r in sim)
         result['arm_sim fell behind (times)'] = sum(r['fell_behind'] for r in sim)
     information = read_metadata(root / 'budget' / 'metadata.yaml')

@@ -1,7 +1,7 @@
 /**:  # wildcard, so `--ros-args -p name:=value` overrides win (they are wildcards too)
   ros__parameters:
     physics_rate_hz: 1000.0       # fixed physics step rate
-    publish_rate_hz: 250.0        # CRTK state topics (simulated time)
+    publish_rate_hz: 100.0        # CRTK state topics and prop poses (simulated time; dVRK's default)
     scene_rate_hz: 10.0           # /sim/scene_markers, /<PSM>/in_view, /sim/counters
     real_time_factor: 1.0         # pace: 1 = wall time, 0 = as fast as possible
     publish_clock: false          # publish /clock from the simulation (use_sim_time elsewhere)

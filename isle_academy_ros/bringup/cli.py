@@ -22,7 +22,6 @@ from urllib.parse import parse_qs, urlsplit
 from std_msgs.msg import String
 
 from isle_academy_ros.analytics.breakdown import format_breakdown
-from isle_academy_ros.bringup.composition import SIM_STATE_RATE_HZ
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.environment import prepare_ros_environment
 from isle_academy_ros.interfaces.breakdown import FinalBreakdown
@@ -100,11 +99,11 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     parser.add_argument('--summary-json', type=Path, default=None, metavar='PATH',
                         help='write the final breakdown to PATH exactly as received on '
                              '/score/final (JSON), also with --no-record')
-    parser.add_argument('--sim-state-rate', type=float, default=SIM_STATE_RATE_HZ, metavar='HZ',
-                        help='with --sim-time: arm_sim state topics at HZ of simulated time '
-                             '(default 100; 250 is the wall-time rate). Every state message '
+    parser.add_argument('--sim-state-rate', type=float, default=None, metavar='HZ',
+                        help="with --sim-time: arm_sim's state topics at HZ of simulated time "
+                             "instead of its publish_rate_hz (100). Every state message "
                              'costs each of its subscribers, so on a small machine the batch '
-                             'rate decides whether the graph outruns wall time')
+                             'rate decides how fast the graph outruns wall time')
     parser.add_argument('--trainee', default='', metavar='ID',
                         help='the trainee id recorded with the session; the finished session '
                              'is then registered in the portal store (see --store)')
@@ -142,7 +141,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                          'digit)')
         if args.no_record:
             parser.error('--trainee: a session is registered from its bag; drop --no-record')
-    if not args.sim_state_rate > 0:
+    if args.sim_state_rate is not None and not args.sim_state_rate > 0:
         parser.error('--sim-state-rate must be > 0')
     for name in ('timeout_s', 'wall_timeout_s', 'time_limit_s'):
         value = getattr(args, name)
@@ -317,8 +316,9 @@ class Bringup:
             argv += ['-p', 'use_sim_time:=true']
             if node.executable == 'arm_sim':
                 argv += ['-p', 'publish_clock:=true', '-p',
-                         f'real_time_factor:={float(self.args.sim_time)}', '-p',
-                         f'publish_rate_hz:={float(self.args.sim_state_rate)}']
+                         f'real_time_factor:={float(self.args.sim_time)}']
+                if self.args.sim_state_rate is not None:
+                    argv += ['-p', f'publish_rate_hz:={float(self.args.sim_state_rate)}']
         if node.executable == 'analytics' and not self.args.no_record:
             summary = Path(self.args.bag_root) / self.session / 'score.json'
             argv += ['-p', f'summary_path:={summary}']

@@ -12,13 +12,7 @@ from typing import Any
 from isle_academy_ros.bringup.graph import GRAPH
 from isle_academy_ros.config import ConfigError, ParameterFiles, share_path
 
-__all__ = ['Composition', 'SIM_STATE_RATE_HZ']
-
-#: On simulated time, the arms' state topics at this rate (Hz of simulated time) rather
-#: than 250: every state message costs each subscriber, so on a small machine the batch
-#: rate decides whether a graph outruns wall time (``bringup --sim-state-rate``); the
-#: headless executor samples the arms at the same rate.
-SIM_STATE_RATE_HZ = 100.0
+__all__ = ['Composition']
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,7 @@ runs × scenarios) runs several times faster than real time on a laptop.
 
 What the graph does over topics is done here by direct calls, at the graph's rates:
 physics and console at the world's ``physics_rate_hz`` (1 kHz), arm state to the console
-and the score at :data:`~isle_academy_ros.bringup.composition.SIM_STATE_RATE_HZ` (the
-``--sim-time`` batch profile of bringup), the trainee and its devices at its ``rate_hz``
+and the score at arm_sim's ``publish_rate_hz``, the trainee and its devices at its ``rate_hz``
 (90 Hz), the scene-rate checks (instruments in view) at arm_sim's ``scene_rate_hz`` and
 the scenario's camera check at its ``camera_check_rate_hz``. Two shortcuts, both exact
 inverses in the graph: the hands go to the console in ``HRSV`` (the graph maps them to
@@ -24,7 +23,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from isle_academy_ros.analytics.score_keeper import ScoreKeeper
-from isle_academy_ros.bringup.composition import SIM_STATE_RATE_HZ, Composition
+from isle_academy_ros.bringup.composition import Composition
 from isle_academy_ros.config import share_path
 from isle_academy_ros.control.console import PEDALS, Console, console_config
 from isle_academy_ros.geometry import inverse
@@ -44,6 +43,7 @@ from isle_academy_ros.scenarios.session import CAMERA_CHECK_RATE_HZ, RESETTING, 
     STATUS_RATE_HZ, TERMINAL_STATES, ScenarioSession
 from isle_academy_ros.simulation.camera import camera_from_parameters
 from isle_academy_ros.simulation.world import SCENE_RATE_HZ, World, world_config
+from isle_academy_ros.simulation.world_config import STATE_RATE_HZ
 
 __all__ = ['SessionSetup', 'run_session']
 
@@ -119,7 +119,7 @@ class _Lockstep:
             sim, psm_urdf=share_path('urdf', 'psm.urdf'), ecm_urdf=share_path('urdf', 'ecm.urdf'),
             bases=cart.bases, ecm_joint_positions=cart.ecm_joint_positions))
         self.rates_hz = {'physics': self.world.config.physics_rate_hz,
-                         'state': SIM_STATE_RATE_HZ,
+                         'state': float(sim('publish_rate_hz', STATE_RATE_HZ)),
                          'trainee': float(person('rate_hz', DEVICE_RATE_HZ)),
                          'scene': float(sim('scene_rate_hz', SCENE_RATE_HZ)),
                          'camera': float(manager('camera_check_rate_hz', CAMERA_CHECK_RATE_HZ)),

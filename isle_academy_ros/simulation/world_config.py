@@ -11,8 +11,10 @@ __all__ = ['WorldConfig', 'world_config', 'SCENE_RATE_HZ', 'STATE_RATE_HZ']
 
 #: How often (Hz of simulated time) the scene is reported: markers, instruments in view.
 SCENE_RATE_HZ = 10.0
-#: How often (Hz of simulated time) the arms' CRTK state is published.
-STATE_RATE_HZ = 250.0
+#: How often (Hz of simulated time) the arms' CRTK state is published: the dVRK's default
+#: for its ROS state topics. Nothing in the graph needs more (the controller commands from
+#: its own setpoint), and every state message costs each subscriber and the recorder.
+STATE_RATE_HZ = 100.0
 
 
 @dataclass(frozen=True)

@@ -37,9 +37,12 @@ TOPPLING_INSERTION_M = 0.212
 #: How the tower falls depends on the insertion's speed (checked in PyBullet, one command
 #: every 12-16 physics steps of 1 ms: laid down 22-26 mm from its place; 20-28 steps: it
 #: mostly rolls 22-25 cm across the table, at 28-30 it stays leaning, and with a command every
-#: 20 steps exactly it is pressed through the table): the test steps on 3 states (12 ms and the
-#: observer's latency), and asserts the tower moved, not how it lies.
+#: 20 steps exactly it is pressed through the table): the test steps on 3 states of
+#: STATE_RATE_HZ (12 ms and the observer's latency), and asserts the tower moved, not how
+#: it lies.
 STATES_PER_STEP = 3
+#: arm_sim's state rate in these tests (its default is 100 Hz): the finer pacing above.
+STATE_RATE_HZ = 250.0
 
 
 def start_graph(launcher, tmp: Path, *, scenario: str | None) -> str:
@@ -49,7 +52,8 @@ def start_graph(launcher, tmp: Path, *, scenario: str | None) -> str:
     if why:
         pytest.skip(why)
     url_file = tmp / 'console_url.txt'
-    launcher.start('arm_sim', param_files=[CONFIG / 'arm_sim.yaml', CONFIG / 'cart.yaml'])
+    launcher.start('arm_sim', param_files=[CONFIG / 'arm_sim.yaml', CONFIG / 'cart.yaml'],
+                   params=[f'publish_rate_hz:={STATE_RATE_HZ}'])
     if scenario is not None:
         launcher.start('scenario_manager', params=[f'scenario:={scenario}', 'autostart:=true'])
     launcher.start('bridge', params=['port:=0', f'url_file:={url_file}'])
@@ -179,7 +183,7 @@ def test_a_torn_off_tower_follows_its_simulated_pose_on_the_page(launcher, obser
         np.testing.assert_allclose(upright['position'], scene.prop('start_tower').position_m,
                                    atol=5e-4)
 
-        # Straight in, 0.4 mm a step paced on the simulation's state stream (250 Hz): one
+        # Straight in, 0.4 mm a step paced on the simulation's state stream (STATE_RATE_HZ): one
         # step per STATES_PER_STEP states, about 3 cm/s.
         servo = observer.publisher(JointState, '/PSM1/servo_jp')
         steps = int((TOPPLING_INSERTION_M - PSM_HOME[2]) / 0.0004)

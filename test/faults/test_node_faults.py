@@ -150,12 +150,18 @@ def test_the_restartable_nodes_killed_at_once_are_restarted_and_the_run_goes_on(
     # command seen is then not the first sent, and the step to it is the motion between.)
     [(_, pause, down_s, up_s)] = steps_across_the_longest_pauses(
         sorted(commands, key=sent_at), 1)
-    steps = setpoint_steps(sorted(setpoints, key=sent_at), down_s, up_s + 5.0)
+    ordered = sorted(setpoints, key=sent_at)
+    steps = setpoint_steps(ordered, down_s, up_s + 5.0)
     assert steps, 'the setpoint never moved on after the restart'
+    before = setpoint_steps(ordered, down_s - 3.0, down_s)
     print(f'\ncommands paused {pause:.2f} s; the setpoint\'s first step after it '
-          f'{steps[0] * 1e3:.3f} mm (the largest of the {len(steps)} next: '
-          f'{max(steps) * 1e3:.3f} mm)')
-    assert no_jump(steps[0], max(steps[1:4], default=0.0)), \
+          f'{steps[0] * 1e3:.3f} mm (the largest of the {len(steps) - 1} next: '
+          f'{max(steps[1:], default=0.0) * 1e3:.3f} mm, of the {len(before)} in the 3 s '
+          f'before the fault: {max(before, default=0.0) * 1e3:.3f} mm)')
+    # The setpoint is sampled at the state rate, so most of its steps are 0 (no new
+    # command yet) and ordinary motion is the largest step of the seconds around the fault
+    # (in one CI run: 1.251 mm across it, 1.300 mm among the 373 after it).
+    assert no_jump(steps[0], max(steps[1:], default=0.0), max(before, default=0.0)), \
         'the arm jumped when its restarted controller took over'
     assert pause > 0.3, 'no pause in the commands while it was down'
 

@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 import pytest
+import yaml
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -35,6 +36,10 @@ UPPER[2] = 0.24
 MAX_VELOCITY = np.array([3.0, 3.0, 0.5, 6.0, 6.0, 6.0])
 BALL_SURFACE_INSERTION_M = 0.1773   # PSM1 straight in: the jaws reach the ball
 INTO_GLASS = [0.0, 0.11, 0.23, 0.0, 0.0, 0.0]  # tilted past the ball into the bottom pane
+_SIM = yaml.safe_load((CONFIG / 'arm_sim.yaml').read_text())['/**']['ros__parameters']
+#: The rates config/arm_sim.yaml sets (Hz of simulated time), and the states in 20 ms.
+PHYSICS_RATE_HZ, STATE_RATE_HZ = _SIM['physics_rate_hz'], _SIM['publish_rate_hz']
+STATES_PER_20_MS = max(1, round(0.02 * STATE_RATE_HZ))
 
 
 def start_sim(launcher, observer, *params):
@@ -64,14 +69,15 @@ def assert_within_limits(states):
 
 def ramp(observer, servo, states, start, goal, speed_m_s, extra_s=0.5):
     """Stream servo_jp from ``start`` to ``goal`` at ~``speed_m_s`` of insertion-equivalent
-    joint motion, pacing on the sim's own state messages (250 Hz), then hold."""
+    joint motion, pacing on the sim's own state messages (a step every 20 ms of its
+    simulated time), then hold."""
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     count = max(1, int(np.abs(goal - start).max() / speed_m_s * 50))
     for k in range(1, count + 1 + int(extra_s * 50)):
         q = start + (goal - start) * min(1.0, k / count)
         seen = len(states)
         command(observer, servo, q)
-        assert observer.wait_for(lambda n=seen: len(states) >= n + 5, 5.0)
+        assert observer.wait_for(lambda n=seen: len(states) >= n + STATES_PER_20_MS, 5.0)
 
 
 def wrist_scene(observer):
@@ -213,7 +219,8 @@ def test_with_publish_clock_the_stamps_are_simulation_time(launcher, observer):
     assert observer.wait_for(lambda: len(clock) > 10, 10.0)
     stamps = [stamp_to_ns(m.header.stamp) for _, m in list(states)[-20:]]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
-    assert all(s % 4_000_000 == 0 for s in stamps), 'states every 4 ms of simulated time'
+    period_ns = round(1e9 / STATE_RATE_HZ)
+    assert all(s % period_ns == 0 for s in stamps), f'states every {period_ns} ns of simulated time'
     assert stamp_to_ns(clock[-1][1].clock) % 10_000_000 == 0, '/clock every 10 ms (100 Hz)'
 
 
@@ -231,8 +238,10 @@ def test_the_physics_timing_agrees_with_the_states_an_outside_subscriber_counts(
     print(f'\nstates: {reported_rate:.1f}/s reported, {counted_rate:.1f}/s counted; real-time '
           f'factor {np.mean([r["real_time_factor"] for r in reports]):.2f}')
     assert reported_rate == pytest.approx(counted_rate, rel=0.25)
-    for r in reports:    # one state batch every 4 steps of 1 ms (250 Hz at 1 kHz)
-        assert r['target_state_rate_hz'] == 250.0 and r['held_fraction'] == 0.0
-        assert r['steps_per_s'] == pytest.approx(4 * r['state_rate_hz'], abs=8.0)
+    steps_per_state = PHYSICS_RATE_HZ / STATE_RATE_HZ   # 10 steps of 1 ms (100 Hz at 1 kHz)
+    for r in reports:
+        assert r['target_state_rate_hz'] == STATE_RATE_HZ and r['held_fraction'] == 0.0
+        assert r['steps_per_s'] == pytest.approx(steps_per_state * r['state_rate_hz'],
+                                                 abs=2 * steps_per_state)
         assert r['real_time_factor'] == pytest.approx(r['steps_per_s'] / 1000.0)
         assert 0.0 < r['real_time_factor'] < 1.1    # paced on wall time: never ahead of it
