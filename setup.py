@@ -25,6 +25,7 @@ EXECUTABLES = {
     'cohort': 'bringup.cohort_engines',
     'soak': 'bringup.soak_cli',
     'faults': 'bringup.faults_cli',
+    'composed': 'bringup.composed',
     'ingest': 'store.ingest',
     'portal': 'portal.portal_cli',
     'admin': 'portal.admin_cli',

@@ -29,6 +29,10 @@ same run on the same machine (absolute numbers drift with load; ratios much less
   outside: each node's CPU share and the sum, resident memory, how soon it is ready,
   ik_controller's wake-up gaps, arm_sim's real-time factor and state rate, the busiest
   topics' message rates (issue 14's goals beside them).
+- pedal latency (bench/pedal_latency.py): a tracked foot pushes the clutch; first tracker
+  sample below the press height → ``/footpedals/clutch`` pressed, p50 / p99, with the two
+  pedal nodes alone and beside the running demo graph (issue 14's goal: p50 ≤ debounce +
+  10 ms).
 - portal: the trainee dashboard of a real ``portal`` process over 10,000 stored sessions
   in pages/s against a static file of the same server, and ingest throughput in
   sessions/s against scoring the same bags alone (``bench/portal_bench.py``).
@@ -563,11 +567,22 @@ def portal():
     from portal_bench import portal as run
     result = run()
     _write('portal', result)
+    return result
+
+
 def _graph_budget():
     sys.path.insert(0, str(REPO / 'bench'))
     from graph_budget import graph_budget
     result = graph_budget()
     _write('graph_budget', result)
+    return result
+
+
+def _pedal_latency():
+    sys.path.insert(0, str(REPO / 'bench'))
+    from pedal_latency import pedal_latency
+    result = pedal_latency()
+    _write('pedal_latency', result)
     return result
 
 
@@ -588,6 +603,7 @@ def main():
                         ('scoring', scoring), ('offline score', offline_score),
                         ('replay timing', replay_timing),
                         ('graph budget', _graph_budget),
+                        ('pedal latency', _pedal_latency),
                         ('simulated-time demo', simulated_time_demo),
                         ('headless session (cohort engine)', headless_session),
                         ('portal', portal),

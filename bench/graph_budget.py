@@ -1,5 +1,6 @@
 """make bench "graph budget": the whole demo graph through bringup on wall time (recorder
-included), measured from outside while its session runs:
+included), measured from outside while its session runs, twice in the same run: each node
+a process of its own, then with ``bringup --compose`` (the ``composed:`` lines):
 
 - the CPU share of each node process and their sum (from /proc: user + system time over
   the window, in cores: 1.0 is one core), and the resident memory of each and in total;
@@ -36,9 +37,10 @@ WINDOW_S = 20.0
 TOPICS_SHOWN = 8
 
 
-def start_demo(domain_id: int, session: str):
+def start_demo(domain_id: int, session: str, *options: str):
     """The demo through bringup on wall time, on ``domain_id``, recorded as ``session``
-    under a new temporary folder: (the bringup process, that folder)."""
+    under a new temporary folder, with bringup's ``options``: (the bringup process, that
+    folder)."""
     sys.path.insert(0, str(REPO / 'test'))
     from ros_harness import ros_environment
 
@@ -47,13 +49,14 @@ def start_demo(domain_id: int, session: str):
     bringup = start_process('bringup', [
         str(Path(sys.prefix) / 'bin' / 'bringup'), '--domain-id', str(domain_id),
         '--bag-root', str(root), '--log-dir', str(root / 'logs'), '--session-name', session,
-        '--linger-s', '0'], env=ros_environment(domain_id), cwd=REPO,
+        '--linger-s', '0', *options], env=ros_environment(domain_id), cwd=REPO,
         log_path=root / 'bringup.log')
     return bringup, root
 
 
 def demo_nodes(bringup) -> dict[str, int]:
-    """The node processes bringup started, by name: their pids."""
+    """The node processes bringup started, by name (a group's with ``--compose``): their
+    pids."""
     from isle_academy_ros.shell.processes import running_processes
     return {p.name: p.pid for p in running_processes() if p.parent == bringup.pid}
 
@@ -66,6 +69,15 @@ def cpu_shares(first: dict, last: dict, wall_s: float) -> dict[str, float]:
 
 
 def graph_budget(window_s: float = WINDOW_S, warmup_s: float = WARMUP_S) -> dict[str, float]:
+    """The demo measured twice in this run: each node a process (as ``ros2 run`` starts
+    them), then ``bringup --compose`` (the light nodes several to a process)."""
+    result = measure_demo(window_s, warmup_s)
+    composed = measure_demo(window_s, warmup_s, '--compose')
+    return result | {f'composed: {key}': value for key, value in composed.items()
+                     if not key.startswith('recorded /')}
+
+
+def measure_demo(window_s: float, warmup_s: float, *options: str) -> dict[str, float]:
     sys.path.insert(0, str(REPO / 'test'))
     from ros_harness import DomainLease, Observer
     from sensor_msgs.msg import JointState
@@ -80,7 +92,7 @@ def graph_budget(window_s: float = WINDOW_S, warmup_s: float = WARMUP_S) -> dict
     sim_timing = observer.collect(String, '/arm_sim/timing')
     commands = observer.collect(JointState, '/PSM1/servo_jp', raw=True)
     started = time.monotonic()
-    bringup, root = start_demo(lease.domain_id, 'budget')
+    bringup, root = start_demo(lease.domain_id, 'budget', *options)
     try:
         if not wait_until(lambda: commands, 120.0):
             return {'error: no /PSM1/servo_jp within 120 s': 1.0}

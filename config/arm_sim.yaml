@@ -4,6 +4,7 @@
     publish_rate_hz: 100.0        # CRTK state topics and prop poses (simulated time; dVRK's default)
     scene_rate_hz: 10.0           # /sim/scene_markers, /<PSM>/in_view, /sim/counters
     real_time_factor: 1.0         # pace: 1 = wall time, 0 = as fast as possible
+    realtime_priority: 10         # SCHED_FIFO for the paced physics thread where Linux allows (0: normal)
     publish_clock: false          # publish /clock from the simulation (use_sim_time elsewhere)
     clock_rate_hz: 100.0          # /clock messages per simulated second (each one wakes every node)
     gui: false                    # PyBullet window (needs a display)

@@ -1,6 +1,7 @@
 /**:   # ik_controller only (a wildcard, so `--ros-args -p` overrides win)
   ros__parameters:
     rate_hz: 1000.0              # teleop + IK cycle (IK runs only when an input changed)
+    realtime_priority: 20        # SCHED_FIFO for the 1-kHz loop thread where Linux allows (0: normal; above arm_sim: teleop first)
     hold_publish_rate_hz: 100.0  # an unchanged command is republished at this rate
     scale: 0.2                   # motion scale α ...
     scale_preset: ""             # ... or a preset: fine (0.1), normal (0.2), quick (0.4)

@@ -47,8 +47,8 @@ PARAMETERS = (
 
 
 class Analytics(GraphNode):
-    def __init__(self):
-        super().__init__('analytics')
+    def __init__(self, **options):
+        super().__init__('analytics', **options)
         params = declare_parameters(self, PARAMETERS)
         self.summary_path = params['summary_path']
         self.grace_ns = int(params['final_grace_s'] * 1e9)

@@ -1,6 +1,7 @@
 """bringup: start the whole graph as separate processes, run one session, shut down.
 
-Works like ``ros2 launch``: every node is its own process with its YAML parameters;
+Works like ``ros2 launch``: every node is its own process with its YAML parameters
+(with ``--compose``, the light nodes share a process per group of :data:`~.graph.COMPOSED`);
 progress (repetitions, the final score) is printed, and with ``--summary-json`` the final
 breakdown is also written as received on ``/score/final``; on Ctrl-C or when the session has
 ended and been recorded, the nodes are stopped in reverse start order with SIGINT, then
@@ -27,9 +28,10 @@ from isle_academy_ros.environment import prepare_ros_environment
 from isle_academy_ros.interfaces.breakdown import FinalBreakdown
 from isle_academy_ros.interfaces.codec import CorridorError, decode, from_text, to_text
 from isle_academy_ros.interfaces.events import ScenarioEvent, ScenarioEventType
-from isle_academy_ros.bringup.graph import CONSOLE_NODE, CONSOLE_REPLACES, GRAPH, INPUT_NODES, \
-    TRACKED_FEET_NODES, node_names, resolve_executable
-from isle_academy_ros.shell.processes import ManagedProcess, StopTimeouts, start_process
+from isle_academy_ros.bringup.graph import COMPOSED, CONSOLE_NODE, CONSOLE_REPLACES, GRAPH, \
+    INPUT_NODES, TRACKED_FEET_NODES, node_names, resolve_executable
+from isle_academy_ros.shell.processes import COMPOSED_EXECUTABLE, ManagedProcess, StopTimeouts, \
+    start_process
 from isle_academy_ros.shell.background import BackgroundNode
 from isle_academy_ros.shell.exit_codes import EXIT_CONFIG, EXIT_FAILURE, EXIT_INTERRUPTED, \
     EXIT_OK, EXIT_SESSION_TIMEOUT
@@ -122,6 +124,11 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                              'recalibrates the floor)')
     parser.add_argument('--watch', action='store_true',
                         help='also start the bridge, so a browser can watch the session live')
+    parser.add_argument('--compose', action='store_true',
+                        help='run the light, callback-driven nodes several to a process '
+                             f"({'; '.join(f'{g}: ' + ', '.join(m) for g, m in COMPOSED.items())}"
+                             '): less memory; a group is restarted only if all its nodes are '
+                             'restartable')
     parser.add_argument('--console-port', type=int, default=8780, metavar='PORT',
                         help='the web console port on 127.0.0.1 (default 8780; 0: any free one)')
     parser.add_argument('--console-https', action='store_true',
@@ -278,6 +285,8 @@ class Bringup:
         self.session = args.session_name or f'session_{stamp}_{args.scenario}'
         self.log_dir = Path(args.log_dir) / self.session
         self.processes: list[ManagedProcess] = []
+        #: The nodes each process runs, by the process's name (a node's own, or a group's).
+        self.members: dict[str, tuple[str, ...]] = {}
         self.restarts: dict[str, int] = {}
         self.monitor: SessionMonitor | None = None
         self.env: dict = {}
@@ -341,19 +350,55 @@ class Bringup:
     def with_console(self) -> bool:
         return self.args.console or self.args.watch
 
+    def process_argv(self, name: str, restart: bool = False) -> list[str]:
+        """The command line of process ``name`` (see :attr:`members`), with each node's
+        restart arguments when ``restart``."""
+        nodes = {n.executable: n for n in (*GRAPH, CONSOLE_NODE)}
+
+        def argv(member: str) -> list[str]:
+            node = nodes[member]
+            return self.node_argv(node) + (self.restart_arguments(node) if restart else [])
+        members = self.members[name]
+        if members == (name,):
+            return argv(name)
+        composed = [resolve_executable(COMPOSED_EXECUTABLE), name]
+        for member in members:
+            composed += ['--node', member, *argv(member)[1:]]
+        return composed
+
+    def plan(self) -> dict[str, tuple[str, ...]]:
+        """The processes to start, in start order, each with its nodes: one a node, or
+        with ``--compose`` one per group of :data:`COMPOSED` (where it starts its first
+        node; a group left with one node is that node's own process)."""
+        nodes = GRAPH + ((CONSOLE_NODE,) if self.with_console() else ())
+        starting = [n.executable for n in nodes if n.executable not in self.args.without
+                    and not (n.executable == 'recorder' and self.args.no_record)]
+        groups = COMPOSED if self.args.compose else {}
+        plan: dict[str, tuple[str, ...]] = {}
+        for name in starting:
+            group = next((g for g, members in groups.items() if name in members), None)
+            members = tuple(m for m in groups.get(group, ()) if m in starting)
+            if len(members) < 2:
+                plan[name] = (name,)
+            elif group not in plan:
+                plan[group] = members
+        return plan
+
     def start_all(self, env: dict) -> None:
         self.env = env
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.console_url_file.unlink(missing_ok=True)
-        nodes = GRAPH + ((CONSOLE_NODE,) if self.with_console() else ())
-        for node in nodes:
-            if node.executable in self.args.without or (
-                    node.executable == 'recorder' and self.args.no_record):
-                continue
-            process = start_process(node.executable, self.node_argv(node), env=env,
-                                    log_path=self.log_dir / f'{node.executable}.log')
+        self.members = self.plan()
+        for name, members in self.members.items():
+            process = start_process(name, self.process_argv(name), env=env,
+                                    log_path=self.log_dir / f'{name}.log')
             self.processes.append(process)
-            self.say(f'started {node.executable} (pid {process.pid})')
+            nodes = '' if members == (name,) else f": {', '.join(members)}"
+            self.say(f'started {name} (pid {process.pid}{nodes})')
+
+    def nodes_of(self, processes) -> set[str]:
+        """The nodes that ``processes`` run."""
+        return {m for p in processes for m in self.members.get(p.name, (p.name,))}
 
     def dead_processes(self) -> list[ManagedProcess]:
         return [p for p in self.processes if not p.running()]
@@ -365,21 +410,22 @@ class Bringup:
         still = []
         nodes = {n.executable: n for n in (*GRAPH, CONSOLE_NODE)}
         for process in dead:
-            node = nodes.get(process.name)
+            members = [nodes.get(m) for m in self.members.get(process.name, (process.name,))]
             count = self.restarts.get(process.name, 0)
             # a node that refused its configuration (exit 2) would only refuse it again
-            if node is None or not node.restartable or self.stopping.is_set() or \
-                    count >= MAX_RESTARTS or process.returncode() == EXIT_CONFIG:
+            if not all(node is not None and node.restartable for node in members) or \
+                    self.stopping.is_set() or count >= MAX_RESTARTS or \
+                    process.returncode() == EXIT_CONFIG:
                 still.append(process)
                 continue
             self.restarts[process.name] = count + 1
-            how = ('into the next file of bag ' + self.session if node.executable == 'recorder'
+            how = ('into the next file of bag ' + self.session if process.name == 'recorder'
                    else 'as before')
             self.say(f'{process.name} exited early (code {process.returncode()}); restarting '
                      f'it {how} (restart {count + 1} of {MAX_RESTARTS}); the session goes on. '
                      f'Last lines of {process.log_path}:\n{process.log_tail()}')
             replacement = start_process(
-                process.name, self.node_argv(node) + self.restart_arguments(node),
+                process.name, self.process_argv(process.name, restart=True),
                 env=self.env, log_path=self.log_dir / f'{process.name}_restart_{count + 1}.log')
             self.processes[self.processes.index(process)] = replacement
         return still
@@ -428,7 +474,7 @@ class Bringup:
         publish a final marked ``aborted`` with the reason (kept by the recorder) rather
         than no final or a partial run scored as a pass; then the session is stopped."""
         monitor = self.monitor
-        alive = {p.name for p in self.processes if p.running()}
+        alive = self.nodes_of(p for p in self.processes if p.running())
         if monitor is None or monitor.final is not None or 'analytics' not in alive:
             return
         names = ', '.join(f'{p.name} (exit {p.returncode()})' for p in dead)
@@ -481,7 +527,7 @@ class Bringup:
         code = EXIT_FAILURE
         try:
             self.start_all(env)
-            wanted = {p.name for p in self.processes}
+            wanted = self.nodes_of(self.processes)
             if not self.wait(lambda: wanted <= monitor.graph_nodes(), 60.0, 'all nodes'):
                 return EXIT_FAILURE
             self.say('all nodes are up')

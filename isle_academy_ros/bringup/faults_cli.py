@@ -6,7 +6,8 @@ seconds), or drop its input for S seconds (the nodes that feed it stopped as lon
     faults --domain-id 0 stall:ik_controller:2 drop:pedal_detector:1 --pause-s 1
 
 The nodes are found by their executable among the processes on the ROS domain (the
-session bringup started there). Actions run in order, ``--pause-s`` apart. Exit 0 when
+session bringup started there); with ``bringup --compose`` a group (``kill:inputs``) by
+its name. Actions run in order, ``--pause-s`` apart. Exit 0 when
 every action was carried out, 2 for a bad action or a node not found.
 """
 from __future__ import annotations
@@ -18,7 +19,7 @@ import sys
 import time
 from dataclasses import dataclass
 
-from isle_academy_ros.bringup.graph import CONSOLE_NODE, GRAPH
+from isle_academy_ros.bringup.graph import COMPOSED, CONSOLE_NODE, GRAPH
 from isle_academy_ros.shell.exit_codes import EXIT_CONFIG
 from isle_academy_ros.shell.processes import process_state, running_processes
 
@@ -27,7 +28,8 @@ __all__ = ['Action', 'UPSTREAM', 'parse_action', 'node_pids', 'main']
 #: Whose messages a node's input is, for ``drop``: stopping these drops it.
 UPSTREAM = {'master_input': ('trainee',), 'feet_trackers': ('trainee',),
             'pedal_detector': ('feet_trackers',), 'ik_controller': ('master_input',)}
-NODES = tuple(node.executable for node in GRAPH) + (CONSOLE_NODE.executable,)
+#: What can be named: a node, or with ``bringup --compose`` a group's process.
+NODES = tuple(node.executable for node in GRAPH) + (CONSOLE_NODE.executable, *COMPOSED)
 
 
 @dataclass(frozen=True)

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from isle_academy_ros.shell.processes import COMPOSED_EXECUTABLE
+
 __all__ = ['GraphNode', 'GRAPH', 'CONSOLE_NODE', 'CONSOLE_REPLACES', 'TRACKED_FEET_NODES',
-           'INPUT_NODES', 'node_names', 'resolve_executable']
+           'INPUT_NODES', 'COMPOSED', 'COMPOSED_EXECUTABLE', 'NODE_CLASSES', 'node_names',
+           'resolve_executable']
 
 
 @dataclass(frozen=True)
@@ -48,6 +51,33 @@ TRACKED_FEET_NODES = ('feet_trackers', 'pedal_detector')
 
 #: Nodes a real console, VR bridge or other publisher can replace (``--without``).
 INPUT_NODES = ('trainee', 'master_input', 'feet_trackers', 'pedal_detector')
+
+
+#: ``bringup --compose``: the nodes that share one process per group (one executor thread):
+#: the light, callback-driven ones. Each costs ~75 MB of resident memory as a process of its
+#: own (the Python interpreter, rclpy, NumPy, the DDS participant), most of it the same in
+#: all. A group dies as one and is restarted only if all its nodes are restartable:
+#: ``inputs`` holds nothing a run needs, ``session`` holds the run (the scenario, the score,
+#: the emulated person). The nodes with a thread of their own (arm_sim's physics,
+#: ik_controller's 1-kHz loop) and the recorder (it must outlive any other) keep their own.
+COMPOSED: dict[str, tuple[str, ...]] = {
+    'inputs': ('pedal_detector', 'feet_trackers', 'master_input'),
+    'session': ('scenario_manager', 'analytics', 'trainee'),
+}
+
+#: Each node executable's node class (module, class), for :mod:`.composed`.
+NODE_CLASSES: dict[str, tuple[str, str]] = {
+    'recorder': ('recording.recorder_node', 'RecorderNode'),
+    'arm_sim': ('simulation.arm_sim_node', 'ArmSim'),
+    'scenario_manager': ('scenarios.scenario_manager_node', 'ScenarioManager'),
+    'analytics': ('analytics.analytics_node', 'Analytics'),
+    'ik_controller': ('control.ik_controller_node', 'IKController'),
+    'pedal_detector': ('pedals.pedal_detector_node', 'PedalDetectorNode'),
+    'feet_trackers': ('pedals.feet_trackers_node', 'FeetTrackersNode'),
+    'master_input': ('input.master_input_node', 'MasterInput'),
+    'trainee': ('input.trainee_node', 'TraineeNode'),
+    'bridge': ('console.bridge_node', 'BridgeNode'),
+}
 
 
 def node_names() -> list[str]:

@@ -120,8 +120,8 @@ class _Forward:
 
 
 class BridgeNode(Node):
-    def __init__(self) -> None:
-        super().__init__('bridge')
+    def __init__(self, **options) -> None:
+        super().__init__('bridge', **options)
         self.declare_parameter('host', '127.0.0.1')
         self.declare_parameter('port', 8780)
         self.declare_parameter('token', '')

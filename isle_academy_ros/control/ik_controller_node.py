@@ -37,6 +37,7 @@ from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, all_of, declare_parameters, each, \
     in_range, length, one_of, optional, positive
 from isle_academy_ros.shell.polled import Polled, never_called, take_latest
+from isle_academy_ros.shell.realtime import MAX_PRIORITY
 from isle_academy_ros.shell.refusals import refusal_log
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, LATEST, STREAM
 
@@ -50,6 +51,7 @@ PARAMETERS = (
     Parameter('scale_preset', '', optional(one_of(*SCALE_PRESETS))),
     Parameter('scale', _DEFAULTS.scale, in_range(0.0, 1.0, low_open=True)),
     Parameter('rate_hz', _DEFAULTS.rate_hz, positive),
+    Parameter('realtime_priority', 0, in_range(0, MAX_PRIORITY)),
     Parameter('input_timeout_s', _DEFAULTS.input_timeout_s, positive),
     Parameter('max_stamp_age_s', _DEFAULTS.max_stamp_age_s, positive),
     Parameter('max_joint_velocity', list(_DEFAULTS.max_joint_velocity),
@@ -64,8 +66,8 @@ PARAMETERS = (
 
 
 class IKController(GraphNode):
-    def __init__(self):
-        super().__init__('ik_controller')
+    def __init__(self, **options):
+        super().__init__('ik_controller', **options)
         self.lock = threading.Lock()        # the console is shared by callbacks and the loop
         self.last_wake_ns = None            # the loop's last wake-up (node clock, ns)
         self.console = Console(self._console_config(declare_parameters(self, PARAMETERS)))
@@ -76,7 +78,8 @@ class IKController(GraphNode):
         # than up to 5 ms later while the executor thread deserialises messages.
         sys.setswitchinterval(1e-3)
         self.loop = FixedRateLoop(self.get_clock(), self.console.config.rate_hz, self.on_periods,
-                                  self.on_loop_error, name='ik_cycle')
+                                  self.on_loop_error, name='ik_cycle',
+                                  priority=self.get_parameter('realtime_priority').value)
         self.last_report, self.solves_reported = time.monotonic(), 0
         self.loop.start()
 
@@ -287,6 +290,7 @@ class IKController(GraphNode):
             return
         stats['ik_solves_per_s'] = (solves - before) / elapsed
         if all(math.isfinite(v) for v in stats.values()):
+            stats['scheduling'] = self.loop.scheduling
             self.timing_pub.publish(String(data=json.dumps(stats)))
 
 

@@ -22,7 +22,7 @@ from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import joint_state, pose_stamped, pose_in_frame
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, length, positive
-from isle_academy_ros.shell.qos import LATEST, SCORED_STREAM, STREAM
+from isle_academy_ros.shell.qos import LATCHED, LATEST, SCORED_STREAM, STREAM
 from isle_academy_ros.shell.refusals import refusal_log
 
 __all__ = ['MasterInput', 'PARAMETERS', 'MASTERS', 'main']
@@ -38,8 +38,8 @@ PARAMETERS = (
 
 
 class MasterInput(GraphNode):
-    def __init__(self):
-        super().__init__('master_input')
+    def __init__(self, **options):
+        super().__init__('master_input', **options)
         params = declare_parameters(self, PARAMETERS)
         self.gripper_open_rad = params['gripper_open_rad']
         self.viewer = ViewerPlacement(tuple(params['viewer_position_m']),
@@ -58,12 +58,15 @@ class MasterInput(GraphNode):
 
     def _create_endpoints(self):
         self.pose_pubs, self.gripper_pubs, self.closed_pubs = {}, {}, {}
+        self.closed: dict[str, bool] = {}     # each gripper's last published closed state
         for side, arm in MASTERS.items():
             self.pose_pubs[side] = self.create_publisher(PoseStamped, f'/{arm}/measured_cp',
                                                          SCORED_STREAM)   # scored: kept
             self.gripper_pubs[side] = self.create_publisher(
                 JointState, f'/{arm}/gripper/measured_js', STREAM)
-            self.closed_pubs[side] = self.create_publisher(Bool, f'/{arm}/gripper/closed', STREAM)
+            # an event, as on the dVRK: published when it changes, latched for late joiners
+            self.closed_pubs[side] = self.create_publisher(Bool, f'/{arm}/gripper/closed',
+                                                           LATCHED)
             self.create_subscription(PoseStamped, f'/vr/{side}_controller/pose',
                                      lambda msg, s=side: self.on_pose(s, msg), LATEST)
             self.create_subscription(Joy, f'/vr/{side}_controller/joy',
@@ -90,7 +93,10 @@ class MasterInput(GraphNode):
             refusal_log(self).refused(topic, str(err))
             return
         self.gripper_pubs[side].publish(joint_state(GRIPPER_JOINTS, msg.header.stamp, [opening]))
-        self.closed_pubs[side].publish(Bool(data=opening < MTM_GRIPPER_CLOSED_RAD))
+        closed = opening < MTM_GRIPPER_CLOSED_RAD
+        if self.closed.get(side) != closed:
+            self.closed[side] = closed
+            self.closed_pubs[side].publish(Bool(data=closed))
 
 
 def main(args=None):

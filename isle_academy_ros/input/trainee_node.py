@@ -98,8 +98,8 @@ PARAMETERS = (
 
 
 class TraineeNode(GraphNode):
-    def __init__(self):
-        super().__init__('trainee')
+    def __init__(self, **options):
+        super().__init__('trainee', **options)
         params = declare_parameters(self, PARAMETERS)
         self.instrument = params['instrument']
         self.dt = 1.0 / params['rate_hz']

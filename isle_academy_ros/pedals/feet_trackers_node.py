@@ -49,8 +49,8 @@ PARAMETERS = tuple(
 class FeetTrackersNode(GraphNode):
     """Checks both foot trackers and republishes their sole poses in the console frame."""
 
-    def __init__(self) -> None:
-        super().__init__('feet_trackers')
+    def __init__(self, **options) -> None:
+        super().__init__('feet_trackers', **options)
         params = declare_parameters(self, PARAMETERS)
         config = feet_trackers_config(params, source=f'{self.get_name()} parameters')
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)

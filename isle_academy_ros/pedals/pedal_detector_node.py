@@ -100,8 +100,8 @@ def parse_block_offset(value, *, source: str = 'parameters') -> tuple[float, flo
 class PedalDetectorNode(GraphNode):
     """Detects pedal presses of the two feet and publishes them like the dVRK console."""
 
-    def __init__(self) -> None:
-        super().__init__('pedal_detector')
+    def __init__(self, **options) -> None:
+        super().__init__('pedal_detector', **options)
         params = declare_parameters(self, PARAMETERS)
         source = f'{self.get_name()} parameters'
         layout = load_pedal_layout(params['layout_file'] or share_path('config', 'pedals.yaml'))

@@ -72,8 +72,8 @@ PARAMETERS = (
 class RecorderNode(GraphNode):
     """Discovers topics, subscribes raw, writes them to one bag (see module docstring)."""
 
-    def __init__(self) -> None:
-        super().__init__('recorder')
+    def __init__(self, **options) -> None:
+        super().__init__('recorder', **options)
         params = declare_parameters(self, PARAMETERS)
         self._depth = params['subscription_depth']
         self._polled = Polled()

@@ -58,8 +58,8 @@ PARAMETERS = (
 
 
 class ScenarioManager(GraphNode):
-    def __init__(self):
-        super().__init__('scenario_manager')
+    def __init__(self, **options):
+        super().__init__('scenario_manager', **options)
         params = declare_parameters(self, PARAMETERS)
         self.directory = params['scenario_dir'] or str(share_path('config', 'scenarios'))
         self.autostart = params['autostart']

@@ -19,6 +19,8 @@ import numpy as np
 from rclpy.clock import JumpThreshold
 from rclpy.duration import Duration
 
+from isle_academy_ros.shell.realtime import schedule_this_thread
+
 __all__ = ['cycles_due', 'LoopTiming', 'FixedRateLoop']
 
 
@@ -87,13 +89,17 @@ class LoopTiming:
 
 class FixedRateLoop(threading.Thread):
     """Calls ``body(now_ns, periods)`` at ``rate_hz`` of ``clock`` (an rclpy Clock);
-    ``on_error(exception)`` sees what ``body`` raises (the loop goes on)."""
+    ``on_error(exception)`` sees what ``body`` raises (the loop goes on). ``priority``:
+    SCHED_FIFO for the loop's thread (:mod:`~isle_academy_ros.shell.realtime`; 0 keeps
+    the normal scheduler); ``scheduling`` says what it got once the loop runs."""
 
     def __init__(self, clock, rate_hz: float, body: Callable[[int, int], None],
                  on_error: Callable[[Exception], None], max_catch_up_s: float = 0.05,
-                 name: str = 'fixed_rate') -> None:
+                 name: str = 'fixed_rate', priority: int = 0) -> None:
         super().__init__(name=name, daemon=True)
         self.clock, self.body, self.on_error = clock, body, on_error
+        self.priority = priority
+        self.scheduling: str | None = None
         self.period_ns = int(round(1e9 / rate_hz))
         self.max_catch_up = max(1, int(max_catch_up_s * rate_hz))
         self.timing = LoopTiming(rate_hz)
@@ -114,6 +120,7 @@ class FixedRateLoop(threading.Thread):
         return bool(getattr(self.clock, 'ros_time_is_active', False))
 
     def run(self) -> None:
+        self.scheduling = schedule_this_thread(self.priority)
         next_ns = self.clock.now().nanoseconds
         while not self.stop_requested.is_set():
             now_ns = self.clock.now().nanoseconds

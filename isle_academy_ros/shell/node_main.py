@@ -1,4 +1,5 @@
-"""One entry point for every node: environment, init, spin, orderly teardown."""
+"""One entry point for every node, alone or several in one process: environment, init,
+spin, orderly teardown."""
 from __future__ import annotations
 
 import sys
@@ -8,16 +9,24 @@ from isle_academy_ros.config import ConfigError
 from isle_academy_ros.environment import prepare_ros_environment
 from isle_academy_ros.shell.exit_codes import EXIT_CONFIG, EXIT_OK
 
-__all__ = ['run_node']
+__all__ = ['run_node', 'run_nodes']
 
 
 def run_node(make_node: Callable[[], object], args: Sequence[str] | None = None,
              *, multithreaded: bool = False) -> int:
-    """Create the node from ``make_node`` and spin it until Ctrl-C or shutdown.
+    """Create the node from ``make_node`` and spin it until Ctrl-C or shutdown; the
+    process exit code (see :func:`run_nodes`)."""
+    return run_nodes([make_node], args, multithreaded=multithreaded)
+
+
+def run_nodes(makers: Sequence[Callable[[], object]], args: Sequence[str] | None = None,
+              *, multithreaded: bool = False) -> int:
+    """Create a node from each of ``makers``, in order, and spin them on one executor until
+    Ctrl-C or shutdown (several nodes in one process: ``bringup --compose``).
 
     Returns the process exit code: 0 after a normal stop, 2 on a configuration error:
     a :class:`ConfigError` (a :class:`~isle_academy_ros.config.ParameterError` among
-    them) raised anywhere, rclpy refusing a parameter while the node is made (e.g. a
+    them) raised anywhere, rclpy refusing a parameter while a node is made (e.g. a
     ``-p use_sim_time:=fast`` of the wrong type) or ROS arguments rcl cannot parse —
     each printed as one ``error: ...`` line, without a traceback.
     """
@@ -33,15 +42,18 @@ def run_node(make_node: Callable[[], object], args: Sequence[str] | None = None,
     except _rclpy.RCLError as err:
         _error(f'bad ROS arguments: {err}')
         return 2
-    node = None
+    nodes = []
     executor = MultiThreadedExecutor(num_threads=3) if multithreaded else SingleThreadedExecutor()
     code = EXIT_OK
     try:
         try:
-            node = make_node()
+            for make_node in makers:
+                nodes.append(make_node())
+                executor.add_node(nodes[-1])
         except ParameterException as err:  # rclpy's own checks, e.g. of a parameter's type
             raise ConfigError(f'parameter refused: {err}') from err
-        executor.add_node(node)
+        except _rclpy.RCLError as err:     # a composed node's own ROS arguments
+            raise ConfigError(f'bad ROS arguments: {err}') from err
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -55,7 +67,7 @@ def run_node(make_node: Callable[[], object], args: Sequence[str] | None = None,
         if not _shut_down_soon(rclpy.ok):
             raise
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             close = getattr(node, 'close', None)
             if close is not None:
                 close()

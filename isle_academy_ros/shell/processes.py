@@ -16,9 +16,13 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ['ManagedProcess', 'ProcessUsage', 'RunningProcess', 'StopTimeouts',
-           'process_state', 'process_usage', 'running_processes', 'start_process',
-           'wait_until']
+__all__ = ['COMPOSED_EXECUTABLE', 'ManagedProcess', 'ProcessUsage', 'RunningProcess',
+           'StopTimeouts', 'process_state', 'process_usage', 'running_processes',
+           'start_process', 'wait_until']
+
+#: The executable of several nodes in one process, ``composed GROUP --node ...``: such a
+#: process is known by its group's name.
+COMPOSED_EXECUTABLE = 'composed'
 
 #: Clock ticks per second of /proc's CPU times, and the size of a memory page (bytes).
 _TICKS_PER_S = os.sysconf('SC_CLK_TCK')
@@ -128,7 +132,7 @@ def wait_until(predicate, timeout_s: float, interval_s: float = 0.05) -> bool:
 @dataclass(frozen=True)
 class RunningProcess:
     """A process as ``/proc`` shows it: ``name`` is its executable's (``ik_controller``
-    for ``python …/bin/ik_controller``), ``domain_id`` its ``ROS_DOMAIN_ID`` (None
+    for ``python …/bin/ik_controller``; the group's for ``composed GROUP …``), ``domain_id`` its ``ROS_DOMAIN_ID`` (None
     without one)."""
     pid: int
     parent: int
@@ -182,8 +186,10 @@ def running_processes() -> Iterator[RunningProcess]:
             continue
         if not argv:
             continue
-        names = [Path(a.decode(errors='replace')).name for a in argv[:2]]
-        name = names[1] if len(names) > 1 and 'python' in names[0] else names[0]
+        names = [Path(a.decode(errors='replace')).name for a in argv[:3]]
+        if len(names) > 1 and 'python' in names[0]:
+            names = names[1:]
+        name = names[1] if names[0] == COMPOSED_EXECUTABLE and len(names) > 1 else names[0]
         domain = next((v[len(b'ROS_DOMAIN_ID='):] for v in environ
                        if v.startswith(b'ROS_DOMAIN_ID=')), None)
         yield RunningProcess(int(entry.name), parent, name,

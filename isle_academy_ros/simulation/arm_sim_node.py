@@ -51,6 +51,7 @@ from isle_academy_ros.shell.parameters import Parameter, declare_parameters, in_
 from isle_academy_ros.shell.corridor_edge import received
 from isle_academy_ros.shell.refusals import refusal_log
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, LATEST, SCORED_STREAM, STREAM
+from isle_academy_ros.shell.realtime import MAX_PRIORITY, schedule_this_thread
 from isle_academy_ros.simulation.camera import CameraModel, camera_from_parameters
 from isle_academy_ros.simulation.markers import camera_info, marker_array
 from isle_academy_ros.simulation.pacing import Pacer, PhysicsCounts, physics_timing
@@ -71,11 +72,15 @@ CLOCK_REPEAT_S = 0.05
 
 class SimLoop(threading.Thread):
     """Steps the world; the only thread that touches PyBullet. ``every``: steps between
-    state, scene and image outputs (0: never); ``sink``: the node's publishing side."""
+    state, scene and image outputs (0: never); ``sink``: the node's publishing side;
+    ``priority``: SCHED_FIFO for this thread when it is paced (``real_time_factor`` > 0:
+    it sleeps between steps; unpaced it never does and keeps the normal scheduler)."""
 
     def __init__(self, world: World, sink, every: dict, real_time_factor: float,
-                 may_advance=None):
+                 may_advance=None, priority: int = 0):
         super().__init__(name='pybullet', daemon=True)
+        self.priority = priority if real_time_factor > 0 else 0
+        self.scheduling: str | None = None
         self.may_advance = may_advance
         self.world = world
         self.sink = sink
@@ -94,6 +99,7 @@ class SimLoop(threading.Thread):
             self.commands[key] = value
 
     def run(self):
+        self.scheduling = schedule_this_thread(self.priority)
         try:
             self._loop()
         except Exception as err:  # noqa: BLE001 — reported by the node, which then exits
@@ -165,6 +171,7 @@ PARAMETERS = (
     Parameter('publish_rate_hz', STATE_RATE_HZ, positive),
     Parameter('scene_rate_hz', SCENE_RATE_HZ, positive),
     Parameter('real_time_factor', 1.0, non_negative),
+    Parameter('realtime_priority', 0, in_range(0, MAX_PRIORITY)),
     Parameter('publish_clock', False),
     Parameter('clock_rate_hz', 100.0, positive),
     Parameter('gui', False),
@@ -195,8 +202,8 @@ def _urdf(name):
 
 
 class ArmSim(GraphNode):
-    def __init__(self):
-        super().__init__('arm_sim')
+    def __init__(self, **options):
+        super().__init__('arm_sim', **options)
         p = declare_parameters(self, PARAMETERS)
         if not p['endoscope.far_m'] > p['endoscope.near_m']:
             raise ParameterError(self.get_name(), 'endoscope.far_m',
@@ -221,7 +228,8 @@ class ArmSim(GraphNode):
                  'image': steps(p['endoscope.rate_hz']) if p['endoscope.enabled'] else 0}
         self._pace_subscriptions(p)
         self.loop = SimLoop(self.world, self, every, p['real_time_factor'],
-                            self.may_advance if self.sim_clock else None)
+                            self.may_advance if self.sim_clock else None,
+                            priority=p['realtime_priority'])
         self._create_endpoints(every)
         self.create_timer(0.5, self.check_loop)
         self.state_rate_hz = p['physics_rate_hz'] / every['state']
@@ -322,8 +330,10 @@ class ArmSim(GraphNode):
         now, counts = time.monotonic(), self.loop.counts()
         (since, before), self.timing_since = self.timing_since, (now, counts)
         if now > since:
-            self.timing_pub.publish(String(data=json.dumps(physics_timing(
-                before, counts, now - since, self.world.step_ns / 1e9, self.state_rate_hz))))
+            timing = physics_timing(before, counts, now - since, self.world.step_ns / 1e9,
+                                    self.state_rate_hz)
+            timing['scheduling'] = self.loop.scheduling
+            self.timing_pub.publish(String(data=json.dumps(timing)))
 
     def check_loop(self):
         if self.loop.error is not None:

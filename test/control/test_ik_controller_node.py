@@ -252,6 +252,9 @@ def drive_the_graph_like_a_console(launcher, observer, ros_domain, bringup):
     floor_p50, floor_p99 = relay_floor(launcher, observer, ros_domain)
     assert latencies and timing
     stats = json.loads(timing[-1][1].data)
+    # config/ik_controller.yaml asks for SCHED_FIFO 20: granted, or refused with the reason
+    assert stats['scheduling'] == 'SCHED_FIFO 20' or \
+        stats['scheduling'].startswith('normal (SCHED_FIFO 20 refused: '), stats['scheduling']
     print(f'\nteleop latency master → servo_jp: p50 {np.percentile(latencies, 50):.2f} ms, '
           f'p99 {np.percentile(latencies, 99):.2f} ms ({len(latencies)} steps); bare relay '
           f'floor p50 {floor_p50:.2f} ms, p99 {floor_p99:.2f} ms')

@@ -18,6 +18,7 @@ from std_msgs.msg import String
 
 from demo_run import SESSION, processes_on_domain, start_bringup
 from isle_academy_ros.analytics.rescore import score_bag
+from isle_academy_ros.bringup.graph import COMPOSED
 from isle_academy_ros.recording.bag_metadata import read_metadata
 from isle_academy_ros.recording.bag_reader import BagReader
 from isle_academy_ros.robot.kinematics import PSM_CHAIN, forward_kinematics
@@ -205,6 +206,23 @@ def test_the_restartable_nodes_killed_at_once_are_restarted_and_the_run_goes_on(
     live_m, bag_m = (m['economy_of_motion']['value'] for m in (metrics, again))
     print(f'\neconomy of motion live {live_m} m, from the bag with its gap {bag_m} m')
     assert bag_m > 0 and abs(bag_m - live_m) <= 0.1 * live_m
+
+
+def test_composed_the_inputs_group_killed_is_restarted_and_the_run_goes_on(
+        ros_domain, tmp_path, observer):
+    """bringup --compose: the light nodes run several to a process, and the demo passes as
+    it does with one process per node; the ``inputs`` group (every node of it restartable)
+    killed with kill -9 is started again as one and the run goes on; the session ends
+    passed."""
+    text = kill_mid_session(ros_domain, tmp_path, observer, ['inputs'], '--compose')
+    for group, members in COMPOSED.items():
+        assert f"started {group} (pid " in text and f"{', '.join(members)})" in text, group
+    assert 'inputs exited early (code -9); restarting it as before (restart 1 of 3)' in text
+    final = json.loads((tmp_path / 'bags' / SESSION / 'score.json').read_text())
+    assert final['state'] == 'passed', text
+    logs = tmp_path / 'logs' / SESSION
+    assert (logs / 'inputs_restart_1.log').is_file()
+    assert not (logs / 'master_input.log').exists(), 'master_input ran alone'
 
 
 def step_across_the_longest_pause(commands, start_s: float, end_s: float

@@ -50,6 +50,7 @@ CASES = [
     ('ik_controller', 'hold_publish_rate_hz:=0.0', 'hold_publish_rate_hz'),
     ('ik_controller', 'scale:=1.5', 'scale'),
     ('ik_controller', 'scope_angle_deg:=45', 'scope_angle_deg'),
+    ('ik_controller', 'realtime_priority:=100', 'realtime_priority'),
     # pedal_detector: rates and the layout file.
     ('pedal_detector', 'rate_hz:=-10.0', 'rate_hz'),
     ('pedal_detector', 'minimap.rate_hz:=-1.0', 'minimap.rate_hz'),

@@ -83,3 +83,20 @@ def test_a_process_usage_counts_its_cpu_time_and_memory(tmp_path):
     finally:
         process.stop(StopTimeouts(sigint_s=5.0))
     assert process_usage(process.pid) is None
+
+
+def test_a_process_of_composed_nodes_is_found_by_its_group(tmp_path):
+    import os
+
+    from isle_academy_ros.shell.processes import COMPOSED_EXECUTABLE, running_processes
+    script = tmp_path / COMPOSED_EXECUTABLE
+    script.write_text('import time\nprint("ready", flush=True)\ntime.sleep(60)\n')
+    process = start_process('grp', [sys.executable, str(script), 'grp', '--node', 'x'],
+                            env={**os.environ, 'ROS_DOMAIN_ID': '77'},
+                            log_path=tmp_path / 'grp.log')
+    try:
+        assert wait_until(lambda: 'ready' in (tmp_path / 'grp.log').read_text(), 20.0)
+        [found] = [p for p in running_processes() if p.pid == process.pid]
+        assert found.name == 'grp'
+    finally:
+        process.stop(StopTimeouts(sigint_s=5.0))

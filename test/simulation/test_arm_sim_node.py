@@ -233,7 +233,12 @@ def test_the_physics_timing_agrees_with_the_states_an_outside_subscriber_counts(
     counted_rate = (len(sim) - states_before) / (time.monotonic() - counted_from)
     reports = [json.loads(m.data) for _, m in list(timing)[reports_before:]]
     assert set(reports[0]) == {'steps_per_s', 'real_time_factor', 'state_rate_hz',
-                               'target_state_rate_hz', 'fell_behind', 'held_fraction'}
+                               'target_state_rate_hz', 'fell_behind', 'held_fraction',
+                               'scheduling'}
+    # config/arm_sim.yaml asks for SCHED_FIFO 10: granted, or refused with the reason
+    priority = _SIM['realtime_priority']
+    assert all(r['scheduling'] == f'SCHED_FIFO {priority}' or r['scheduling'].startswith(
+        f'normal (SCHED_FIFO {priority} refused: ') for r in reports), reports[0]
     reported_rate = float(np.mean([r['state_rate_hz'] for r in reports]))
     print(f'\nstates: {reported_rate:.1f}/s reported, {counted_rate:.1f}/s counted; real-time '
           f'factor {np.mean([r["real_time_factor"] for r in reports]):.2f}')
