@@ -61,6 +61,7 @@ class ScenarioSession:
         self.end_ns: int | None = None
         self._progress = _Progress()
         self._scene: Scene | None = None
+        self._upcoming: Scene | None = None   # the next repetition's scene, while resetting
         self.pedals_down: set[str] = set()
         self.scope_deg = 0
         self._quiet_until: dict[str, int] = {}   # prop → no missed target before (ns)
@@ -211,7 +212,11 @@ class ScenarioSession:
         """While resetting, the next repetition begins once the tip is clear of it."""
         if self.state != RESETTING:
             return []
-        upcoming = scene_for_repetition(self.definition, self._progress.repetition + 1)
+        # The tip is checked at the state rate while resetting: place the scene once.
+        repetition = self._progress.repetition + 1
+        if self._upcoming is None or self._upcoming.repetition != repetition:
+            self._upcoming = scene_for_repetition(self.definition, repetition)
+        upcoming = self._upcoming
         if tip_world_m[2] < upcoming.approach_position_m[2] + CLEARANCE_MARGIN_M:
             return []
         self._progress = _Progress(self._progress.repetition + 1)

@@ -42,12 +42,25 @@ ECM_JOINTS = ECM_CHAIN.joint_names
 JAW_JOINTS = ('jaw_1_joint', 'jaw_2_joint')
 
 
+class _Client(BulletClient):
+    """pybullet_utils' BulletClient makes a new ``functools.partial`` (the client id bound)
+    on every attribute lookup: about 290,000 of them in a 24-s session, 4 % of a headless
+    one. This one keeps each function the first time it is looked up (the id never
+    changes while connected)."""
+
+    def __getattr__(self, name):
+        attribute = super().__getattr__(name)
+        if name != 'disconnect':
+            self.__dict__[name] = attribute
+        return attribute
+
+
 class World(WorldScene, WorldContacts):
     """One PyBullet world in DIRECT mode (or GUI when ``gui``)."""
 
     def __init__(self, config: WorldConfig, gui: bool = False) -> None:
         self.config = config
-        self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self.client = _Client(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
         c = self.client
         c.setPhysicsEngineParameter(fixedTimeStep=1.0 / config.physics_rate_hz,
                                     numSolverIterations=config.solver_iterations)
