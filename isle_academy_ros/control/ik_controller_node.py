@@ -81,6 +81,7 @@ class IKController(GraphNode):
                                   self.on_loop_error, name='ik_cycle',
                                   priority=self.get_parameter('realtime_priority').value)
         self.last_report, self.solves_reported = time.monotonic(), 0
+        self.scheduling_said = False   # the loop thread's scheduling is logged once
         self.loop.start()
 
     def _console_config(self, params):
@@ -289,6 +290,9 @@ class IKController(GraphNode):
         if stats is None:
             return
         stats['ik_solves_per_s'] = (solves - before) / elapsed
+        if self.loop.scheduling is not None and not self.scheduling_said:
+            self.scheduling_said = True
+            self.get_logger().info(f'control loop thread: {self.loop.scheduling}')
         if all(math.isfinite(v) for v in stats.values()):
             stats['scheduling'] = self.loop.scheduling
             self.timing_pub.publish(String(data=json.dumps(stats)))

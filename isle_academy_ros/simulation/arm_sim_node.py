@@ -235,6 +235,7 @@ class ArmSim(GraphNode):
         self.state_rate_hz = p['physics_rate_hz'] / every['state']
         self.timing_pub = self.create_publisher(String, '/arm_sim/timing', STREAM)
         self.timing_since = (time.monotonic(), self.loop.counts())
+        self.scheduling_said = False   # the physics thread's scheduling is logged once
         self.create_timer(1.0, self.report_timing)
         self.loop.start()
 
@@ -333,6 +334,9 @@ class ArmSim(GraphNode):
             timing = physics_timing(before, counts, now - since, self.world.step_ns / 1e9,
                                     self.state_rate_hz)
             timing['scheduling'] = self.loop.scheduling
+            if self.loop.scheduling is not None and not self.scheduling_said:
+                self.scheduling_said = True
+                self.get_logger().info(f'physics thread: {self.loop.scheduling}')
             self.timing_pub.publish(String(data=json.dumps(timing)))
 
     def check_loop(self):
