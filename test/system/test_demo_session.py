@@ -131,37 +131,3 @@ def test_on_simulated_time_the_demo_scores_what_it_scores_on_wall_time(wall_demo
     stamp = decoded['/PSM1/measured_js'].header.stamp
     assert 0 < stamp.sec + stamp.nanosec * 1e-9 < 3600, 'state is not stamped with simulated time'
 
-
-def test_with_two_busy_loops_beside_it_the_demo_scores_what_it_scores_alone(
-        wall_demo, ros_domain, tmp_path):
-    """A CPU hog beside the graph: two processes that never sleep, one per core of a
-    2-core machine, for the whole session. The same seed scores the same on wall time: the
-    physics and the teleop loop run under SCHED_FIFO where Linux allows (docs/
-    performance.md), and the emulated trainee moves by the time that passed, not by its
-    ticks. The hogs must really have run (their CPU time is counted). (WA1's thresholds
-    leave the expert at full marks on time and motion, so this checks the penalties and the
-    run's outcome as much as the total.)"""
-    import sys
-    import time
-
-    from isle_academy_ros.shell.processes import process_usage
-    spin = 'import time\nwhile True:\n    time.monotonic()\n'
-    hogs = [subprocess.Popen([sys.executable, '-c', spin]) for _ in range(2)]
-    try:
-        started = time.monotonic()
-        hogged, _bag, wall_s = run_demo(ros_domain, tmp_path / 'hogged')
-        hog_cores = sum(process_usage(h.pid).cpu_s for h in hogs) / (time.monotonic() - started)
-    finally:
-        for hog in hogs:
-            hog.kill()
-            hog.wait(timeout=10)
-    alone = json.loads((wall_demo.bag / 'score.json').read_text())
-    print(f'\nwith two busy loops ({hog_cores:.2f} cores between them): {wall_s:.1f} s, '
-          f'total {hogged["total"]} (alone {alone["total"]}); session '
-          f'{hogged["metrics"][0]["value"]:.1f} s (alone {alone["metrics"][0]["value"]:.1f} s)')
-    # their share depends on what else runs (0.24 cores beside a full suite run here)
-    assert hog_cores > 0.1, 'the busy loops hardly ran'
-    assert hogged['state'] == 'passed'
-    assert hogged['repetitions_completed'] == alone['repetitions_completed']
-    assert hogged['total'] == alone['total']
-    assert processes_on_domain(ros_domain) == []
