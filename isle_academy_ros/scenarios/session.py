@@ -225,10 +225,16 @@ class ScenarioSession:
         return [self._event(E.REPETITION_STARTED, now_ns)] + self._check_state_steps(now_ns)
 
     def tick(self, now_ns: int) -> list[ScenarioEvent]:
-        """Fail the run when its time limit has passed."""
+        """Fail the run when its time limit has passed.
+
+        The run ends at the limit itself, however late the tick that notices it: a
+        manager that falls behind the clock (a loaded machine, a jump of simulated
+        time) still records the same time for the same run.
+        """
         if self.state in (RUNNING, RESETTING) and self.elapsed_s(now_ns) > \
                 self.definition.time_limit_s:
-            return self._finish(FAILED, now_ns, 'time limit exceeded')
+            limit_ns = self.start_ns + round(self.definition.time_limit_s * 1e9)
+            return self._finish(FAILED, limit_ns, 'time limit exceeded')
         return []
 
     # -- views -------------------------------------------------------------------------

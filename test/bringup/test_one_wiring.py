@@ -102,4 +102,4 @@ def test_a_time_limit_changed_in_the_config_ends_a_graph_and_a_headless_run_alik
     for final in (graph, headless):
         assert (final['state'], final['reason']) == ('failed', 'time limit exceeded'), final
         time_metric = next(m for m in final['metrics'] if m['name'] == 'time')
-        assert time_metric['value'] == pytest.approx(4.0, abs=0.6)
+        assert time_metric['value'] == pytest.approx(4.0, abs=1e-3)

@@ -78,6 +78,15 @@ def test_the_time_limit_fails_the_run(session):
     assert session.state == FAILED and session.tick(int((limit + 9) * S)) == []
 
 
+def test_a_time_limit_noticed_late_ends_the_run_at_the_limit(session):
+    session.start(2 * S)
+    limit = session.definition.time_limit_s
+    (event,) = session.tick(int((limit + 3.7) * S))
+    assert event.stamp_ns == 2 * S + round(limit * S)
+    assert event.elapsed_s == pytest.approx(limit)
+    assert session.elapsed_s(int((limit + 9) * S)) == pytest.approx(limit)
+
+
 def test_abort_ends_a_running_session_once(session):
     session.start(0)
     assert session.abort(S)[0].type == 'aborted'
