@@ -83,7 +83,8 @@ class Step:
       ``energy_pedal`` the touch counts only while that pedal is down (and with a
       different energy pedal down it is a missed target);
     - ``grasp``: the instrument grasps ``body``;
-    - ``place``: ``body`` is released onto (placed near) the prop ``onto``;
+    - ``place``: ``body`` is released onto the prop ``onto`` (a ring with ``onto`` through
+      its hole: :mod:`isle_academy_ros.simulation.placing`);
     - ``scope``: the camera uses the ``scope_deg`` scope;
     - ``centre``: the camera's view axis points within ``within_deg`` of ``body``.
 

@@ -23,8 +23,12 @@ class WorldConfig:
     ``contact_release_s``: a contact ends only after being absent this long, so a touch
     that flickers between solver steps counts once. Grasping: a grasp holds while the
     pull on it stays under ``grasp_release_force_n`` and the jaw setpoint stays within
-    ``jaw_open_margin_rad`` of the angle it closed at; a release counts as ``placed``
-    when the object is within ``place_tolerance_m`` of a target or tower, else ``drop``.
+    ``jaw_open_margin_rad`` of the angle it closed at; while holding, the jaws stop
+    ``jaw_hold_ease_rad`` open from that angle and grip with at most
+    ``jaw_hold_torque_nm`` each; a release counts as ``placed``
+    when the object is on a target or tower (a ring with the goal through its hole, up to
+    ``place_tolerance_m`` above a post's top; :mod:`~isle_academy_ros.simulation.placing`),
+    else ``drop``.
     A movable prop whose centre goes below ``fell_below_z_m`` (world z) fell off the
     table."""
     psm_urdf: Path
@@ -42,6 +46,7 @@ class WorldConfig:
     jaw_open_margin_rad: float = 0.05
     jaw_closing_margin_rad: float = 0.01
     jaw_hold_ease_rad: float = 0.02
+    jaw_hold_torque_nm: float = 0.02
     place_tolerance_m: float = 0.01
     fell_below_z_m: float = -0.01
     solver_iterations: int = 50

@@ -12,7 +12,9 @@ import pybullet
 from isle_academy_ros.geometry import inverse, quaternion_to_rotation, transform
 from isle_academy_ros.geometry import rotation_to_quaternion
 from isle_academy_ros.interfaces.events import SimEvent, SimEventType
+from isle_academy_ros.interfaces.scene import PropShape
 from isle_academy_ros.robot.arms import PSM_ARMS
+from isle_academy_ros.simulation.placing import Goal, GoalForm, Held, distance_to_goal, placed_on
 from isle_academy_ros.simulation.world_records import _Arm, _Body, _Contact, _Grasp
 from isle_academy_ros.simulation.world_scene import TOUCHED_COLOUR
 
@@ -179,7 +181,7 @@ class WorldContacts:
         if body is None:
             return []
         events = [self._body_event('release', body, pull, instrument=name, reason=reason)]
-        goal = self._goal_near(body)
+        goal = self._goal_under(body)
         if goal is None:
             events.append(self._body_event('drop', body, pull, instrument=name, reason=reason))
         else:
@@ -187,23 +189,48 @@ class WorldContacts:
                                            reason=reason, onto=goal))
         return events
 
-    def _goal_near(self, body: _Body) -> str | None:
-        """The target or tower ``body`` was placed on: of those whose bounding box comes
-        within ``place_tolerance_m`` of its own, the one whose centre is nearest; None if
+    def goal_under(self, name: str) -> str | None:
+        """The target or tower the body ``name``, let go where it is now, counts as placed
+        on (:func:`~isle_academy_ros.simulation.placing.placed_on`: a ring with the goal
+        through its hole, anything else resting on it); of several, the nearest; None if
         there is none."""
-        c = self.client
-        tol = self.config.place_tolerance_m
-        lo, hi = (np.array(v) for v in c.getAABB(body.uid))
+        uid = self.props.get(name)
+        return None if uid is None else self._goal_under(self.bodies[uid])
+
+    def _goal_under(self, body: _Body) -> str | None:
+        held = self._held(body)
         nearest, best = None, math.inf
         for other in self.bodies.values():
             if other.uid == body.uid or other.role not in ('target', 'tower'):
                 continue
-            olo, ohi = (np.array(v) for v in c.getAABB(other.uid))
-            if np.all(lo <= ohi + tol) and np.all(olo <= hi + tol):
-                distance = float(np.linalg.norm((lo + hi)[:2] - (olo + ohi)[:2]))
+            goal = self._goal(other)
+            if placed_on(held, goal, self.config.place_tolerance_m):
+                distance = distance_to_goal(held, goal)
                 if distance < best:
                     nearest, best = other.name, distance
         return nearest
+
+    def _held(self, body: _Body) -> Held:
+        prop = body.prop
+        hole = None
+        if prop is not None and prop.shape == PropShape.RING:
+            hole = prop.radius_m - prop.thickness_m / 2.0
+        return Held(self._base_pose(body.uid), self.client.getAABB(body.uid), hole)
+
+    def _goal(self, body: _Body) -> Goal:
+        T = self._base_pose(body.uid)
+        aabb = self.client.getAABB(body.uid)
+        prop = body.prop
+        shape = prop.shape if prop is not None else PropShape.BOX
+        if shape == PropShape.SPHERE:
+            return Goal(body.name, GoalForm.POINT, T, aabb, radius_m=prop.radius_m)
+        if shape == PropShape.CYLINDER:   # its frame at its middle
+            return Goal(body.name, GoalForm.POST, T, aabb,
+                        axis_span_m=(-prop.length_m / 2.0, prop.length_m / 2.0))
+        if shape == PropShape.MESH:       # an upright mesh: its extent above its frame
+            return Goal(body.name, GoalForm.POST, T, aabb,
+                        axis_span_m=(aabb[0][2] - T[2, 3], aabb[1][2] - T[2, 3]))
+        return Goal(body.name, GoalForm.BLOCK, T, aabb)
 
     def _update_falls(self) -> list[SimEvent]:
         events = []

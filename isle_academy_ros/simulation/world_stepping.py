@@ -132,9 +132,15 @@ class World(WorldScene, WorldContacts):
             jaw = max(jaw, arm.grasp.jaw_rad + self.config.jaw_hold_ease_rad)
         for j in arm.jaw_joints:  # the URDF mirrors jaw_2's axis: each opens by half
             info = c.getJointInfo(arm.uid, j)
+            torque = float(info[10])
+            if arm.grasp is not None:
+                # ...and grip it with a bounded torque: when the contact of one jaw flickers
+                # out for a solver step, the other's squeeze goes into the weld alone, and
+                # at the full motor torque that alone read as the object pulled out.
+                torque = min(torque, self.config.jaw_hold_torque_nm)
             c.setJointMotorControl2(arm.uid, j, pybullet.POSITION_CONTROL,
                                     targetPosition=jaw / 2.0,
-                                    force=float(info[10]), maxVelocity=float(info[11]),
+                                    force=torque, maxVelocity=float(info[11]),
                                     positionGain=self.config.position_gain,
                                     velocityGain=self.config.velocity_gain)
 

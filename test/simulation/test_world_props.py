@@ -163,7 +163,7 @@ def test_meshes_and_wires_become_a_mesh_resource_and_a_line_strip_marker(world):
     assert wire.pose.position.z == pytest.approx(0.1)
 
 
-def test_an_object_let_go_between_two_close_goals_is_placed_on_the_nearer_one():
+def test_an_object_let_go_between_two_close_goals_is_placed_on_the_one_it_rests_on():
     world = make_world()
     try:
         def post(name, y):
@@ -174,7 +174,6 @@ def test_an_object_let_go_between_two_close_goals_is_placed_on_the_nearer_one():
                 'orientation_xyzw': [0, 0, 0, 1]}
         world.set_scene(scene_of({'repetition': 0, 'props': [post('first', 0.0), post('second', -0.045),
                                                     cube]}))
-        body = world.bodies[world.props['cube']]
-        assert world._goal_near(body) == 'second', 'both are within 1 cm: the nearer wins'
+        assert world.goal_under('cube') == 'second', 'it rests on the second post'
     finally:
         world.close()
