@@ -1,35 +1,16 @@
 """ament_python build of isle_academy_ros (colcon build / pip install)."""
+import runpy
 from glob import glob
+from pathlib import Path
 
 from setuptools import find_packages, setup
 
 PACKAGE = 'isle_academy_ros'
 
-# One entry per executable of the graph: `ros2 run isle_academy_ros <name>`.
-EXECUTABLES = {
-    'trainee': 'input.trainee_node',
-    'master_input': 'input.master_input_node',
-    'feet_trackers': 'pedals.feet_trackers_node',
-    'pedal_detector': 'pedals.pedal_detector_node',
-    'ik_controller': 'control.ik_controller_node',
-    'arm_sim': 'simulation.arm_sim_node',
-    'scenario_manager': 'scenarios.scenario_manager_node',
-    'analytics': 'analytics.analytics_node',
-    'recorder': 'recording.recorder_node',
-    'replay': 'recording.replay_node',
-    'bringup': 'bringup.cli',
-    'bridge': 'console.bridge_node',
-    'repair': 'recording.repair',
-    'score': 'analytics.rescore',
-    'report': 'reports.report_cli',
-    'cohort': 'bringup.cohort_engines',
-    'soak': 'bringup.soak_cli',
-    'faults': 'bringup.faults_cli',
-    'composed': 'bringup.composed',
-    'ingest': 'store.ingest',
-    'portal': 'portal.portal_cli',
-    'admin': 'portal.admin_cli',
-}
+# One entry per executable of the package: `ros2 run isle_academy_ros <name>`. The table
+# lives in the package (one home, also read by `composed`); read as a file, not imported.
+EXECUTABLES = runpy.run_path(str(Path(__file__).resolve().parent / PACKAGE /
+                                 'executables.py'))['EXECUTABLES']
 
 setup(
     name=PACKAGE,

@@ -28,8 +28,8 @@ from isle_academy_ros.environment import prepare_ros_environment
 from isle_academy_ros.interfaces.breakdown import FinalBreakdown
 from isle_academy_ros.interfaces.codec import CorridorError, decode, from_text, to_text
 from isle_academy_ros.interfaces.events import ScenarioEvent, ScenarioEventType
-from isle_academy_ros.bringup.graph import COMPOSED, CONSOLE_NODE, CONSOLE_REPLACES, GRAPH, \
-    INPUT_NODES, TRACKED_FEET_NODES, node_names, resolve_executable
+from isle_academy_ros.bringup.graph import BY_EXECUTABLE, COMPOSED, CONSOLE_NODE, \
+    CONSOLE_REPLACES, GRAPH, INPUT_NODES, TRACKED_FEET_NODES, node_names, resolve_executable
 from isle_academy_ros.shell.processes import COMPOSED_EXECUTABLE, ManagedProcess, StopTimeouts, \
     start_process
 from isle_academy_ros.shell.background import BackgroundNode
@@ -353,10 +353,8 @@ class Bringup:
     def process_argv(self, name: str, restart: bool = False) -> list[str]:
         """The command line of process ``name`` (see :attr:`members`), with each node's
         restart arguments when ``restart``."""
-        nodes = {n.executable: n for n in (*GRAPH, CONSOLE_NODE)}
-
         def argv(member: str) -> list[str]:
-            node = nodes[member]
+            node = BY_EXECUTABLE[member]
             return self.node_argv(node) + (self.restart_arguments(node) if restart else [])
         members = self.members[name]
         if members == (name,):
@@ -408,9 +406,8 @@ class Bringup:
         ``MAX_RESTARTS`` times a session, never after a configuration error): the session
         goes on. The others stay dead."""
         still = []
-        nodes = {n.executable: n for n in (*GRAPH, CONSOLE_NODE)}
         for process in dead:
-            members = [nodes.get(m) for m in self.members.get(process.name, (process.name,))]
+            members = [BY_EXECUTABLE.get(m) for m in self.members.get(process.name, (process.name,))]
             count = self.restarts.get(process.name, 0)
             # a node that refused its configuration (exit 2) would only refuse it again
             if not all(node is not None and node.restartable for node in members) or \

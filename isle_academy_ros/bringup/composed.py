@@ -9,7 +9,7 @@ import functools
 import importlib
 import sys
 
-from isle_academy_ros.bringup.graph import NODE_CLASSES
+from isle_academy_ros.executables import EXECUTABLES, NODE_CLASSES
 from isle_academy_ros.shell.exit_codes import EXIT_CONFIG
 from isle_academy_ros.shell.node_main import run_nodes
 
@@ -40,8 +40,8 @@ def parse_composition(argv: list[str]) -> tuple[str, list[tuple[str, list[str]]]
 
 
 def _make(name: str, ros_args: list[str]):
-    module, cls = NODE_CLASSES[name]
-    node_class = getattr(importlib.import_module(f'isle_academy_ros.{module}'), cls)
+    module = importlib.import_module(f'isle_academy_ros.{EXECUTABLES[name]}')
+    node_class = getattr(module, NODE_CLASSES[name])
     return node_class(cli_args=ros_args, use_global_arguments=False)
 
 

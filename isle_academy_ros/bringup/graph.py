@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 from isle_academy_ros.shell.processes import COMPOSED_EXECUTABLE
 
-__all__ = ['GraphNode', 'GRAPH', 'CONSOLE_NODE', 'CONSOLE_REPLACES', 'TRACKED_FEET_NODES',
-           'INPUT_NODES', 'COMPOSED', 'COMPOSED_EXECUTABLE', 'NODE_CLASSES', 'node_names',
+__all__ = ['GraphNode', 'GRAPH', 'CONSOLE_NODE', 'BY_EXECUTABLE', 'CONSOLE_REPLACES', 'TRACKED_FEET_NODES',
+           'INPUT_NODES', 'COMPOSED', 'COMPOSED_EXECUTABLE', 'node_names',
            'resolve_executable']
 
 
@@ -42,6 +42,9 @@ GRAPH: tuple[GraphNode, ...] = (
 #: The web console's bridge (``bringup --console`` / ``--watch``), started after GRAPH.
 CONSOLE_NODE = GraphNode('bridge', ('bridge.yaml', 'console.yaml'), 'console', restartable=True)
 
+#: Every node bringup can start, by executable.
+BY_EXECUTABLE: dict[str, GraphNode] = {n.executable: n for n in (*GRAPH, CONSOLE_NODE)}
+
 #: What a person at the web console replaces: the emulated trainee and its tracked feet
 #: (the page publishes the pedals; master_input stays for WebXR controllers).
 CONSOLE_REPLACES = ('trainee', 'feet_trackers', 'pedal_detector')
@@ -64,21 +67,6 @@ COMPOSED: dict[str, tuple[str, ...]] = {
     'inputs': ('pedal_detector', 'feet_trackers', 'master_input'),
     'session': ('scenario_manager', 'analytics', 'trainee'),
 }
-
-#: Each node executable's node class (module, class), for :mod:`.composed`.
-NODE_CLASSES: dict[str, tuple[str, str]] = {
-    'recorder': ('recording.recorder_node', 'RecorderNode'),
-    'arm_sim': ('simulation.arm_sim_node', 'ArmSim'),
-    'scenario_manager': ('scenarios.scenario_manager_node', 'ScenarioManager'),
-    'analytics': ('analytics.analytics_node', 'Analytics'),
-    'ik_controller': ('control.ik_controller_node', 'IKController'),
-    'pedal_detector': ('pedals.pedal_detector_node', 'PedalDetectorNode'),
-    'feet_trackers': ('pedals.feet_trackers_node', 'FeetTrackersNode'),
-    'master_input': ('input.master_input_node', 'MasterInput'),
-    'trainee': ('input.trainee_node', 'TraineeNode'),
-    'bridge': ('console.bridge_node', 'BridgeNode'),
-}
-
 
 def node_names() -> list[str]:
     return [n.executable for n in GRAPH]

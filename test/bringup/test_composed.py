@@ -8,7 +8,8 @@ import pytest
 
 from isle_academy_ros.bringup.cli import Bringup, parse_args
 from isle_academy_ros.bringup.composed import parse_composition
-from isle_academy_ros.bringup.graph import COMPOSED, GRAPH, NODE_CLASSES
+from isle_academy_ros.bringup.graph import COMPOSED, GRAPH
+from isle_academy_ros.executables import EXECUTABLES, NODE_CLASSES
 from ros_harness import REPO, ros_environment
 
 
@@ -16,8 +17,9 @@ def test_every_node_of_the_graph_has_its_class_and_every_group_is_of_graph_nodes
     import importlib
     names = {node.executable for node in GRAPH} | {'bridge'}
     assert set(NODE_CLASSES) == names
-    for module, cls in NODE_CLASSES.values():
-        assert hasattr(importlib.import_module(f'isle_academy_ros.{module}'), cls), cls
+    for name, cls in NODE_CLASSES.items():
+        module = importlib.import_module(f'isle_academy_ros.{EXECUTABLES[name]}')
+        assert hasattr(module, cls), cls
     members = [m for group in COMPOSED.values() for m in group]
     assert len(members) == len(set(members)) and set(members) <= names
     assert not set(COMPOSED) & names, 'a group named like a node'

@@ -130,4 +130,3 @@ def test_on_simulated_time_the_demo_scores_what_it_scores_on_wall_time(wall_demo
     assert counts.get('/clock', 0) > 100
     stamp = decoded['/PSM1/measured_js'].header.stamp
     assert 0 < stamp.sec + stamp.nanosec * 1e-9 < 3600, 'state is not stamped with simulated time'
-

@@ -3,7 +3,9 @@ the code imports is an exec_depend, and every executable points at a real main()
 import importlib
 import re
 import xml.etree.ElementTree as ET
+from importlib.metadata import entry_points
 
+from isle_academy_ros.executables import EXECUTABLES
 from ros_harness import REPO
 
 SOURCES = [*(REPO / 'isle_academy_ros').rglob('*.py'), *(REPO / 'launch').glob('*.py')]
@@ -26,9 +28,11 @@ def test_every_imported_interface_package_is_an_exec_depend():
 
 
 def test_every_executable_in_setup_py_has_a_main():
-    text = (REPO / 'setup.py').read_text()
-    table = dict(re.findall(r"'([a-z_]+)': '([a-z_.]+)'", text.split('EXECUTABLES = {')[1]
-                            .split('}')[0]))
-    assert {'trainee', 'arm_sim', 'bringup', 'recorder', 'replay'} <= set(table)
-    for name, module in table.items():
+    """setup.py's entry points (as installed) are the package's table of executables."""
+    installed = {(e.name, e.value) for e in entry_points(group='console_scripts')
+                 if e.value.startswith('isle_academy_ros.')}
+    assert installed == {(name, f'isle_academy_ros.{module}:main')
+                         for name, module in EXECUTABLES.items()}
+    assert {'trainee', 'arm_sim', 'bringup', 'recorder', 'replay'} <= set(EXECUTABLES)
+    for name, module in EXECUTABLES.items():
         assert callable(importlib.import_module(f'isle_academy_ros.{module}').main), name
