@@ -24,6 +24,7 @@ EXECUTABLES: dict[str, str] = {
     'score': 'analytics.rescore',
     'report': 'reports.report_cli',
     'cohort': 'bringup.cohort_engines',
+    'calibrate': 'bringup.calibrate_cli',
     'soak': 'bringup.soak_cli',
     'faults': 'bringup.faults_cli',
     'composed': 'bringup.composed',

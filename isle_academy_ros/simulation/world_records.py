@@ -75,3 +75,6 @@ class _Arm:
     jaw_limits: tuple[float, float] = (-math.inf, math.inf)
     wrist_link: int = -1
     grasp: _Grasp | None = None
+    #: after an object slipped from closed jaws: no new grasp until the jaw setpoint
+    #: opens above this (rad)
+    reopen_above_rad: float | None = None

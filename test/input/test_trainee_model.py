@@ -26,8 +26,9 @@ class PerfectConsole:
     press height over it; a touch step completes when the tip is within ``reach_m`` of
     its target with the energy pedal it names (if any) down."""
 
-    def __init__(self, trainee, props, steps, scale=0.2, reach_m=0.007):
+    def __init__(self, trainee, props, steps, scale=0.2, reach_m=0.007, floor_z=None):
         self.trainee, self.props, self.steps = trainee, props, steps
+        self.floor_z = floor_z           # the tip cannot go below it (a table)
         self.scale, self.reach = scale, reach_m
         self.tip = np.zeros(3)
         self.hand = trainee.right[:3, 3].copy()
@@ -46,6 +47,8 @@ class PerfectConsole:
             new_hand = devices.right_hand[:3, 3]
             if 'clutch' not in self.pressed:
                 self.tip = self.tip + self.scale * (new_hand - self.hand)
+                if self.floor_z is not None:
+                    self.tip[2] = max(self.tip[2], self.floor_z)
             self.hand = new_hand.copy()
             down = set()
             for sole in (devices.left_sole, devices.right_sole):
@@ -163,3 +166,14 @@ def test_a_late_tick_advances_the_person_by_the_time_that_passed_up_to_a_limit()
     assert tick_seconds(0, 2_000_000_000, nominal) == MAX_TICK_S      # a 2 s stall
     assert tick_seconds(7, 7, nominal) == nominal                    # the clock stood still
     assert tick_seconds(9_000_000, 1_000, nominal) == nominal        # the simulation restarted
+
+
+def test_a_step_that_does_not_take_is_retried_even_while_the_hand_keeps_clutching():
+    """A target under the table: the hand pushes, strays and clutches again and again.
+    The clutching pauses the step's budget, it does not restart it: the step is planned
+    again (a ring that moved meanwhile is then looked for where it is)."""
+    props = {'a': ball(0.02, 0.0, -0.02)}
+    trainee = make(Skill(tremor_m=0.0, tracker_noise_m=0.0, hand_radius_m=0.03))
+    PerfectConsole(trainee, props, [touch('a')], floor_z=0.0).run(60.0)
+    assert trainee.clutch_presses >= 3
+    assert trainee.task['retries'] >= 2

@@ -210,3 +210,27 @@ def test_scene_data_carries_the_optional_physics_fields_and_survives_json(tmp_pa
     path.write_text(yaml.safe_dump(raw))
     with pytest.raises(ConfigError, match=r"props\[7\]\.attach_to"):
         load_scenario(path)
+
+
+def test_a_ring_pulled_out_of_shut_jaws_is_taken_again_only_after_they_open(grasp_world):
+    """A slipped grasp is out of the grip: jaws that stay shut do not re-take it at the
+    next step (which read as a grasp and a drop every few steps while pressed)."""
+    world, mover = grasp_world
+    world.set_scene(ring_on_peg_scene(world))       # the peg is static: pulling tears free
+    world.set_jaw_setpoint('PSM1', 0.0)
+    mover.run(200)
+    assert world.arm_state('PSM1').grasping == 'ring'
+    mover.events.clear()
+    mover.move_by([0.0, 0.0, -0.01])
+    mover.run(300)
+    kinds = types(mover.events)
+    assert [e.reason for e in mover.events if e.type == 'release'] == ['pulled_out']
+    assert kinds.count('grasp') == 0 and kinds.count('drop') == 1, kinds
+    world.set_jaw_setpoint('PSM1', JAW_OPEN_RAD)     # open, and a ring between them again
+    mover.run(300)
+    world.set_scene(ring_on_peg_scene(world))
+    mover.run(100)
+    world.set_jaw_setpoint('PSM1', 0.0)
+    mover.run(300)
+    assert types(mover.events).count('grasp') == 1
+    assert world.arm_state('PSM1').grasping == 'ring'
