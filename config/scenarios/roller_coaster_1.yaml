@@ -35,9 +35,10 @@ steps:
 penalties:
   environment_collision: {contact_role: environment, points: 2.0}
 
+# Thresholds by calibrate: `calibrate --runs 3 --seed 1`, expert (level 1) medians of 3 passed sessions: time 29.061 s × 1.5, economy 3.062 m × 1.25, master workspace 0.394 m × 1.25, each rounded up
 scoring:
-  time: {start_points: 50.0, threshold_s: 32.0, points_per_s: 1.0}
-  economy_of_motion: {start_points: 50.0, threshold: 3.4, points_per_unit: 2.5, rotation_weight_m_per_rad: 0.01}
+  time: {start_points: 50.0, threshold_s: 44.0, points_per_s: 1.0}
+  economy_of_motion: {start_points: 50.0, threshold: 3.9, points_per_unit: 2.5, rotation_weight_m_per_rad: 0.01}
   penalties:
     instrument_collisions:   {threshold: 0.0, points_per_unit: 3.0}
     excessive_force:         {threshold: 0.0, points_per_unit: 3.0}

@@ -38,11 +38,12 @@ penalties:
 # Run-ending events (see /sim/events): breaking a pane fails the exercise at once.
 failure: [glass_broken]
 
+# Thresholds by calibrate: `calibrate --runs 3 --seed 1`, expert (level 1) medians of 3 passed sessions: time 24.103 s × 1.5, economy 3.188 m × 1.25, master workspace 0.389 m × 1.25, each rounded up
 scoring:
-  time: {start_points: 50.0, threshold_s: 45.0, points_per_s: 1.0}   # generous: the demo's scenario
+  time: {start_points: 50.0, threshold_s: 37.0, points_per_s: 1.0}
   economy_of_motion:
     start_points: 50.0
-    threshold: 4.4            # summed link motion, m (+ rotation weighted below)
+    threshold: 4.0            # summed link motion, m (+ rotation weighted below)
     points_per_unit: 2.5
     rotation_weight_m_per_rad: 0.01
   # The da Vinci Skills Simulator penalty metrics: points_per_unit for every unit of the
@@ -51,7 +52,7 @@ scoring:
     instrument_collisions:   {threshold: 0.0, points_per_unit: 3.0}
     excessive_force:         {threshold: 0.0, points_per_unit: 3.0}
     instruments_out_of_view: {threshold: 1.0, points_per_unit: 1.0}
-    master_workspace_range:  {threshold: 0.50, points_per_unit: 40.0}
+    master_workspace_range:  {threshold: 0.49, points_per_unit: 40.0}
     drops:                   {threshold: 0.0, points_per_unit: 6.0}
     missed_targets:          {threshold: 0.0, points_per_unit: 4.0}
     misapplied_energy:       {threshold: 0.0, points_per_unit: 2.0}
