@@ -25,7 +25,8 @@ class WorldConfig:
     pull on it stays under ``grasp_release_force_n`` and the jaw setpoint stays within
     ``jaw_open_margin_rad`` of the angle it closed at; while holding, the jaws stop
     ``jaw_hold_ease_rad`` open from that angle and grip with at most
-    ``jaw_hold_torque_nm`` each; a release counts as ``placed``
+    ``jaw_hold_torque_nm`` each; after a ``contact_lost`` or ``pulled_out`` release
+    the jaws take nothing for ``regrasp_after_slip_s``; a release counts as ``placed``
     when the object is on a target or tower (a ring with the goal through its hole, up to
     ``place_tolerance_m`` above a post's top; :mod:`~isle_academy_ros.simulation.placing`),
     else ``drop``.
@@ -47,6 +48,7 @@ class WorldConfig:
     jaw_closing_margin_rad: float = 0.01
     jaw_hold_ease_rad: float = 0.02
     jaw_hold_torque_nm: float = 0.02
+    regrasp_after_slip_s: float = 0.2
     place_tolerance_m: float = 0.01
     fell_below_z_m: float = -0.01
     solver_iterations: int = 50

@@ -133,10 +133,8 @@ class WorldContacts:
             both = touching[0] & touching[1]
             jaw = self._jaw_position(arm)
             if arm.grasp is None:
-                if arm.reopen_above_rad is not None:
-                    if arm.jaw_setpoint <= arm.reopen_above_rad:
-                        continue            # the jaws it slipped from are still closed
-                    arm.reopen_above_rad = None
+                if self.time_ns < arm.regrasp_from_ns:
+                    continue            # it just slipped from these jaws
                 closing = arm.jaw_setpoint < jaw - self.config.jaw_closing_margin_rad
                 candidates = [uid for uid in both if self.bodies[uid].movable]
                 if closing and candidates:
@@ -180,10 +178,10 @@ class WorldContacts:
         c = self.client
         grasp, arm.grasp = arm.grasp, None
         if reason != 'jaw_opened':
-            # A slipped object is out of the grip: the jaws take it again only by opening
-            # and closing on it, not by staying shut (which re-grasped it within a step,
-            # dozens of grasps and drops a second while pressed on the table).
-            arm.reopen_above_rad = grasp.jaw_rad + self.config.jaw_open_margin_rad
+            # A slipped object is out of the grip for a moment: shut jaws still touching it
+            # took it again at the next step, dozens of grasps and drops a second while
+            # pressed on the table.
+            arm.regrasp_from_ns = self.time_ns + round(self.config.regrasp_after_slip_s * 1e9)
         c.removeConstraint(grasp.cid)
         self._apply_drives(arm)
         body = self.bodies.get(grasp.uid)

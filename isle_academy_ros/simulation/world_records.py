@@ -75,6 +75,5 @@ class _Arm:
     jaw_limits: tuple[float, float] = (-math.inf, math.inf)
     wrist_link: int = -1
     grasp: _Grasp | None = None
-    #: after an object slipped from closed jaws: no new grasp until the jaw setpoint
-    #: opens above this (rad)
-    reopen_above_rad: float | None = None
+    #: after an object slipped from the jaws: no new grasp before this (ns, world time)
+    regrasp_from_ns: int = 0

@@ -14,6 +14,11 @@ pytestmark = pytest.mark.slow
 
 SCENARIOS = list_scenarios(REPO / 'config' / 'scenarios')
 NOVICE_LEVEL = 0.1
+#: The novice's time limit here (s, simulated): a novice who has not finished by then fails
+#: and scores 0, which the expert still has to beat. Without it the three novices who get
+#: stuck (a ring knocked off its stand or wedged on the wire) would run to their files'
+#: 240-360 s, slower than real time in their costly contacts, for most of this test's time.
+NOVICE_TIME_LIMIT_S = 100.0
 #: As through the graph: an expert loses only a few points.
 EXPERT_MINIMUM_TOTAL = 70.0
 
@@ -33,8 +38,9 @@ def test_a_headless_expert_session_passes_with_every_metric_scored():
 @pytest.fixture(scope='module')
 def expert_and_novice():
     """Final breakdowns of an expert and a novice on every scenario, two at a time."""
-    setups = [SessionSetup(name, level=level, seed=11) for name in SCENARIOS
-              for level in (1.0, NOVICE_LEVEL)]
+    setups = [SessionSetup(name, level=level, seed=11,
+                           time_limit_s=None if level == 1.0 else NOVICE_TIME_LIMIT_S)
+              for name in SCENARIOS for level in (1.0, NOVICE_LEVEL)]
     with ProcessPoolExecutor(max_workers=max(1, min(2, os.cpu_count() or 1))) as pool:
         finals = list(pool.map(run_session, setups))
     return {(s.scenario, s.level): f for s, f in zip(setups, finals)}
