@@ -68,8 +68,6 @@ class TraineeHands:
 
     def _recentre(self, obs: Observation) -> str | None:
         """The clutch routine: press, bring both hands home, release."""
-        if self.clutch_from_s is None:
-            self.clutch_from_s = self.t_s
         if self.recentring == 'press':
             if CLUTCH_PEDAL in obs.pedals:
                 self.clutch_presses += 1
@@ -93,9 +91,5 @@ class TraineeHands:
             return None
         self.recentring = None
         if self.task.get('final_s') is not None:
-            # The time spent clutching does not count against the step's budget, the time
-            # before it does: a hand that keeps straying on a step that does not take (a
-            # tip pressed on the table) still gives up and plans the step again.
-            self.task['final_s'] += self.t_s - self.clutch_from_s
-        self.clutch_from_s = None
+            self.task['final_s'] = self.t_s        # the pause was the clutch, not a miss
         return None

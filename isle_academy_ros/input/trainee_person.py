@@ -48,7 +48,6 @@ class Trainee(TraineePlans, TraineeHands):
         self.t_s = 0.0
         self.clutch_presses = 0
         self.recentring = None       # None | 'press' | 'moving' | 'release'
-        self.clutch_from_s: float | None = None   # when the recentring began
         self.trigger = 1.0
         self.step_id: tuple = ()
         self.task: dict = {}

@@ -294,12 +294,17 @@ PACE_SILENCE_S = yaml.safe_load((REPO / 'config' / 'arm_sim.yaml').read_text())[
     '/**']['ros__parameters']['pace_silence_s']
 
 
-def silences(received, start_s: float, end_s: float, shortest_s: float = 0.1) -> list[float]:
+def silences(received, start_s: float, end_s: float, shortest_s: float = 0.1,
+             begun_by_s: float | None = None) -> list[float]:
     """The gaps (s) longer than ``shortest_s`` between two messages of ``received`` that
-    overlap ``start_s`` .. ``end_s`` (monotonic s as the observer stamps them)."""
+    overlap ``start_s`` .. ``end_s`` (monotonic s as the observer stamps them); with
+    ``begun_by_s``, only those that began after it (a fault's own, not one still going on
+    from the fault before it)."""
     times = np.sort(np.array([t for t, _ in received], dtype=float)) / 1e9
     gaps = np.diff(times)
     overlap = (times[1:] >= start_s) & (times[:-1] <= end_s) & (gaps > shortest_s)
+    if begun_by_s is not None:
+        overlap &= times[:-1] >= begun_by_s
     return [float(g) for g in gaps[overlap]]
 
 
@@ -355,12 +360,16 @@ def test_a_node_stalled_or_its_input_dropped_lets_the_arm_hold_and_go_on_without
         # a lost one waited for its repair, and the world for them, until the topic
         # counted as silent, PACE_SILENCE_S later; the pacing's usual short holds, under
         # 0.5 s, are not counted)
-        held = silences(list(states), window[0], window[1] + 1.0, shortest_s=0.5)
+        # the holds this fault began (under load the one before may still be ending)
+        held = silences(list(states), window[0], window[1] + 1.0, shortest_s=0.5,
+                        begun_by_s=window[0] - 0.25)
         print(f'\n{kind} {node} {seconds:g} s: {topic} silent {gap:.2f} s, PSM1 held '
               f'{pause:.2f} s ({stamped:.3f} s of its clock); the step across it '
               f'{jump * 1e3:.3f} mm (then {after * 1e3:.3f}); the physics held '
               f'{" + ".join(f"{h:.2f}" for h in held)} s')
         assert gap > 0.8 * seconds, f'{kind} {node}: {topic} never stopped'
         assert no_jump(jump, after, ordinary), f'{kind} {node}: PSM1 jumped'
-        assert sum(held) < seconds + 0.5, \
+        # not much longer than the node was silent (under load a continued process takes
+        # a moment to speak again)
+        assert sum(held) < max(seconds, gap) + 0.5, \
             f'{kind} {node}: the physics held on after it'

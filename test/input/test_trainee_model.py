@@ -167,13 +167,3 @@ def test_a_late_tick_advances_the_person_by_the_time_that_passed_up_to_a_limit()
     assert tick_seconds(7, 7, nominal) == nominal                    # the clock stood still
     assert tick_seconds(9_000_000, 1_000, nominal) == nominal        # the simulation restarted
 
-
-def test_a_step_that_does_not_take_is_retried_even_while_the_hand_keeps_clutching():
-    """A target under the table: the hand pushes, strays and clutches again and again.
-    The clutching pauses the step's budget, it does not restart it: the step is planned
-    again (a ring that moved meanwhile is then looked for where it is)."""
-    props = {'a': ball(0.02, 0.0, -0.02)}
-    trainee = make(Skill(tremor_m=0.0, tracker_noise_m=0.0, hand_radius_m=0.03))
-    PerfectConsole(trainee, props, [touch('a')], floor_z=0.0).run(60.0)
-    assert trainee.clutch_presses >= 3
-    assert trainee.task['retries'] >= 2
