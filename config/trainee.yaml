@@ -22,6 +22,9 @@ trainee:
     practice:
       run: 1                          # 1 = the first run of this scenario
       learning_rate: 0.35
+    # trait_level.<trait> (each trait of input/skill.py TRAITS, default -1: from skill.level)
+    # gives one trait its own level, as `cohort --learning feedback` passes what a trainee's
+    # earlier runs taught it.
     # Feet on demand, both "" (none) by default and deliberately not set here: a value in
     # this file under `trainee:` would win over a `-p` given together with console.yaml
     # (rcl ranks node-named entries above the `/**` ones that `-p` creates).

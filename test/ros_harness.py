@@ -139,6 +139,18 @@ class Observer:
     def wait_for(self, predicate: Callable[[], bool], timeout_s: float) -> bool:
         return wait_until(predicate, timeout_s)
 
+    def command_until(self, publisher, message, predicate: Callable[[], bool],
+                      timeout_s: float = 20.0, every_s: float = 1.0) -> bool:
+        """Publish a command that is safe to repeat (a start) every ``every_s`` until
+        ``predicate`` holds: one published as soon as the subscription matched can be lost
+        while discovery completes on the subscriber's side (as bringup does)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            publisher.publish(message)
+            if wait_until(predicate, min(every_s, max(0.0, deadline - time.monotonic()))):
+                return True
+        return predicate()
+
     def close(self) -> None:
         self.background.close()
 

@@ -1,5 +1,8 @@
-# Wrist Articulation 2 — inside a deeper, more tilted glass cube, touch the low ball, then
-# the high one, without touching the glass. Frames and units as in wrist_articulation_1.yaml.
+# Wrist Articulation 2 — inside a deeper glass cube, tilted up to 0.5 rad a different way
+# each repetition, touch the low ball, then the high one, with the jaws turned to point
+# into the cube (within 15° of its way in: the approach's axis, straight down in the
+# fixture frame), without touching the glass. A touch at a wrong angle completes once the
+# wrist is turned while it lasts. Frames and units as in wrist_articulation_1.yaml.
 name: wrist_articulation_2
 title: Wrist Articulation 2
 instrument: PSM1
@@ -20,14 +23,14 @@ approach: {name: opening, pose: {xyz: [0.0, 0.0, 0.100]}}
 
 repetitions:
   - fixture_pose: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.3]}
-  - fixture_pose: {xyz: [0.01, 0.015, 0.0], rpy: [0.25, 0.0, 0.9]}
-  - fixture_pose: {xyz: [-0.01, -0.01, 0.0], rpy: [0.0, -0.25, -0.7]}
+  - fixture_pose: {xyz: [0.01, 0.015, 0.0], rpy: [0.50, 0.0, 0.9]}
+  - fixture_pose: {xyz: [-0.01, -0.01, 0.0], rpy: [0.0, -0.50, -0.7]}
 
 steps:
-  - instruction: Touch the low ball inside the glass cube without touching the glass.
-    success: {touch: low_ball}
-  - instruction: Now touch the high ball.
-    success: {touch: high_ball}
+  - instruction: Turn the jaws to point into the cube and touch the low ball, without touching the glass.
+    success: {touch: low_ball, tool_axis_within_deg: 15.0}
+  - instruction: Now touch the high ball, the jaws still pointing into the cube.
+    success: {touch: high_ball, tool_axis_within_deg: 15.0}
 
 failure: [glass_broken]
 
@@ -35,15 +38,15 @@ penalties:
   glass_contact: {contact_role: glass, points: 5.0}
   environment_collision: {contact_role: environment, points: 2.0}
 
-# Thresholds by calibrate: `calibrate --runs 3 --seed 1`, expert (level 1) medians of 3 passed sessions: time 39.586 s × 1.5, economy 5.199 m × 1.25, master workspace 0.427 m × 1.25, each rounded up
+# Thresholds by calibrate: `calibrate --runs 3 --seed 1`, expert (level 1) medians of 3 passed sessions: time 43.872 s × 1.5, economy 5.784 m × 1.25, master workspace 0.435 m × 1.25, each rounded up
 scoring:
-  time: {start_points: 50.0, threshold_s: 60.0, points_per_s: 1.0}
-  economy_of_motion: {start_points: 50.0, threshold: 6.5, points_per_unit: 2.5, rotation_weight_m_per_rad: 0.01}
+  time: {start_points: 50.0, threshold_s: 66.0, points_per_s: 1.0}
+  economy_of_motion: {start_points: 50.0, threshold: 7.3, points_per_unit: 2.5, rotation_weight_m_per_rad: 0.01}
   penalties:
     instrument_collisions:   {threshold: 0.0, points_per_unit: 3.0}
     excessive_force:         {threshold: 0.0, points_per_unit: 3.0}
     instruments_out_of_view: {threshold: 1.0, points_per_unit: 1.0}
-    master_workspace_range:  {threshold: 0.54, points_per_unit: 40.0}
+    master_workspace_range:  {threshold: 0.55, points_per_unit: 40.0}
     drops:                   {threshold: 0.0, points_per_unit: 6.0}
     missed_targets:          {threshold: 0.0, points_per_unit: 4.0}
     misapplied_energy:       {threshold: 1.5, points_per_unit: 2.0}

@@ -12,6 +12,12 @@ file. A run's end waits for the samples stamped before it (at most ``final_grace
 The stamped streams that need no prompt reaction, the two ~90 Hz master poses and the
 four energy pedals (10 Hz each), are taken in bulk at :data:`POLL_HZ` instead of
 dispatched one by one (see :mod:`isle_academy_ros.shell.polled`).
+
+``/analytics/status`` (String, JSON ``{"topics": {name: count}}``, latched, at
+:data:`STATUS_HZ`) counts the messages taken per scored topic, so that a session starts
+only once the analytics hear every stream (bringup waits for it, as for the recorder);
+once a run has a final, ``"scored"`` gives, per arm, the count and the first and last
+stamp (ns) of the joint samples it was scored from (what ``score`` on the bag must find).
 """
 import json
 import sys
@@ -21,6 +27,7 @@ from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Bool, String
 
+from isle_academy_ros.files import write_atomically
 from isle_academy_ros.interfaces import FinalBreakdown, PenaltyEvent, decode, to_text
 from isle_academy_ros.analytics.score_keeper import IN_VIEW_TOPICS, INSTRUMENTS, \
     MASTER_TOPICS, PEDAL_TOPICS, ScoreKeeper
@@ -33,10 +40,12 @@ from isle_academy_ros.shell.polled import Polled, never_called, take_all
 from isle_academy_ros.shell.refusals import refusal_log
 from isle_academy_ros.shell.qos import EVENT_LOG, EVENTS, LATCHED, SCORED_STREAM, STREAM
 
-__all__ = ['Analytics', 'PARAMETERS', 'POLL_HZ', 'main']
+__all__ = ['Analytics', 'PARAMETERS', 'POLL_HZ', 'STATUS_HZ', 'main']
 
 #: Polled streams are taken this often; the EVENTS depth (200) holds 2 s of a 90 Hz one.
 POLL_HZ = 20.0
+#: How often ``/analytics/status`` is published.
+STATUS_HZ = 2.0
 
 PARAMETERS = (
     Parameter('summary_path', ''),
@@ -54,16 +63,19 @@ class Analytics(GraphNode):
         self.grace_ns = int(params['final_grace_s'] * 1e9)
         self.keeper = ScoreKeeper(live_tally=True)
         self.ending_since_ns = None
+        self.heard: dict[str, int] = {}     # messages taken, by topic (/analytics/status)
         self._create_endpoints()
         self.create_timer(1.0 / POLL_HZ, self.poll)
         self.create_timer(1.0 / params['live_rate_hz'], self.publish_total)
         self.create_timer(1.0 / params['breakdown_rate_hz'], self.publish_breakdown)
+        self.create_timer(1.0 / STATUS_HZ, self.publish_status)
 
     def _create_endpoints(self):
         self.total_pub = self.create_publisher(Vector3Stamped, '/score/total', STREAM)
         self.breakdown_pub = self.create_publisher(JointState, '/score/breakdown', STREAM)
         self.penalty_pub = self.create_publisher(String, '/score/penalty_events', EVENTS)
         self.final_pub = self.create_publisher(String, '/score/final', LATCHED)
+        self.status_pub = self.create_publisher(String, '/analytics/status', LATCHED)
         for topic, kind, qos in (('/scenario/definition', String, LATCHED),
                                  ('/scenario/events', String, EVENT_LOG),
                                  ('/sim/events', String, EVENTS)):
@@ -96,6 +108,7 @@ class Analytics(GraphNode):
         """Hand one input to the keeper, then publish the penalties and the final
         breakdown it produced."""
         finals = len(self.keeper.finals)
+        self.heard[args[0]] = self.heard.get(args[0], 0) + 1
         try:
             handler(*args)
         except (ValueError, KeyError, TypeError) as err:  # malformed JSON or fields
@@ -115,6 +128,13 @@ class Analytics(GraphNode):
             for msg, _ in take_all(sub):
                 self.fed(self.keeper.feed, topic, msg)
 
+    def publish_status(self):
+        scorer = self.keeper.scorer
+        scored = {} if scorer is None else {arm: list(s) for arm, s in
+                                            scorer.scored_samples.items()}
+        self.status_pub.publish(String(data=json.dumps({'topics': self.heard,
+                                                        'scored': scored})))
+
     def publish_final(self, final):
         self.ending_since_ns = None
         self.final_pub.publish(String(data=to_text(decode(FinalBreakdown, final))))
@@ -123,7 +143,7 @@ class Analytics(GraphNode):
             path = Path(self.summary_path)
             try:
                 path.parent.mkdir(parents=True, exist_ok=True)
-                path.write_text(json.dumps(final, indent=2))
+                write_atomically(path, json.dumps(final, indent=2))
             except OSError as err:
                 self.get_logger().error(f'cannot write the summary {path}: {err}')
 
@@ -132,6 +152,9 @@ class Analytics(GraphNode):
                 self.grace_ns:
             final = self.keeper.finish()  # late samples never came (an arm went silent)
             if final is not None:
+                self.get_logger().warning(
+                    f'the run ended {self.grace_ns / 1e9:.1f} s ago and a stream has sent '
+                    'nothing stamped after its end: scored without it')
                 self.publish_final(final)
         scorer = self.keeper.scorer
         return None if scorer is None else scorer.breakdown(self.now_ns())

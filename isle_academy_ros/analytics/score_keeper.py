@@ -46,7 +46,7 @@ from isle_academy_ros.scenarios.definition import definition_from_json
 from isle_academy_ros.shell.stamps import stamp_to_ns
 
 __all__ = ['INSTRUMENTS', 'MASTER_TOPICS', 'IN_VIEW_TOPICS', 'PEDAL_TOPICS', 'SCORED_TOPICS',
-           'ScoreKeeper', 'InstrumentFrames']
+           'SCORED_STREAMS', 'ScoreKeeper', 'InstrumentFrames']
 
 INSTRUMENTS = ('PSM1', 'PSM2')
 #: Topic → master (geometry_msgs/PoseStamped in HRSV).
@@ -63,6 +63,11 @@ PEDAL_TOPICS = {pedal_topic(p): p for p in ENERGY_PEDALS}
 SCORED_TOPICS = ('/scenario/definition', '/scenario/events', '/sim/events',
                  *(f'/{arm}/measured_js' for arm in INSTRUMENTS), *IN_VIEW_TOPICS,
                  *MASTER_TOPICS, *PEDAL_TOPICS, '/clock')
+#: The scored topics published all the time, before a run as during it (the arms' states,
+#: the masters, the energy pedals): a sample of them lost at a run's start is lost to its
+#: score, so a session starts only once its listeners hear each one that has a publisher.
+SCORED_STREAMS = (*(f'/{arm}/measured_js' for arm in INSTRUMENTS), *MASTER_TOPICS,
+                  *PEDAL_TOPICS)
 
 
 class InstrumentFrames:

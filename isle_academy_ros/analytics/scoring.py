@@ -112,6 +112,9 @@ class SessionScorer:
         self.motion: dict[str, MotionTally] = {}
         self.penalty_events: list[dict] = []
         self._samples: dict[str, SampleLog] = {}            # joints, for the final
+        #: arm → (count, first, last stamp ns) of the joint samples the last recompute
+        #: scored (what a bag's rescore must match; analytics reports it)
+        self.scored_samples: dict[str, tuple[int, int, int]] = {}
         self._untallied: dict[str, list[np.ndarray]] = {}
         self._latest_ns: dict[str, int] = {}
         self._contacts: list[dict] = []
@@ -299,7 +302,11 @@ class SessionScorer:
         for arm, samples in self._samples.items():
             tally = MotionTally()
             stamps, rows = samples.ordered()
-            inside = rows[self._inside_mask(stamps)]
+            mask = self._inside_mask(stamps)
+            inside = rows[mask]
+            scored = stamps[mask]
+            self.scored_samples[arm] = (len(scored), int(scored[0]), int(scored[-1])) \
+                if len(scored) else (0, 0, 0)
             if batch is not None and len(inside):
                 # in slices: the frames of a long run at once would be N×L×4×4 floats
                 # (~130 MB for 5 minutes at 250 Hz); the sums are in quanta, so exact

@@ -3,10 +3,11 @@ sessions (headless, in lockstep) by the rule of :mod:`isle_academy_ros.study.cal
 and write them into the scenario files with a comment saying how.
 
     calibrate [--scenarios A,B,...] [--runs N] [--seed S] [--jobs J]
-              [--config-dir DIR] [--dry-run]
+              [--scheduler tcp://HOST:PORT] [--config-dir DIR] [--dry-run]
 
 Session k of an exercise runs with seed S + k, so the same seed writes the same
-thresholds. The recorded metric values do not depend on the thresholds, so calibrating
+thresholds, wherever it runs (``--scheduler``: on a Dask distributed cluster, see
+:mod:`isle_academy_ros.study.session_pool`). The recorded metric values do not depend on the thresholds, so calibrating
 again changes nothing. Exit codes: 0 written (or, with ``--dry-run``, shown), 1 an
 exercise whose expert never passed, 2 bad arguments or a file the rule cannot write.
 """
@@ -16,16 +17,17 @@ import argparse
 import os
 import sys
 import tempfile
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from isle_academy_ros.files import write_atomically
 from isle_academy_ros.bringup.lockstep import SessionSetup, run_session
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.environment import prepare_ros_environment
 from isle_academy_ros.scenarios.definition import list_scenarios, load_scenario, scenario_path
 from isle_academy_ros.shell.exit_codes import EXIT_CONFIG, EXIT_FAILURE, EXIT_OK
-from isle_academy_ros.study.calibration import CalibrationError, CalibrationRule, Thresholds, \
-    expert_thresholds, with_thresholds
+from isle_academy_ros.study.calibration import CalibrationError, CalibrationRule, \
+    NoExpertPassed, Thresholds, expert_thresholds, with_thresholds
+from isle_academy_ros.study.session_pool import SessionPoolError, run_all
 
 __all__ = ['calibrate', 'main', 'EXPERT_LEVEL']
 
@@ -49,19 +51,22 @@ def _check_written(text: str, path: Path, thresholds: Thresholds) -> None:
         raise CalibrationError(f'{path}: written {got}, meant {thresholds}')
 
 
+def expert_session(setup: SessionSetup) -> dict:
+    """One expert session headless (here, in a local worker or on a Dask worker)."""
+    prepare_ros_environment()
+    return run_session(setup)
+
+
 def calibrate(scenarios: list[str], config_dir: Path, runs: int, seed: int, jobs: int,
-              rule: CalibrationRule = CalibrationRule()) -> dict[str, tuple[Thresholds, str]]:
+              rule: CalibrationRule = CalibrationRule(),
+              scheduler: str | None = None) -> dict[str, tuple[Thresholds, str]]:
     """Each scenario's thresholds and its file's new text (nothing written here), from
     sessions with the parameter files of ``config_dir`` (its scenarios under
-    ``scenarios/``)."""
+    ``scenarios/``), ``jobs`` at a time or on the Dask cluster of ``scheduler``."""
     directory = config_dir / 'scenarios'
     setups = [SessionSetup(name, level=EXPERT_LEVEL, seed=seed + k, config_dir=str(config_dir))
               for name in scenarios for k in range(runs)]
-    if jobs == 1:
-        finals = [run_session(s) for s in setups]
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            finals = list(pool.map(run_session, setups))
+    finals = list(run_all(expert_session, setups, jobs=jobs, scheduler=scheduler))
     out = {}
     for i, name in enumerate(scenarios):
         path = scenario_path(name, directory)
@@ -88,6 +93,9 @@ def _parse(argv: list[str]) -> argparse.Namespace:
                         help='session k of an exercise runs with seed S + k (default 1)')
     parser.add_argument('--jobs', type=int, default=os.cpu_count() or 1, metavar='J',
                         help='sessions at a time (default: one per core)')
+    parser.add_argument('--scheduler', default=None, metavar='tcp://HOST:PORT',
+                        help='run the sessions on the Dask distributed cluster of this '
+                             'scheduler instead of local processes (same thresholds)')
     parser.add_argument('--config-dir', type=Path, default=None, metavar='DIR',
                         help="the parameter files, the scenarios under DIR/scenarios "
                              "(default: the package's config/)")
@@ -113,11 +121,12 @@ def main(argv: list[str] | None = None) -> None:
               f'(known: {", ".join(known)})', file=sys.stderr)
         sys.exit(EXIT_CONFIG)
     try:
-        results = calibrate(scenarios, config_dir, args.runs, args.seed, args.jobs)
+        results = calibrate(scenarios, config_dir, args.runs, args.seed, args.jobs,
+                            scheduler=args.scheduler)
     except CalibrationError as err:
         print(f'error: calibrate: {err}', file=sys.stderr)
-        sys.exit(EXIT_FAILURE if 'passed' in str(err) else EXIT_CONFIG)
-    except ConfigError as err:
+        sys.exit(EXIT_FAILURE if isinstance(err, NoExpertPassed) else EXIT_CONFIG)
+    except (ConfigError, SessionPoolError) as err:
         print(f'error: calibrate: {err}', file=sys.stderr)
         sys.exit(EXIT_CONFIG)
     print(f"{'exercise':24} {'time s':>8} {'economy m':>10} {'workspace m':>12}  (expert medians)")
@@ -125,7 +134,7 @@ def main(argv: list[str] | None = None) -> None:
         print(f'{name:24} {t.time_s:8.1f} {t.economy_m:10.1f} {t.workspace_m:12.2f}  '
               f'({t.median_time_s:g} s, {t.median_economy_m:g} m, {t.median_workspace_m:g} m)')
         if not args.dry_run:
-            scenario_path(name, directory).write_text(text)
+            write_atomically(scenario_path(name, directory), text)
     sys.exit(EXIT_OK)
 
 

@@ -16,18 +16,22 @@ import signal
 import sys
 import threading
 import time
+from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 from urllib.parse import parse_qs, urlsplit
 
 from std_msgs.msg import String
 
+from isle_academy_ros.files import write_atomically
 from isle_academy_ros.analytics.breakdown import format_breakdown
+from isle_academy_ros.analytics.score_keeper import INSTRUMENTS, MASTER_TOPICS, PEDAL_TOPICS, \
+    SCORED_STREAMS
 from isle_academy_ros.config import ConfigError, share_path
 from isle_academy_ros.environment import prepare_ros_environment
 from isle_academy_ros.interfaces.breakdown import FinalBreakdown
 from isle_academy_ros.interfaces.codec import CorridorError, decode, from_text, to_text
-from isle_academy_ros.interfaces.events import ScenarioEvent, ScenarioEventType
+from isle_academy_ros.interfaces.events import RunState, ScenarioEvent, ScenarioEventType
 from isle_academy_ros.bringup.graph import BY_EXECUTABLE, COMPOSED, CONSOLE_NODE, \
     CONSOLE_REPLACES, GRAPH, INPUT_NODES, TRACKED_FEET_NODES, node_names, resolve_executable
 from isle_academy_ros.shell.processes import COMPOSED_EXECUTABLE, ManagedProcess, StopTimeouts, \
@@ -47,6 +51,29 @@ LAYOUT_USERS = ('trainee', 'pedal_detector')
 MAX_RESTARTS = 3
 #: How long bringup waits for the aborted run's final when a node died (s, wall time).
 ABORT_WAIT_S = 10.0
+#: A start that ``/scenario/status`` does not show taken yet is sent again this often (s,
+#: wall time). A command published as soon as the publisher has matched the scenario
+#: manager's subscription can still be lost: the manager's side of that discovery may not
+#: be complete, and a volatile reader does not ask for what was sent before it matched
+#: (once, a whole CI session waited for a start that never arrived). A second start of
+#: the scenario already running is ignored by the manager, so sending it again is safe.
+START_RESEND_S = 1.0
+
+
+@dataclass(frozen=True)
+class StageWaits:
+    """How long (s, wall time) bringup waits for each stage of a session's start and
+    end before it gives up and says which one it was."""
+    nodes_s: float = 60.0                 # every node in the graph
+    recorder_sees_scenario_s: float = 30.0
+    scenario_manager_s: float = 30.0      # subscribed to /scenario/command
+    scored_streams_s: float = 30.0        # the recorder and the analytics hear them
+    run_started_s: float = 30.0           # /scenario/status shows the start taken
+    console_s: float = 30.0               # the bridge wrote the console's URL
+    final_recorded_s: float = 15.0        # the recorder has /score/final
+
+
+STAGE_WAITS = StageWaits()
 
 
 
@@ -167,6 +194,31 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     return args
 
 
+def unheard_streams(expected: list[str], heard_by: dict[str, dict]) -> list[str]:
+    """``topic (listener)`` for each topic of ``expected`` that a listener of ``heard_by``
+    (its name → the message count per topic from its status) has not heard yet: a
+    session starts once this is empty, so that no listener misses the run's first samples
+    (the recorder's bag and the live score then hold the same ones)."""
+    return [f'{topic} ({name})' for topic in expected
+            for name, heard in heard_by.items() if not heard.get(topic, 0)]
+
+
+def flowing_streams(nodes: set[str]) -> set[str]:
+    """The scored streams that flow before anybody moves, given the graph's ``nodes``:
+    the arms' states from arm_sim, the pedals from pedal_detector (it publishes all of
+    them at its rate) and the masters from master_input while the emulated trainee drives
+    them. A person's masters and pedals (the console, a device) publish nothing until
+    touched, so a session cannot wait for them."""
+    flowing = set()
+    if 'arm_sim' in nodes:
+        flowing |= {f'/{arm}/measured_js' for arm in INSTRUMENTS}
+    if 'pedal_detector' in nodes:
+        flowing |= set(PEDAL_TOPICS)
+    if {'master_input', 'trainee'} <= nodes:
+        flowing |= set(MASTER_TOPICS)
+    return flowing
+
+
 class SessionMonitor:
     """The bring-up's own node: watches scenario events, the final score and the
     recorder, and sends the start command."""
@@ -180,6 +232,7 @@ class SessionMonitor:
         self.final_text: str | None = None   # the /score/final message as received
         self.status: dict = {}
         self.recorder_topics: dict = {}
+        self.analytics_topics: dict = {}
         self._lock = threading.Lock()
         self.command_pub = self.node.create_publisher(String, '/scenario/command', EVENTS)
         self.events_pub = self.node.create_publisher(String, '/scenario/events', EVENT_LOG)
@@ -187,6 +240,7 @@ class SessionMonitor:
         self.node.create_subscription(String, '/scenario/status', self._on_status, LATCHED)
         self.node.create_subscription(String, '/score/final', self._on_final, LATCHED)
         self.node.create_subscription(String, '/recorder/status', self._on_recorder, LATCHED)
+        self.node.create_subscription(String, '/analytics/status', self._on_analytics, LATCHED)
 
     def _say(self, text: str) -> None:
         print(f'[bringup] {text}', flush=True)
@@ -228,11 +282,33 @@ class SessionMonitor:
             self.final = final
 
     def _on_recorder(self, msg) -> None:
-        status = self._json_object('/recorder/status', msg)
-        topics = status.get('topics') if status is not None else None
-        if isinstance(topics, dict):
+        topics = self._status_topics('/recorder/status', msg)
+        if topics is not None:
             with self._lock:
                 self.recorder_topics = topics
+
+    def _on_analytics(self, msg) -> None:
+        topics = self._status_topics('/analytics/status', msg)
+        if topics is not None:
+            with self._lock:
+                self.analytics_topics = topics
+
+    def _status_topics(self, topic: str, msg) -> dict | None:
+        status = self._json_object(topic, msg)
+        topics = status.get('topics') if status is not None else None
+        return topics if isinstance(topics, dict) else None
+
+    def unheard_streams(self, listeners: dict[str, bool], flowing: set[str]) -> list[str]:
+        """:func:`unheard_streams` for the running listeners among ``listeners``
+        (``recorder``, ``analytics``: True when it runs) of the scored streams that flow:
+        those in ``flowing`` (:func:`flowing_streams`), and each stream one listener has
+        heard (a person's masters and pedals, once touched)."""
+        with self._lock:
+            heard = {'recorder': self.recorder_topics, 'analytics': self.analytics_topics}
+        running = {name: heard[name] for name, runs in listeners.items() if runs}
+        expected = [t for t in SCORED_STREAMS
+                    if t in flowing or any(counts.get(t, 0) for counts in running.values())]
+        return unheard_streams(expected, running)
 
     def graph_nodes(self) -> set[str]:
         return {name for name, _ in self.node.get_node_names_and_namespaces()}
@@ -251,6 +327,14 @@ class SessionMonitor:
 
     def send_start(self, scenario: str) -> None:
         self.command_pub.publish(String(data=f'start {scenario}'))
+
+    def run_begun(self, scenario: str) -> bool:
+        """Whether the scenario manager's latest status shows a run of ``scenario`` taken
+        (any state but waiting: running, resetting, or already over)."""
+        with self._lock:
+            status = dict(self.status)
+        return status.get('scenario') == scenario and \
+            status.get('state') not in (None, RunState.WAITING)
 
     def send_abort(self, reason: str) -> None:
         self.command_pub.publish(String(data=f'abort {reason}'))
@@ -443,9 +527,10 @@ class Bringup:
             code, how = process.stop(StopTimeouts())
             self.say(f'stopped {process.name} ({how}, exit {code})')
 
-    def wait(self, predicate, timeout_s: float, what: str, expired=None) -> bool:
+    def wait(self, predicate, timeout_s: float, what: str, expired=None, unmet=None) -> bool:
         """Poll ``predicate`` until it holds (True); False when a node died, after
-        ``timeout_s`` wall seconds, once ``expired()`` returns a reason, or on Ctrl-C."""
+        ``timeout_s`` wall seconds (saying what ``unmet()`` lists, if given), once
+        ``expired()`` returns a reason, or on Ctrl-C."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and not self.stopping.is_set():
             if predicate():
@@ -463,8 +548,28 @@ class Bringup:
                 return False
             time.sleep(0.05)
         if not self.stopping.is_set():
-            self.say(f'timed out after {timeout_s:.0f} s waiting for {what}')
+            missing = f": {', '.join(unmet())}" if unmet is not None else ''
+            self.say(f'timed out after {timeout_s:g} s waiting for {what}{missing}')
         return False
+
+    def start_run(self, monitor, scenario: str) -> bool:
+        """Send the start of ``scenario`` and wait until ``monitor.run_begun`` shows it
+        taken, sending it again every ``START_RESEND_S`` until then; False (said) when
+        it is not taken within ``STAGE_WAITS.run_started_s`` or a node died."""
+        monitor.send_start(scenario)
+        self.say(f'sent start {scenario}')
+        last_sent = [time.monotonic()]
+
+        def taken() -> bool:
+            if monitor.run_begun(scenario):
+                return True
+            if time.monotonic() - last_sent[0] >= START_RESEND_S:
+                monitor.send_start(scenario)
+                last_sent[0] = time.monotonic()
+                self.say(f'the start of {scenario} is not shown taken yet; sent it again')
+            return False
+        return self.wait(taken, STAGE_WAITS.run_started_s,
+                         f'the scenario manager to start {scenario}')
 
     def abort_for(self, dead: list[ManagedProcess]) -> None:
         """A node died: have the scenario manager abort the run, so that the analytics
@@ -525,26 +630,35 @@ class Bringup:
         try:
             self.start_all(env)
             wanted = self.nodes_of(self.processes)
-            if not self.wait(lambda: wanted <= monitor.graph_nodes(), 60.0, 'all nodes'):
+            if not self.wait(lambda: wanted <= monitor.graph_nodes(), STAGE_WAITS.nodes_s,
+                             'all nodes'):
                 return EXIT_FAILURE
             self.say('all nodes are up')
             recording = 'recorder' in wanted
             if recording and not self.wait(lambda: '/scenario/status' in monitor.recorder_topics,
-                                           30.0, 'the recorder to see the scenario'):
+                                           STAGE_WAITS.recorder_sees_scenario_s,
+                                           'the recorder to see the scenario'):
                 return EXIT_FAILURE
-            if not self.wait(lambda: monitor.command_pub.get_subscription_count() > 0, 30.0,
-                             'the scenario manager'):
+            if not self.wait(lambda: monitor.command_pub.get_subscription_count() > 0,
+                             STAGE_WAITS.scenario_manager_s, 'the scenario manager'):
+                return EXIT_FAILURE
+            listeners = {'recorder': recording, 'analytics': 'analytics' in wanted}
+            flowing = flowing_streams(wanted)
+            if not self.wait(lambda: not monitor.unheard_streams(listeners, flowing),
+                             STAGE_WAITS.scored_streams_s,
+                             'the recorder and the analytics to hear the scored streams',
+                             unmet=lambda: monitor.unheard_streams(listeners, flowing)):
                 return EXIT_FAILURE
             if self.with_console():
-                if not self.wait(self.console_url_file.is_file, 30.0, 'the web console'):
+                if not self.wait(self.console_url_file.is_file, STAGE_WAITS.console_s,
+                                 'the web console'):
                     return EXIT_FAILURE
                 url = self.console_url_file.read_text(encoding='utf-8').strip()
                 self.say(f'web console: {url}')
             if self.args.console:
                 self.say('choose an exercise in the console menu (Ctrl-C to stop)')
-            else:
-                monitor.send_start(self.args.scenario)
-                self.say(f'sent start {self.args.scenario}')
+            elif not self.start_run(monitor, self.args.scenario):
+                return EXIT_FAILURE
             if not self.wait(lambda: monitor.final is not None, self.args.wall_timeout_s,
                              'the end of the session', expired=monitor.session_overrun(
                                  self.args.timeout_s)):
@@ -552,11 +666,12 @@ class Bringup:
                 return EXIT_FAILURE if self.dead_processes() else EXIT_SESSION_TIMEOUT
             if self.args.summary_json is not None:
                 self.args.summary_json.parent.mkdir(parents=True, exist_ok=True)
-                self.args.summary_json.write_text(monitor.final_text, encoding='utf-8')
+                write_atomically(self.args.summary_json, monitor.final_text)
                 self.say(f'final breakdown written to {self.args.summary_json}')
             print(format_breakdown(decode(FinalBreakdown, monitor.final)), flush=True)
             if recording:
-                if self.wait(lambda: monitor.recorder_topics.get('/score/final', 0) > 0, 15.0,
+                if self.wait(lambda: monitor.recorder_topics.get('/score/final', 0) > 0,
+                             STAGE_WAITS.final_recorded_s,
                              'the recorder to store the final score'):
                     self.say(f'recorded to {Path(self.args.bag_root) / self.session}')
                 else:

@@ -19,6 +19,7 @@ from isle_academy_ros.shell.exit_codes import EXIT_SESSION_TIMEOUT
 from isle_academy_ros.shell.processes import StopTimeouts, start_process
 from isle_academy_ros.study import cohort_cli
 from isle_academy_ros.study.cohort import PlannedSession, session_record, trainee_parameters
+from isle_academy_ros.study.session_pool import run_all
 
 __all__ = ['graph_engine', 'lockstep_engine', 'graph_records', 'lockstep_records', 'main']
 
@@ -74,7 +75,8 @@ def run_lockstep_session(session: PlannedSession, name: str) -> dict:
     started = time.monotonic()
     try:
         final = run_headless(SessionSetup(session.scenario, level=session.level,
-                                          run=session.run, seed=session.seed))
+                                          run=session.practice_run, seed=session.seed,
+                                          trait_levels=session.trait_levels))
     except Exception as err:  # noqa: BLE001 - one broken session must not end the study
         record = session_record(session, name=name, final=None, outcome='error',
                                 wall_s=time.monotonic() - started)
@@ -83,16 +85,11 @@ def run_lockstep_session(session: PlannedSession, name: str) -> dict:
     return session_record(session, name=name, final=final, wall_s=time.monotonic() - started)
 
 
-def lockstep_records(plan: list[PlannedSession], names: list[str],
-                     jobs: int = 1) -> Iterator[dict]:
-    """The records of ``plan`` run headless, ``jobs`` at a time, yielded in plan order."""
-    from concurrent.futures import ProcessPoolExecutor
-    if jobs == 1:
-        for session, name in zip(plan, names):
-            yield run_lockstep_session(session, name)
-        return
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        yield from pool.map(run_lockstep_session, plan, names)
+def lockstep_records(plan: list[PlannedSession], names: list[str], jobs: int = 1,
+                     scheduler: str | None = None) -> Iterator[dict]:
+    """The records of ``plan`` run headless, ``jobs`` at a time or on the Dask cluster of
+    ``scheduler``, yielded in plan order."""
+    yield from run_all(run_lockstep_session, plan, names, jobs=jobs, scheduler=scheduler)
 
 
 def graph_records(plan: list[PlannedSession], names: list[str], *,
@@ -103,7 +100,7 @@ def graph_records(plan: list[PlannedSession], names: list[str], *,
 
 
 def lockstep_engine(args: argparse.Namespace) -> cohort_cli.Engine:
-    return partial(lockstep_records, jobs=args.jobs)
+    return partial(lockstep_records, jobs=args.jobs, scheduler=args.scheduler)
 
 
 def graph_engine(args: argparse.Namespace, command: Sequence[str] | None = None

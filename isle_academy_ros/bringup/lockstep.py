@@ -28,7 +28,7 @@ from isle_academy_ros.config import share_path
 from isle_academy_ros.control.console import PEDALS, Console, console_config
 from isle_academy_ros.geometry import inverse
 from isle_academy_ros.input.observation import SceneView
-from isle_academy_ros.input.skill import skill_from_parameters
+from isle_academy_ros.input.skill import TRAIT_LEVEL_PREFIX, skill_from_parameters
 from isle_academy_ros.input.trainee import DEVICE_RATE_HZ, Trainee, hand_homes_from_parameters
 from isle_academy_ros.input.vr_mapping import gripper_from_trigger
 from isle_academy_ros.interfaces.events import ScenarioEvent
@@ -56,7 +56,8 @@ class SessionSetup:
     """One session: ``scenario`` (a file name under the configuration's ``scenarios/``);
     the trainee's ``level`` (0 novice .. 1 expert), ``run`` (1-based, of this scenario),
     the practice model's ``learning_rate`` and the person's ``seed`` (None: as in
-    ``trainee.yaml``, like ``bringup --trainee-param``); ``time_limit_s`` (None: the
+    ``trainee.yaml``, like ``bringup --trainee-param``); ``trait_levels``: (trait, level)
+    pairs, each trait's own level (``trait_level.<trait>``); ``time_limit_s`` (None: the
     scenario's own; like ``bringup --time-limit-s``); ``config_dir``: the parameter files
     (empty: the package's ``config/``)."""
     scenario: str
@@ -64,6 +65,7 @@ class SessionSetup:
     run: int | None = None
     learning_rate: float | None = None
     seed: int | None = None
+    trait_levels: tuple[tuple[str, float], ...] = ()
     time_limit_s: float | None = None
     config_dir: str = ''
 
@@ -72,6 +74,8 @@ class SessionSetup:
             ('skill.level', self.level), ('practice.run', self.run),
             ('practice.learning_rate', self.learning_rate), ('skill.seed', self.seed))
             if value is not None}
+        trainee.update((f'{TRAIT_LEVEL_PREFIX}{name}', float(level))
+                       for name, level in self.trait_levels)
         manager = {} if self.time_limit_s is None else {'time_limit_s': self.time_limit_s}
         directory = Path(self.config_dir) if self.config_dir else share_path('config')
         return Composition(directory, {'trainee': trainee, 'scenario_manager': manager})
@@ -90,10 +94,12 @@ class _Every:
         return True
 
 
-def run_session(setup: SessionSetup) -> dict:
+def run_session(setup: SessionSetup, on_joints=None) -> dict:
     """Run ``setup`` to its end; the final breakdown (as on ``/score/final``), with the
-    session's simulated length in ``session_s``."""
-    lockstep = _Lockstep(setup.scenario, setup.composition())
+    session's simulated length in ``session_s``. ``on_joints(arm, q, time_ns)``, if
+    given, sees every instrument's joint positions at the state rate (what arm_sim
+    publishes on ``/<PSM>/measured_js``)."""
+    lockstep = _Lockstep(setup.scenario, setup.composition(), on_joints)
     try:
         return lockstep.run()
     finally:
@@ -103,7 +109,7 @@ def run_session(setup: SessionSetup) -> dict:
 class _Lockstep:
     """The cores of one session, each built as its node builds it."""
 
-    def __init__(self, scenario: str, composition: Composition) -> None:
+    def __init__(self, scenario: str, composition: Composition, on_joints=None) -> None:
         sim = composition.parameters('arm_sim')
         control = composition.parameters('ik_controller')
         person = composition.parameters('trainee')
@@ -140,6 +146,7 @@ class _Lockstep:
         self.scope_deg = self.console.scope_deg
         self.scene = None
         self.ended_ns = None
+        self.on_joints = on_joints
 
     # -- the graph's edges, as calls --------------------------------------------------
     def _scenario_events(self, events: list[ScenarioEvent]) -> None:
@@ -206,9 +213,11 @@ class _Lockstep:
                 self.console.measured_joints(arm, q if arm == 'ECM' else state.setpoint, now)
             if arm in PSM_ARMS:
                 self.keeper.on_joints(arm, q, now)
-        if self.session.state == RESETTING:
+                if self.on_joints is not None:
+                    self.on_joints(arm, q, now)
+        if self.session.needs_tip:
             tip = self.world.arm_state(self.session.definition.instrument).tip_world
-            self._scenario_events(self.session.on_tip_position(tip[:3, 3], now))
+            self._scenario_events(self.session.on_tip_pose(tip, now))
 
     def _scene_tick(self) -> None:
         now = self.world.time_ns

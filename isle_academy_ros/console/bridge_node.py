@@ -10,7 +10,7 @@ parameter updates of master_input and pedal_detector and the floor calibration s
 from __future__ import annotations
 
 import json
-import os
+import sys
 import threading
 import time
 from pathlib import Path
@@ -35,13 +35,14 @@ from isle_academy_ros.console.tablet_desk import TabletDesk
 from isle_academy_ros.console.tls import DEFAULT_CERT_DIR, server_context
 from isle_academy_ros.console.validation import (CommandInput, GripperInput, JoyInput,
                                                  PedalInput, PoseInput, ScaleInput, TabletInput)
+from isle_academy_ros.files import write_atomically
 from isle_academy_ros.pedals.trackers import PARAMETER_DEFAULTS as TRACKER_DEFAULTS
 from isle_academy_ros.recording.definitions import DefinitionCache
 from isle_academy_ros.shell import qos as qos_profiles
 from isle_academy_ros.shell.corridor_edge import received
 from isle_academy_ros.shell.node_main import run_node
 
-__all__ = ['BridgeNode', 'main']
+__all__ = ['BridgeNode', 'INPUT_PUBLISHERS', 'main']
 
 def _web_dir() -> Path:
     """The page: beside this module in a checkout, else under share/ (colcon install)."""
@@ -52,13 +53,21 @@ def _web_dir() -> Path:
 WEB_DIR = _web_dir()
 REFUSALS_TOPIC = '/console/bridge/refusals'
 STREAM_MIN_INTERVAL_S = 0.005
+#: Every latched display topic's last message is sent again this often (s). A browser that
+#: falls behind loses the oldest messages queued for it (foxglove-sdk's per-client
+#: backlog), a one-off state change among them; the refresh makes it catch up.
+STATE_REFRESH_S = 2.0
 _STREAMED = (InputKind.VR_POSE, InputKind.VR_JOY, InputKind.MASTER_POSE, InputKind.GRIPPER,
              InputKind.TRACKER_POSE)
 
 
-_INPUT_TYPES = {
+#: (message class, QoS) of the publisher of each kind of browser input. The masters are
+#: scored streams and keep SCORED_STREAM's history: with STREAM's 10, a busy recorder or
+#: analytics loses samples the other one got, and the live score and the bag's differ
+#: (seen in CI: 5 mm of master path).
+INPUT_PUBLISHERS = {
     InputKind.VR_POSE: (PoseStamped, qos_profiles.STREAM),
-    InputKind.MASTER_POSE: (PoseStamped, qos_profiles.STREAM),
+    InputKind.MASTER_POSE: (PoseStamped, qos_profiles.SCORED_STREAM),
     InputKind.VR_JOY: (Joy, qos_profiles.STREAM),
     InputKind.GRIPPER: (JointState, qos_profiles.STREAM),
     InputKind.PEDAL: (Joy, qos_profiles.EVENTS),
@@ -151,18 +160,19 @@ class BridgeNode(Node):
         # Streamed input (poses, triggers, grippers) at most every 5 ms per topic, latest
         # wins; pedals and commands pass one by one.
         self._slots = LatestSlots(STREAM_MIN_INTERVAL_S)
+        self._replays: set[str] = set()     # topics a browser subscribed to, to replay
         self.create_timer(0.01, self._flush_slots)
         self._refusal_pub = self.create_publisher(String, REFUSALS_TOPIC, qos_profiles.EVENTS)
         # Every input publisher up front: one made at a browser's first message would lose
         # it (and the menu's start command) while DDS matches it with the subscribers.
         for entry in self._core.inputs.values():
-            if entry.kind in _INPUT_TYPES:
-                msg_type, profile = _INPUT_TYPES[entry.kind]
-                self._publisher(entry.topic, msg_type, profile)
+            if entry.kind in INPUT_PUBLISHERS:
+                self._publisher(entry.topic, *INPUT_PUBLISHERS[entry.kind])
         self._tablet = TabletDesk(self, pedals_from == 'feet')
         self._publisher('/footpedals/click', String, qos_profiles.EVENTS)
         for topic in DISPLAY_TOPICS:
             self._forward(topic)
+        self.create_timer(STATE_REFRESH_S, self._refresh_state)
         self.create_subscription(String, '/scenario/scene', self._on_scene, qos_profiles.LATCHED)
         self._server = foxglove.start_server(
             name='isle_academy_ros console', host='127.0.0.1', port=0,
@@ -189,9 +199,8 @@ class BridgeNode(Node):
         print(f'[bridge] open the console: {self.url}', flush=True)
         url_file = str(self.get_parameter('url_file').value)
         if url_file:
-            fd = os.open(url_file, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-            with os.fdopen(fd, 'w', encoding='utf-8') as out:
-                out.write(self.url + '\n')
+            # In one step: bringup and the tests read the file as soon as it exists.
+            write_atomically(url_file, self.url + '\n', mode=0o600)
 
     # ---- display streams ----
     def _forward(self, topic: DisplayTopic) -> None:
@@ -214,8 +223,14 @@ class BridgeNode(Node):
                                            PROP_POSE_RATE_HZ))
 
     def on_subscribe(self, topic: str) -> None:
-        forward = self._forwards.get(topic)
-        if forward is not None:
+        # Replayed from the executor, not here: logging on a channel from inside
+        # foxglove-sdk's subscribe callback can stall that client's connection for good
+        # (seen: a page got its first 75 messages, then nothing).
+        with self._core_lock:
+            self._replays.add(topic)
+
+    def _refresh_state(self) -> None:
+        for forward in list(self._forwards.values()):
             forward.replay_last()
 
     def on_unsubscribe(self, client_id: int) -> None:
@@ -236,6 +251,8 @@ class BridgeNode(Node):
                 self._core.client_left(client_id)
 
     def on_client_message(self, client_id: int, channel_id: int, data: bytes) -> None:
+        if not self.context.ok():
+            return      # stopping: a browser still sending has nobody to publish to
         with self._core_lock:
             decision = self._core.message(client_id, channel_id, data, time.monotonic())
         if isinstance(decision, Refused):
@@ -251,6 +268,11 @@ class BridgeNode(Node):
     def _flush_slots(self) -> None:
         with self._core_lock:
             due = self._slots.due(time.monotonic())
+            replays, self._replays = self._replays, set()
+        for topic in replays:
+            forward = self._forwards.get(topic)
+            if forward is not None:
+                forward.replay_last()
         for decision in due:
             self._publish(decision)
 
@@ -272,6 +294,8 @@ class BridgeNode(Node):
 
     def _publish(self, accepted: Accepted) -> None:
         entry, value = accepted.entry, accepted.value
+        pub = self._input_pubs.get(entry.topic)  # made up front (see __init__); the
+        # tablet's commands have none: the tablet desk answers them
         stamp = self.get_clock().now().to_msg()
         if isinstance(value, PoseInput):
             msg = PoseStamped()
@@ -280,30 +304,27 @@ class BridgeNode(Node):
             msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = p
             (msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z,
              msg.pose.orientation.w) = q
-            self._publisher(entry.topic, PoseStamped, qos_profiles.STREAM).publish(msg)
+            pub.publish(msg)
         elif isinstance(value, GripperInput):
             msg = JointState(name=['gripper'], position=[value.opening_rad])
             msg.header.stamp = stamp
-            self._publisher(entry.topic, JointState, qos_profiles.STREAM).publish(msg)
+            pub.publish(msg)
         elif isinstance(value, PedalInput):
             msg = Joy(axes=[], buttons=[value.value])
             msg.header.stamp = stamp
-            self._publisher(entry.topic, Joy, qos_profiles.EVENTS).publish(msg)
+            pub.publish(msg)
             if accepted.click:
-                self._publisher('/footpedals/click', String, qos_profiles.EVENTS).publish(
-                    String(data=accepted.click))
+                self._input_pubs['/footpedals/click'].publish(String(data=accepted.click))
         elif isinstance(value, JoyInput) and entry.kind is InputKind.VR_JOY:
             msg = Joy(axes=list(value.axes), buttons=list(value.buttons))
             msg.header.stamp = stamp
-            self._publisher(entry.topic, Joy, qos_profiles.STREAM).publish(msg)
+            pub.publish(msg)
         elif isinstance(value, ScaleInput):
-            self._publisher(entry.topic, Float64, qos_profiles.EVENTS).publish(
-                Float64(data=value.scale))
+            pub.publish(Float64(data=value.scale))
         elif isinstance(value, TabletInput):
             self._tablet.command(value)
         elif isinstance(value, CommandInput):
-            self._publisher(entry.topic, String, qos_profiles.EVENTS).publish(
-                String(data=f'start {value.scenario}'))
+            pub.publish(String(data=f'start {value.scenario}'))
 
     def _tls_context(self):
         return server_context(Path(str(self.get_parameter('cert_dir').value)
@@ -320,7 +341,17 @@ def _message_class(ros_type: str):
     return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
+#: How often (s) a thread holding the GIL hands it to one waiting. foxglove-sdk calls
+#: ``on_message_data`` once per browser message from its own threads, each call waiting
+#: for the GIL while the executor forwards the display streams; at Python's 5 ms default
+#: the page's input messages (330 a second then, about 140 since) could wait longer than
+#: they arrive apart, and its stream backed up for seconds (a clutch press seen 60 s late
+#: in a fresh-clone run).
+GIL_SWITCH_INTERVAL_S = 0.0005
+
+
 def main(args=None) -> None:
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
     raise SystemExit(run_node(BridgeNode, args))
 
 

@@ -78,12 +78,16 @@ class FrontDoor:
         if self._server is None:
             return
 
-        def _close():
+        async def _close():
+            # Cancelled connections get to run their cleanup before the loop stops (a
+            # loop stopped at once leaves pending tasks that fail when collected).
             self._server.close()
-            for task in asyncio.all_tasks(self._loop):
+            tasks = [t for t in asyncio.all_tasks() if t is not asyncio.current_task()]
+            for task in tasks:
                 task.cancel()
+            await asyncio.gather(*tasks, return_exceptions=True)
             self._loop.stop()
-        self._loop.call_soon_threadsafe(_close)
+        asyncio.run_coroutine_threadsafe(_close(), self._loop)
         self._thread.join(5.0)
 
     async def _handle(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter):

@@ -120,6 +120,8 @@ class Outcome:
     command: str
     ok: bool
     message: str
+    number: int = 0      # answers given so far, this one included (the same answer twice
+    #                      is two documents, so a page tells a new answer from a repeat)
 
 
 @dataclass(frozen=True)
@@ -162,7 +164,7 @@ class Tablet:
         changed = self
         if ok and isinstance(request, SetParameter):
             changed = self.reported(request.node, request.name, request.value)
-        return replace(changed, last=Outcome(command, ok, message))
+        return replace(changed, last=Outcome(command, ok, message, self._answers() + 1))
 
     def reported(self, node: str, name: str, value) -> 'Tablet':
         """The tablet once ``node`` has said its parameter ``name`` is ``value``."""
@@ -179,7 +181,10 @@ class Tablet:
             pair for pair, state in teleop_states.items() if state == FOLLOWING)))
 
     def refused(self, command: str, reason: str) -> 'Tablet':
-        return replace(self, last=Outcome(command, False, reason))
+        return replace(self, last=Outcome(command, False, reason, self._answers() + 1))
+
+    def _answers(self) -> int:
+        return 0 if self.last is None else self.last.number
 
     def to_json(self) -> str:
         """The ``/console/tablet/state`` document (docs/interfaces.md)."""
@@ -189,5 +194,6 @@ class Tablet:
             'pedal_block_m': self.pedal_block_m,
             'following': list(self.following),
             'last': None if self.last is None else {
-                'command': self.last.command, 'ok': self.last.ok, 'message': self.last.message},
+                'command': self.last.command, 'ok': self.last.ok, 'message': self.last.message,
+                'number': self.last.number},
         })

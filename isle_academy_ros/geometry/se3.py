@@ -13,7 +13,7 @@ import numpy as np
 __all__ = [
     'NEAR_ZERO', 'QUATERNION_NORM_TOLERANCE', 'skew', 'rot_x', 'rot_y', 'rot_z',
     'quaternion_to_rotation', 'rotation_to_quaternion', 'transform', 'inverse',
-    'translation', 'rotation_angle', 'so3_log', 'so3_exp', 'se3_log', 'se3_exp',
+    'translation', 'rotation_angle', 'angle_between', 'so3_log', 'so3_exp', 'se3_log', 'se3_exp',
     'rotation_to_rpy', 'rpy_to_rotation', 'adjoint',
 ]
 
@@ -140,6 +140,14 @@ def so3_log(R: np.ndarray) -> np.ndarray:
 def rotation_angle(R: np.ndarray) -> float:
     """The angle (rad, in [0, π]) of the rotation R."""
     return float(np.linalg.norm(so3_log(R)))
+
+
+def angle_between(u, v) -> float:
+    """The angle (rad, in [0, π]) between the 3-vectors ``u`` and ``v``; a right angle
+    when either is (nearly) zero."""
+    u, v = np.asarray(u, float), np.asarray(v, float)
+    cos = float(u @ v) / max(float(np.linalg.norm(u) * np.linalg.norm(v)), NEAR_ZERO)
+    return math.acos(max(-1.0, min(1.0, cos)))
 
 
 def se3_exp(twist: np.ndarray) -> np.ndarray:

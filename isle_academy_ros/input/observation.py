@@ -68,7 +68,9 @@ class SceneView:
         withdraw = None if self.last_approach is None else \
             self.last_approach + [0.0, 0.0, WITHDRAW_HEIGHT_M]
         approach = self.scene.get('approach_position_m')
+        axis = self.scene.get('approach_axis')
         return Observation(state, status.get('current_step'), step_id, ecm_tip @ tip_in_ecm,
                            ecm_tip @ scope_tip @ T_TIP_VIEW, self.props,
                            None if approach is None else np.asarray(approach, dtype=float),
-                           withdraw, pedals, scope_deg)
+                           withdraw, pedals, scope_deg,
+                           None if axis is None else np.asarray(axis, dtype=float))

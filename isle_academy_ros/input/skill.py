@@ -2,8 +2,10 @@
 
 Pure. A skill *level* runs from 0 (a first-time novice) to 1 (an expert); each
 behavioural trait of :class:`Skill` is interpolated between its novice and expert value,
-so one number places a virtual trainee. Practice raises the level with every run of the
-same scenario: the gap to expert shrinks by ``exp(-learning_rate)`` per run, the
+so one number places a virtual trainee; each trait may also have a level of its own (a
+trainee that learns from feedback, :mod:`isle_academy_ros.input.learning`, improves the
+traits its runs taught). The practice formula raises the level with every run of the same
+scenario instead: the gap to expert shrinks by ``exp(-learning_rate)`` per run, the
 power-law-like learning curve novices show over their first sessions.
 
 Units: m, s, m/s; probabilities in [0, 1].
@@ -11,10 +13,11 @@ Units: m, s, m/s; probabilities in [0, 1].
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
-__all__ = ['Skill', 'TRAITS', 'skill_for_level', 'practised_level', 'skill_from_parameters',
-           'PRACTICE_DEFAULTS']
+__all__ = ['Skill', 'TRAITS', 'skill_for_level', 'skill_for_levels', 'practised_level',
+           'skill_from_parameters', 'PRACTICE_DEFAULTS', 'TRAIT_LEVEL_PREFIX', 'FROM_LEVEL']
 
 
 @dataclass(frozen=True)
@@ -29,7 +32,9 @@ class Skill:
     ``hesitation_s``: the pause before each step; ``push_m``: how far past a target's
     centre the trainee aims, and ``push_hold_s`` how long they keep pressing after the
     touch (too much of either is excessive force); ``grasp_tolerance_m``: how precisely
-    the jaws are placed before closing.
+    the jaws are placed before closing. Wrists: ``wrist_speed_rad_s``: how fast the hand
+    turns the jaws towards the direction a step asks for; ``wrist_error_deg``: how far
+    off that direction the person aims (the standard deviation of each try's error).
 
     Clutch habits: ``hand_radius_m``: how far the hand strays from its comfortable home
     before the trainee clutches to re-centre (large: a wide master workspace);
@@ -51,6 +56,8 @@ class Skill:
     push_m: float = 0.0
     push_hold_s: float = 0.0
     grasp_tolerance_m: float = 0.0006
+    wrist_speed_rad_s: float = 1.2
+    wrist_error_deg: float = 2.0
     pedal_mistake_rate: float = 0.0
     energy_early_m: float = 0.012
     perceived_scale: float = 0.2
@@ -71,6 +78,8 @@ TRAITS = {
     'hand_radius_m': (0.22, 0.15),
     'pedal_mistake_rate': (0.6, 0.0),
     'energy_early_m': (0.05, 0.012),
+    'wrist_speed_rad_s': (0.5, 1.2),
+    'wrist_error_deg': (9.0, 2.0),
 }
 
 
@@ -88,22 +97,39 @@ def practised_level(level: float, run: int, learning_rate: float) -> float:
 
 def skill_for_level(level: float, base: Skill = Skill()) -> Skill:
     """``base`` with every trait of :data:`TRAITS` set for ``level`` (0 novice, 1 expert)."""
-    if not (0.0 <= level <= 1.0 and math.isfinite(level)):
-        raise ValueError(f'skill level must be in [0, 1], got {level}')
-    return replace(base, **{name: novice + (expert - novice) * level
+    return skill_for_levels({name: level for name in TRAITS}, base)
+
+
+def skill_for_levels(levels: Mapping[str, float], base: Skill = Skill()) -> Skill:
+    """``base`` with each trait of :data:`TRAITS` set for its own level in ``levels``
+    (0 novice, 1 expert; every trait named)."""
+    if set(levels) != set(TRAITS):
+        raise ValueError(f'levels must name every trait: missing '
+                         f'{sorted(set(TRAITS) - set(levels))}, unknown '
+                         f'{sorted(set(levels) - set(TRAITS))}')
+    for name, level in levels.items():
+        if not (0.0 <= level <= 1.0 and math.isfinite(level)):
+            raise ValueError(f'skill level of {name} must be in [0, 1], got {level}')
+    return replace(base, **{name: novice + (expert - novice) * levels[name]
                             for name, (novice, expert) in TRAITS.items()})
 
 
 #: The practice model's parameters (``practice.run``, ``practice.learning_rate``) and the
 #: level (``skill.level``) when none is given.
 PRACTICE_DEFAULTS = {'skill.level': 1.0, 'practice.run': 1, 'practice.learning_rate': 0.35}
+#: ``trait_level.<trait>``: that trait's own level (0..1), in place of the practised
+#: ``skill.level`` (what a trainee learning from feedback has reached in each trait);
+#: :data:`FROM_LEVEL` (the default): the practised ``skill.level``.
+TRAIT_LEVEL_PREFIX = 'trait_level.'
+FROM_LEVEL = -1.0
 
 
 def skill_from_parameters(get) -> tuple[Skill, float]:
     """The person's skill and practised level from parameters (``get(name, default)``:
     the trainee node's ``declare_parameter`` or a parameter file read headless):
     ``skill.<field>`` for every :class:`Skill` field that is not a level trait, then
-    ``skill.level``, ``practice.run`` and ``practice.learning_rate``."""
+    ``skill.level``, ``practice.run`` and ``practice.learning_rate``; a trait whose
+    ``trait_level.<trait>`` is set (not :data:`FROM_LEVEL`) takes that level instead."""
     defaults = Skill()
     body = Skill(**{name: type(getattr(defaults, name))(get(f'skill.{name}',
                                                             getattr(defaults, name)))
@@ -112,4 +138,8 @@ def skill_from_parameters(get) -> tuple[Skill, float]:
                             int(get('practice.run', PRACTICE_DEFAULTS['practice.run'])),
                             float(get('practice.learning_rate',
                                       PRACTICE_DEFAULTS['practice.learning_rate'])))
-    return skill_for_level(level, body), level
+    levels = {}
+    for name in TRAITS:
+        own = float(get(f'{TRAIT_LEVEL_PREFIX}{name}', FROM_LEVEL))
+        levels[name] = level if own == FROM_LEVEL else own
+    return skill_for_levels(levels, body), level

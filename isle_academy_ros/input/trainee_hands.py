@@ -1,18 +1,25 @@
 """The trainee's hands: where they rest, driving the instrument tip towards a goal with
-the skill's speed, overshoot and bowed path, and the clutch routine that re-centres them
-(press the clutch, bring both hands home, release).
+the skill's speed, overshoot and bowed path, turning the wrist so the jaws point where a
+step asks, and the clutch routine that re-centres them (press the clutch, bring both
+hands home and upright, release).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from isle_academy_ros.geometry import transform
+from isle_academy_ros.geometry import so3_exp, so3_log, transform
 from isle_academy_ros.input.trainee_io import CLUTCH_PEDAL, Observation
 
 __all__ = ['TraineeHands', 'HAND_HOMES_M', 'hand_homes_from_parameters']
 
 #: Where the person's hands rest (m, ``HRSV``) unless ``<side>_hand_home_m`` says otherwise.
 HAND_HOMES_M = {'right': (0.35, -0.12, -0.25), 'left': (0.35, 0.12, -0.25)}
+
+#: Turning the jaws towards a direction: the turn rate (rad/s) per rad still to turn (the
+#: skill's ``wrist_speed_rad_s`` caps it), and how fast (rad/s) a clutched hand turns back
+#: upright.
+WRIST_GAIN_PER_S = 3.0
+RECENTRE_TURN_RAD_S = 1.5
 
 
 def hand_homes_from_parameters(get) -> dict[str, np.ndarray]:
@@ -66,6 +73,24 @@ class TraineeHands:
                 self.recentring is None:
             self.recentring = 'press'
 
+    def _turn_wrist(self, obs: Observation, axis: np.ndarray) -> float:
+        """Turn the right hand so that the jaws (the tip's z axis) come to point along
+        ``axis`` (world, unit): the master's rotation in ``HRSV`` turns the instrument by
+        the same rotation in the view (docs/interfaces.md, the teleop mapping), so the
+        turn seen in the view is made with the hand, by the shortest way (the roll about
+        the jaws is left as it is). Returns the angle (rad) still to turn."""
+        jaws = obs.tip[:3, 2]
+        across = np.cross(jaws, axis)
+        angle = float(np.arctan2(np.linalg.norm(across), float(jaws @ axis)))
+        if angle < 1e-3 or obs.view is None:
+            return angle
+        if np.linalg.norm(across) < 1e-9:          # opposite: any axis across the jaws
+            across = np.cross(jaws, obs.tip[:3, 0])
+        rate = min(self.skill.wrist_speed_rad_s, WRIST_GAIN_PER_S * angle)
+        turn = across / np.linalg.norm(across) * rate * self._dt
+        self.right[:3, :3] = so3_exp(obs.view[:3, :3].T @ turn) @ self.right[:3, :3]
+        return angle
+
     def _recentre(self, obs: Observation) -> str | None:
         """The clutch routine: press, bring both hands home, release."""
         if self.recentring == 'press':
@@ -83,6 +108,13 @@ class TraineeHands:
                     hand[:3, 3] = target[:3, 3]
                 else:
                     hand[:3, 3] += offset * (step / distance)
+                    home = False
+                back = so3_log(target[:3, :3] @ hand[:3, :3].T)
+                turn = RECENTRE_TURN_RAD_S * self._dt
+                if np.linalg.norm(back) <= turn:
+                    hand[:3, :3] = target[:3, :3]
+                else:
+                    hand[:3, :3] = so3_exp(back * (turn / np.linalg.norm(back))) @ hand[:3, :3]
                     home = False
             if home:
                 self.recentring = 'release'

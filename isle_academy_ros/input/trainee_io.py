@@ -38,7 +38,8 @@ class Observation:
     ``tip``/``view``: 4×4 poses of the instrument tip and of ``camera_view`` (through
     the scope in use), None until seen; ``props``: name → scene prop (live positions);
     ``approach``/``withdraw``: the fixture's way in and the point to withdraw to between
-    repetitions; ``pedals``: the pedals shown pressed."""
+    repetitions, ``approach_axis`` the way in's direction (unit, where the jaws point
+    going in); ``pedals``: the pedals shown pressed."""
     state: str
     step: dict | None = None
     step_id: tuple = ()
@@ -49,6 +50,7 @@ class Observation:
     withdraw: np.ndarray | None = None
     pedals: frozenset = frozenset()
     scope_deg: int = 0
+    approach_axis: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,9 @@ publishes what their devices report, at ``rate_hz``: ``/vr/<side>_controller/pos
 Skill: ``skill.level`` (0 novice .. 1 expert) sets every trait of
 :data:`~isle_academy_ros.input.skill.TRAITS`; ``practice.run`` (1 = first time) and
 ``practice.learning_rate`` raise it with practice (see
-:func:`~isle_academy_ros.input.skill.practised_level`); the other ``skill.*`` parameters
+:func:`~isle_academy_ros.input.skill.practised_level`); ``trait_level.<trait>`` (0..1,
+default -1: from ``skill.level``) sets one trait's own level, as a trainee learning from
+feedback has it (:mod:`isle_academy_ros.input.learning`); the other ``skill.*`` parameters
 are the body and devices (scale learnt, foot speed, tracker noise, seed).
 
 Feet on demand (strings, empty = none): ``feet.pedal_script`` makes the trainee press
@@ -31,8 +33,8 @@ from isle_academy_ros.config import share_path
 from isle_academy_ros.geometry.frames import ECM_TIP, VR_WORLD, WORLD
 from isle_academy_ros.input.observation import SceneView
 from isle_academy_ros.interfaces.scene import Scene
-from isle_academy_ros.input.skill import PRACTICE_DEFAULTS, TRAITS, Skill, \
-    skill_from_parameters
+from isle_academy_ros.input.skill import FROM_LEVEL, PRACTICE_DEFAULTS, TRAIT_LEVEL_PREFIX, \
+    TRAITS, Skill, skill_from_parameters
 from isle_academy_ros.input.tracker_faults import FaultyTracker, parse_fault_episodes
 from isle_academy_ros.input.trainee import DEVICE_RATE_HZ, HAND_HOMES_M, Trainee, \
     hand_homes_from_parameters, parse_pedal_script
@@ -69,6 +71,13 @@ _BODY = tuple(name for name in _SKILL.__dataclass_fields__ if name not in TRAITS
 _BODY_CHECKS = {'tracker_noise_m': non_negative, 'seed': None}  # the others: > 0
 
 
+def _trait_level(value: float) -> float:
+    """A trait's own level: in [0, 1], or FROM_LEVEL (the practised ``skill.level``)."""
+    if value != FROM_LEVEL and not 0.0 <= value <= 1.0:
+        raise ValueError(f'must be in [0, 1] or {FROM_LEVEL:g} (skill.level), got {value}')
+    return value
+
+
 def _shared_check(name):
     default = PARAMETER_DEFAULTS[name]
     return length(len(default)) if isinstance(default, list) else None
@@ -90,6 +99,7 @@ PARAMETERS = (
     Parameter('practice.run', PRACTICE_DEFAULTS['practice.run'], at_least(1)),
     Parameter('practice.learning_rate', PRACTICE_DEFAULTS['practice.learning_rate'],
               non_negative),
+    *(Parameter(f'{TRAIT_LEVEL_PREFIX}{name}', FROM_LEVEL, _trait_level) for name in TRAITS),
     *(Parameter(f'{side}_hand_home_m', list(home), length(3))
       for side, home in HAND_HOMES_M.items()),
     Parameter('feet.pedal_script', ''),

@@ -1,10 +1,12 @@
-"""The trainee's task planning: the plan of each awaited step (via points, aim, energy
-pedal, retries) and working through it, the camera centring and the scope press.
+"""The trainee's task planning: the plan of each awaited step (via points, aim, the
+direction to turn the jaws to, energy pedal, retries) and working through it, the camera
+centring and the scope press.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from isle_academy_ros.geometry import so3_exp
 from isle_academy_ros.input.trainee_io import CAMERA_PEDAL, SCOPE_PEDAL, Observation
 from isle_academy_ros.input.trainee_tasks import carry_path, grasp_points, touch_path
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS
@@ -26,6 +28,10 @@ CAMERA_HAND_GAIN = 0.3
 CAMERA_HAND_SPEED_M_S = 0.06
 
 
+#: The props a step of each kind needs to be planned (the keys of the step naming them).
+_OBJECTS_OF = {'grasp': ('body',), 'place': ('body', 'onto')}
+
+
 class TraineePlans:
     """The step plans of :class:`~isle_academy_ros.input.trainee_person.Trainee` (a mixin:
     the state is the trainee's)."""
@@ -34,13 +40,22 @@ class TraineePlans:
         """Plan the awaited step (a new one, or a retry of the same)."""
         step, tip = obs.step, obs.tip[:3, 3]
         kind = step['kind']
-        retry = self.step_id == obs.step_id
-        task = {'kind': kind, 'start_s': self.t_s + self.skill.hesitation_s, 'moves': [],
-                'aim': None, 'retries': self.task.get('retries', -1) + 1 if retry else 0,
-                'energy': None}
+        same_step = self.step_id == obs.step_id
+        # A step planned before its object could be seen (the status of a repetition
+        # arrived before its scene: between repetitions the scene is empty) is planned
+        # again once it can: that is no retry, and the step's start is not repeated.
+        replan = same_step and self.task.get('unseen', False)
+        retries = self.task.get('retries', 0) if replan else \
+            self.task.get('retries', -1) + 1 if same_step else 0
+        task = {'kind': kind, 'start_s': self.task['start_s'] if replan else
+                self.t_s + self.skill.hesitation_s, 'moves': [], 'aim': None,
+                'retries': retries, 'energy': None, 'axis': None}
         first = obs.step_id[1] == 1 and task['retries'] == 0
+        if step.get('tool_axis_within_deg') is not None and obs.approach_axis is not None:
+            task['axis'] = self._aimed_axis(obs.approach_axis)
         if kind == 'touch':
             goal, radius = self._touch_goal(obs, step)
+            task['unseen'] = goal is None
             if goal is not None:
                 task['moves'] = touch_path(obs.tip, goal, obs.approach, first)
                 direction = goal - (task['moves'][-1] if task['moves'] else tip)
@@ -49,20 +64,22 @@ class TraineePlans:
                 depth = min(radius, TOUCH_DEPTH_M) - radius + self.skill.push_m
                 task['aim'] = goal + depth * direction
                 task['goal'] = goal
-            if step.get('energy_pedal'):
+            if step.get('energy_pedal') and goal is not None:
                 wrong = [p for p in ENERGY_PEDALS if p != step['energy_pedal']]
                 mistaken = task['retries'] == 0 and \
                     self.rng.random() < self.skill.pedal_mistake_rate
                 task['energy'] = wrong[self.rng.integers(len(wrong))] if mistaken else \
                     step['energy_pedal']
-        elif kind == 'grasp' and step['body'] in obs.props:
+        elif any(step[key] not in obs.props for key in _OBJECTS_OF.get(kind, ())):
+            task['unseen'] = True
+        elif kind == 'grasp':
             pre, at = grasp_points(obs.props[step['body']], obs.tip)
             up = tip.copy()
             up[2] = max(up[2], pre[2])
             task['moves'] = [up, pre]
             task['aim'] = at
             self.trigger = 0.0
-        elif kind == 'place' and step['body'] in obs.props and step['onto'] in obs.props:
+        elif kind == 'place':
             offset = np.asarray(obs.props[step['body']]['position_m'], float) - tip
             task['moves'], threaded = carry_path(obs.props, step['body'], step['onto'], offset)
             task['aim'] = task['moves'].pop()
@@ -70,8 +87,16 @@ class TraineePlans:
                 task['tolerance'] = min(self.skill.approach_tolerance_m, WIRE_TOLERANCE_M)
         self.task = task
         self.step_id = obs.step_id
-        if step.get('clutch_required') and task['retries'] == 0:
+        if step.get('clutch_required') and task['retries'] == 0 and not replan:
             self.recentring = 'press'
+
+    def _aimed_axis(self, axis: np.ndarray) -> np.ndarray:
+        """Where the person means the jaws to point for ``axis``: off it by the skill's
+        aiming error (a new one each try), about a random direction across it."""
+        across = np.cross(axis, self.rng.normal(size=3))
+        across /= max(np.linalg.norm(across), 1e-9)
+        error = np.radians(abs(self.rng.normal(0.0, self.skill.wrist_error_deg)))
+        return so3_exp(across * error) @ np.asarray(axis, float)
 
     def _touch_goal(self, obs: Observation, step: dict) -> tuple[np.ndarray | None, float]:
         """The centre (world) of the prop the touch step wants, and its radius (m; 0 when
@@ -86,6 +111,10 @@ class TraineePlans:
 
     def _work(self, obs: Observation) -> tuple[str | None, str | None]:
         """Advance the task; the pedals wanted (left foot, right foot)."""
+        if self.task.get('unseen'):
+            self._new_task(obs)                  # look again for the step's object
+            if self.task.get('unseen'):
+                return None, None
         task = self.task
         kind = task['kind']
         if self.t_s < task['start_s']:
@@ -95,6 +124,8 @@ class TraineePlans:
         if kind == 'centre':
             return self._centre_camera(obs), None
         tip = obs.tip[:3, 3]
+        if task['axis'] is not None:
+            self._turn_wrist(obs, task['axis'])
         energy = task['energy'] if task['energy'] and (
             not task['moves'] or np.linalg.norm(task['goal'] - tip) < self.skill.energy_early_m) \
             else None

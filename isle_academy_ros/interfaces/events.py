@@ -93,8 +93,8 @@ class ScenarioEvent:
     """One step of a run of ``scenario``: at ``repetition`` (1-based) of ``repetitions``
     and ``step`` (1-based), ``stamp_ns`` (int ns, ROS time) and ``elapsed_s`` since the
     start. ``body`` (the prop concerned), ``reason`` (why a run ended, a target was
-    missed or a step reverted) and ``angle_deg`` (a centred camera's view angle) are
-    written only when set."""
+    missed or a step reverted) and ``angle_deg`` (a centred camera's view angle, or the
+    tool axis's angle off the way in of a step that judges it) are written only when set."""
     type: ScenarioEventType
     scenario: str
     repetition: int

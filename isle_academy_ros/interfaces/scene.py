@@ -65,12 +65,14 @@ class PlacedProp:
 @dataclass(frozen=True)
 class Scene:
     """The props in the world now: those of ``repetition`` (0-based) of ``scenario``, or
-    none while waiting or between repetitions (``repetition`` and
-    ``approach_position_m``, where the instrument approaches the fixture from, None)."""
+    none while waiting or between repetitions (``repetition``,
+    ``approach_position_m``, where the instrument approaches the fixture from, and
+    ``approach_axis``, the unit direction the jaws point going in, None)."""
     scenario: str
     repetition: int | None
     props: tuple[PlacedProp, ...]
     approach_position_m: tuple[float, float, float] | None
+    approach_axis: tuple[float, float, float] | None = None
 
     def prop(self, name: str) -> PlacedProp | None:
         return next((p for p in self.props if p.name == name), None)

@@ -29,6 +29,7 @@ from pathlib import Path
 from mcap.writer import CompressionType, Writer
 
 from isle_academy_ros import __version__
+from isle_academy_ros.files import write_atomically
 from isle_academy_ros.recording.bag_metadata import (
     METADATA_FILE, FileEntry, TopicEntry, bag_information, dump_metadata, dump_yaml,
     merge_topics)
@@ -372,10 +373,8 @@ class BagWriter:
 
     def _write_metadata_yaml(self) -> None:
         target = self.path / METADATA_FILE
-        temporary = target.with_name(METADATA_FILE + '.tmp')
         try:
-            temporary.write_text(dump_metadata(self.information()), encoding='utf-8')
-            os.replace(temporary, target)
+            write_atomically(target, dump_metadata(self.information()))
         except OSError as err:
             raise BagWriteError(f'{target}: cannot write: {err.strerror or err}') from err
         self._metadata_count = self._message_count

@@ -219,7 +219,8 @@ class RecorderNode(GraphNode):
 
 
 def main(args=None):
-    sys.exit(run_node(RecorderNode, args))
+    # Ctrl-C ends the spin between two writes, never inside one
+    sys.exit(run_node(RecorderNode, args, interruptible=False))
 
 
 if __name__ == '__main__':

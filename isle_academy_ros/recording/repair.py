@@ -28,6 +28,7 @@ from mcap.records import Channel, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
+from isle_academy_ros.files import write_atomically
 from isle_academy_ros.recording.bag_metadata import (METADATA_FILE, FileEntry, TopicEntry,
                                                      bag_information, dump_metadata,
                                                      dump_yaml, merge_topics)
@@ -203,9 +204,7 @@ def repair_bag(path: str | Path, *, backup: bool = True) -> RepairResult:
     information = bag_information(list(topics.values()), [f.entry for f in files])
     if path.is_dir():
         target = path / METADATA_FILE
-        temporary = target.with_name(METADATA_FILE + '.tmp')
-        temporary.write_text(dump_metadata(information), encoding='utf-8')
-        os.replace(temporary, target)
+        write_atomically(target, dump_metadata(information))
     return RepairResult(files, information, topics)
 
 

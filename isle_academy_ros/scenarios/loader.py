@@ -35,6 +35,15 @@ def _pose(mapping: Any, *, source: str, prefix: str) -> tuple[tuple[float, ...],
     return xyz, rpy
 
 
+def _unit(mapping: Any, name: str, source: str) -> tuple[float, float, float]:
+    """An optional direction (default straight down, [0, 0, -1]), normalised."""
+    v = vector(mapping, name, 3, source=source, prefix='approach', default=[0.0, 0.0, -1.0])
+    norm = math.sqrt(sum(c * c for c in v))
+    if norm < 1e-6:
+        raise ConfigError(f"{source}: field 'approach.{name}': must be a direction, got {list(v)}")
+    return tuple(float(c) / norm for c in v)
+
+
 def _mesh_path(raw: Any, *, source: str, prefix: str, directory: Path) -> str:
     """The absolute path of the prop's OBJ file, ``mesh`` being relative to
     ``directory`` (``meshes/`` beside the scenario file)."""
@@ -139,7 +148,7 @@ def _scope(raw: Any, source: str, prefix: str) -> int | None:
 def _step(raw: Any, index: int, source: str, props: tuple[Prop, ...]) -> Step:
     """One step: its ``success`` mapping names exactly one way to complete it
     (``touch_role``, ``touch``, ``grasp``, ``place`` + ``onto``, ``scope_deg``, ``centre`` +
-    ``within_deg``); see :class:`Step`."""
+    ``within_deg``), a touch optionally with ``tool_axis_within_deg``; see :class:`Step`."""
     prefix = f'steps[{index}]'
     instruction = field(raw, 'instruction', str, source=source, prefix=prefix)
     success = field(raw, 'success', dict, source=source, prefix=prefix)
@@ -176,6 +185,12 @@ def _step(raw: Any, index: int, source: str, props: tuple[Prop, ...]) -> Step:
     if key == 'centre':
         extra['within_deg'] = number(success, 'within_deg', source=source, prefix=where,
                                      minimum=0.1, maximum=90.0)
+    if success.get('tool_axis_within_deg') is not None:
+        if key not in ('touch_role', 'touch'):
+            raise ConfigError(f"{source}: field '{where}.tool_axis_within_deg': only a touch "
+                              f'step judges the tool axis')
+        extra['tool_axis_within_deg'] = number(success, 'tool_axis_within_deg', source=source,
+                                               prefix=where, minimum=1.0, maximum=90.0)
     pedal = field(raw, 'energy_pedal', str, source=source, prefix=prefix, default=None) \
         if raw.get('energy_pedal') is not None else None
     if pedal is not None and (kind != 'touch' or pedal not in ENERGY_PEDALS):
@@ -262,6 +277,7 @@ def _parse(raw: Any, source: str) -> ScenarioDefinition:
         props=props,
         approach_xyz=_pose(field(approach, 'pose', dict, source=source, prefix='approach'),
                            source=source, prefix='approach.pose')[0],
+        approach_axis=_unit(approach, 'axis', source),
         fixture_poses=fixture_poses,
         steps=tuple(steps),
         penalties=penalties,

@@ -88,6 +88,10 @@ class Step:
     - ``scope``: the camera uses the ``scope_deg`` scope;
     - ``centre``: the camera's view axis points within ``within_deg`` of ``body``.
 
+    ``tool_axis_within_deg`` (touch): the step counts only while the instrument's
+    jaws (its tip frame's z axis) point within this angle of the fixture's way in
+    (``approach.axis``), so the wrist must be turned to the fixture's pose; a touch begun
+    at a wrong angle completes once the wrist is turned while it lasts.
     ``clutch_required``: the step counts only once the clutch was pressed during it."""
     instruction: str
     kind: str = 'touch'
@@ -98,6 +102,7 @@ class Step:
     within_deg: float | None = None
     energy_pedal: str | None = None
     clutch_required: bool = False
+    tool_axis_within_deg: float | None = None
 
 
 @dataclass(frozen=True)
@@ -148,6 +153,9 @@ class ScenarioDefinition:
     metrics: tuple[MetricRule, ...] = ()
     failure_events: tuple[str, ...] = ()
     scope_deg: int = 0
+    #: The fixture's way in (a unit vector in the fixture frame): the direction the jaws
+    #: point entering it through ``approach_xyz``.
+    approach_axis: tuple[float, float, float] = (0.0, 0.0, -1.0)
 
     @property
     def repetitions(self) -> int:

@@ -39,7 +39,9 @@ def scene_for_repetition(definition: ScenarioDefinition, repetition: int) -> Sce
             rgba=prop.rgba, mesh_path=prop.mesh_path, scale=prop.scale,
             points_m=prop.points_m))
     approach = fixture @ transform(None, definition.approach_xyz)
-    return Scene(definition.name, repetition, tuple(props), tuple(approach[:3, 3].tolist()))
+    axis = fixture[:3, :3] @ np.asarray(definition.approach_axis, float)
+    return Scene(definition.name, repetition, tuple(props), tuple(approach[:3, 3].tolist()),
+                 tuple(axis.tolist()))
 
 
 def empty_scene(definition: ScenarioDefinition) -> Scene:
@@ -76,7 +78,8 @@ def definition_from_json(data: dict) -> ScenarioDefinition:
         economy_scoring=EconomyScoring(**data['economy_scoring']),
         metrics=tuple(MetricRule(**m) for m in data.get('metrics', ())),
         failure_events=tuple(data.get('failure_events', ())),
-        scope_deg=data.get('scope_deg', 0))
+        scope_deg=data.get('scope_deg', 0),
+        approach_axis=tuple(data.get('approach_axis', (0.0, 0.0, -1.0))))
 
 
 def _step_from_json(data: dict) -> Step:

@@ -8,7 +8,8 @@ in ``world`` for arm_sim), ``/scenario/status`` (JSON, also at ``status_rate_hz`
 for late subscribers).
 Subscribes ``/scenario/command`` (``start [name]`` | ``abort [reason]``), ``/sim/events``, the
 clutch and energy pedals (``/footpedals/<name>``), the scope in use (``/ECM/scope``) and,
-only between repetitions (when the next one waits for the tip to clear it), the
+only while the run needs it (between repetitions, when the next one waits for the tip to
+clear it; during a step that judges which way the jaws point), the
 instrument's tip pose (``/<PSM>/measured_cp`` in ECM_tip with ``/ECM/measured_cp``): two
 250 Hz streams the rest of the run has no use for. While a step asks to centre the
 camera on a prop, ``/ECM/measured_cp`` is sampled at ``camera_check_rate_hz``.
@@ -29,7 +30,7 @@ from isle_academy_ros.interfaces.codec import to_text
 from isle_academy_ros.interfaces.events import SimEvent
 from isle_academy_ros.scenarios.definition import definition_to_json, list_scenarios, \
     load_scenario, scenario_menu, scenario_path
-from isle_academy_ros.scenarios.session import CAMERA_CHECK_RATE_HZ, RESETTING, \
+from isle_academy_ros.scenarios.session import CAMERA_CHECK_RATE_HZ, \
     STATUS_RATE_HZ, TERMINAL_STATES, WAITING, ScenarioSession
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import pedal_value, pose_in_frame
@@ -114,7 +115,7 @@ class ScenarioManager(GraphNode):
                                    f'{event.repetitions}, {event.elapsed_s:.1f} s)')
         if events:
             self.publish_all()
-        self.follow_tip(self.session.state == RESETTING)
+        self.follow_tip(self.session.needs_tip)
 
     def follow_tip(self, wanted):
         """Subscribe to the tip pose while it matters, and only then."""
@@ -222,7 +223,7 @@ class ScenarioManager(GraphNode):
         if self.ecm_tip is None or tip is None:
             return
         tip_world = self.ecm_tip @ tip
-        self.emit(self.session.on_tip_position(tip_world[:3, 3], self.now_ns()))
+        self.emit(self.session.on_tip_pose(tip_world, self.now_ns()))
 
     def on_timer(self):
         if self.autostart and self.session.state == WAITING and not self.started_by_autostart:

@@ -3,7 +3,8 @@
 Pure: time is passed in as integer nanoseconds; inputs are simulator events
 (:class:`~isle_academy_ros.interfaces.events.SimEvent`: contacts, grasps, placements,
 failures), pedal states, the scope in use, the endoscope pose and the instrument-tip
-position, all in ``world`` (m). Every transition returns the
+pose (while :attr:`ScenarioSession.needs_tip`), all in ``world`` (m). Every transition
+returns the
 :class:`~isle_academy_ros.interfaces.events.ScenarioEvent` it produced (for
 ``/scenario/events``): besides the run's progress, ``missed_target`` when a target is
 touched out of turn or with the wrong energy pedal.
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from isle_academy_ros.geometry import angle_between
 from isle_academy_ros.interfaces.events import TERMINAL_STATES, RunState, ScenarioEvent, \
     ScenarioEventType as E, SimEvent, SimEventType
 from isle_academy_ros.interfaces.scene import PropRole, Scene
@@ -65,6 +67,9 @@ class ScenarioSession:
         self.pedals_down: set[str] = set()
         self.scope_deg = 0
         self._quiet_until: dict[str, int] = {}   # prop → no missed target before (ns)
+        self._tip: np.ndarray | None = None      # the instrument tip (world), while needed
+        self._contacts: dict[str, set] = {}      # prop → the instrument's parts touching it
+        self._touch: SimEvent | None = None      # a wanted touch begun at a wrong tool angle
 
     # -- transitions -------------------------------------------------------------------
     def start(self, now_ns: int) -> list[ScenarioEvent]:
@@ -107,6 +112,11 @@ class ScenarioSession:
             return self._back_to_grasp(step, now_ns)
         if event.instrument is None:
             return []
+        if kind in (SimEventType.CONTACT_BEGIN, SimEventType.CONTACT_END):
+            parts = self._contacts.setdefault(event.body, set())
+            (parts.add if kind == SimEventType.CONTACT_BEGIN else parts.discard)(event.part)
+            if not parts and self._touch is not None and self._touch.body == event.body:
+                self._touch = None
         if kind == SimEventType.CONTACT_BEGIN and step.kind == 'touch':
             return self._on_touch(step, event, now_ns)
         if (kind == SimEventType.GRASP and step.kind == 'grasp' and event.body == step.body) \
@@ -127,6 +137,12 @@ class ScenarioSession:
                                                    f'instead of {step.energy_pedal}')
             if step.energy_pedal not in energy:
                 return []
+        if step.tool_axis_within_deg is not None:
+            angle = self.tool_axis_deg()
+            if angle is None or angle > step.tool_axis_within_deg:
+                self._touch = event             # judged again while the touch lasts
+                return []
+            return self._complete(now_ns, body=event.body, angle_deg=round(angle, 3))
         return self._complete(now_ns, body=event.body)
 
     def _missed(self, event: SimEvent, now_ns: int, reason: str) -> list[ScenarioEvent]:
@@ -151,6 +167,7 @@ class ScenarioSession:
             return []
         if extra.get('body') is not None:
             self._quiet_until[extra['body']] = now_ns + TOUCH_QUIET_NS
+        self._touch = None
         events = [self._event(E.STEP_COMPLETED, now_ns, **extra)]
         self._progress.step += 1
         self._progress.clutched = False
@@ -204,14 +221,38 @@ class ScenarioSession:
         if prop is None:
             return None
         camera = np.asarray(T_world_ecm_tip) @ ECM_SCOPE_TIPS[self.scope_deg]
-        direction = np.asarray(prop.position_m) - camera[:3, 3]
-        cos = float(camera[:3, 2] @ direction) / max(float(np.linalg.norm(direction)), 1e-12)
-        return math.degrees(math.acos(max(-1.0, min(1.0, cos))))
+        return math.degrees(angle_between(camera[:3, 2], np.asarray(prop.position_m) -
+                                          camera[:3, 3]))
 
-    def on_tip_position(self, tip_world_m, now_ns: int) -> list[ScenarioEvent]:
-        """While resetting, the next repetition begins once the tip is clear of it."""
+    @property
+    def needs_tip(self) -> bool:
+        """Whether the run needs the instrument tip's pose now (:meth:`on_tip_pose`):
+        between repetitions, and during a step that judges which way the jaws point."""
+        step = self.step
+        return self.state == RESETTING or (step is not None and
+                                           step.tool_axis_within_deg is not None)
+
+    def tool_axis_deg(self) -> float | None:
+        """The angle (deg) between the jaws (the tip's z axis) and the repetition's way in,
+        None before a tip pose or without a way in."""
+        axis = self.scene().approach_axis
+        if self._tip is None or axis is None:
+            return None
+        return math.degrees(angle_between(self._tip[:3, 2], axis))
+
+    def on_tip_pose(self, T_world_tip, now_ns: int) -> list[ScenarioEvent]:
+        """The instrument tip's pose (4×4, ``world``): a touch begun at a wrong tool
+        angle completes when the wrist has turned while it lasts; while resetting, the
+        next repetition begins once the tip is clear of it."""
+        self._tip = np.asarray(T_world_tip, float)
+        if self.state == RUNNING:
+            step = self.step
+            if step.kind == 'touch' and self._touch is not None:
+                return self._on_touch(step, self._touch, now_ns)
+            return []
         if self.state != RESETTING:
             return []
+        tip_world_m = self._tip[:3, 3]
         # The tip is checked at the state rate while resetting: place the scene once.
         repetition = self._progress.repetition + 1
         if self._upcoming is None or self._upcoming.repetition != repetition:
@@ -222,6 +263,7 @@ class ScenarioSession:
         self._progress = _Progress(self._progress.repetition + 1)
         self.state = RUNNING
         self._scene = upcoming
+        self._contacts, self._touch = {}, None
         return [self._event(E.REPETITION_STARTED, now_ns)] + self._check_state_steps(now_ns)
 
     def tick(self, now_ns: int) -> list[ScenarioEvent]:

@@ -13,14 +13,15 @@ __all__ = ['run_node', 'run_nodes']
 
 
 def run_node(make_node: Callable[[], object], args: Sequence[str] | None = None,
-             *, multithreaded: bool = False) -> int:
+             *, multithreaded: bool = False, interruptible: bool = True) -> int:
     """Create the node from ``make_node`` and spin it until Ctrl-C or shutdown; the
     process exit code (see :func:`run_nodes`)."""
-    return run_nodes([make_node], args, multithreaded=multithreaded)
+    return run_nodes([make_node], args, multithreaded=multithreaded,
+                     interruptible=interruptible)
 
 
 def run_nodes(makers: Sequence[Callable[[], object]], args: Sequence[str] | None = None,
-              *, multithreaded: bool = False) -> int:
+              *, multithreaded: bool = False, interruptible: bool = True) -> int:
     """Create a node from each of ``makers``, in order, and spin them on one executor until
     Ctrl-C or shutdown (several nodes in one process: ``bringup --compose``).
 
@@ -29,7 +30,17 @@ def run_nodes(makers: Sequence[Callable[[], object]], args: Sequence[str] | None
     them) raised anywhere, rclpy refusing a parameter while a node is made (e.g. a
     ``-p use_sim_time:=fast`` of the wrong type) or ROS arguments rcl cannot parse —
     each printed as one ``error: ...`` line, without a traceback.
+
+    Ctrl-C (SIGINT) shuts the ROS context down, which ends the spin between callbacks.
+    By default Python also raises KeyboardInterrupt wherever the main thread is, even
+    halfway through a callback; ``interruptible=False`` turns that off (the recorder: a
+    KeyboardInterrupt inside the MCAP writer left a half-written record in the file).
     """
+    if not interruptible:
+        import signal
+        # before rclpy.init: rclpy's handler then shuts the context down and calls no
+        # Python handler after it
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
     prepare_ros_environment()
     import rclpy
     from rclpy.exceptions import ParameterException

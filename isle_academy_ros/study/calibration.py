@@ -22,8 +22,8 @@ import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-__all__ = ['CalibrationError', 'CalibrationRule', 'Thresholds', 'expert_thresholds',
-           'with_thresholds', 'PROVENANCE_PREFIX']
+__all__ = ['CalibrationError', 'NoExpertPassed', 'CalibrationRule', 'Thresholds',
+           'expert_thresholds', 'with_thresholds', 'PROVENANCE_PREFIX']
 
 #: The comment line above ``scoring:`` that says where the thresholds came from.
 PROVENANCE_PREFIX = '# Thresholds by calibrate:'
@@ -32,6 +32,10 @@ PROVENANCE_PREFIX = '# Thresholds by calibrate:'
 class CalibrationError(ValueError):
     """A calibration that cannot be made: no passed session, or a file whose scoring
     block is not where the rule writes."""
+
+
+class NoExpertPassed(CalibrationError):
+    """No expert session of an exercise passed: it has nothing to calibrate from."""
 
 
 @dataclass(frozen=True)
@@ -70,7 +74,7 @@ def expert_thresholds(finals: Sequence[dict], rule: CalibrationRule = Calibratio
     passed = [f for f in finals if f.get('state') == 'passed']
     if not passed:
         states = sorted({str(f.get('state')) for f in finals})
-        raise CalibrationError(f'no expert session passed ({len(finals)} run, states '
+        raise NoExpertPassed(f'no expert session passed ({len(finals)} run, states '
                                f'{states}): the exercise cannot be calibrated')
     time_s = statistics.median(_metric(f, 'time') for f in passed)
     economy = statistics.median(_metric(f, 'economy_of_motion') for f in passed)

@@ -15,12 +15,15 @@ import csv
 import io
 import random
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
+
+from isle_academy_ros.input.learning import Learning, learn, uniform_levels
+from isle_academy_ros.input.skill import TRAIT_LEVEL_PREFIX, TRAITS
 
 __all__ = ['CohortError', 'SKILLS', 'NOVICE_LEVEL_RANGE', 'MIXED_LEVEL_RANGE', 'MAX_COUNT',
            'PlannedSession', 'skill_levels', 'session_seed', 'plan_sessions',
-           'trainee_parameters', 'session_record', 'CohortTable', 'cohort_table', 'cohort_csv',
-           'cohort_markdown', 'PLOT_SIZE_PX', 'PLOT_DPI', 'scenario_plot_png']
+           'Learnt', 'taught', 'learnt_after', 'trainee_parameters', 'session_record',
+           'CohortTable', 'cohort_table', 'cohort_csv', 'cohort_markdown', 'PLOT_SIZE_PX', 'PLOT_DPI', 'scenario_plot_png']
 
 #: The ``--skill`` presets.
 SKILLS = ('novice', 'expert', 'mixed')
@@ -39,12 +42,31 @@ class CohortError(ValueError):
 @dataclass(frozen=True)
 class PlannedSession:
     """One session of the study: ``trainee`` (1-based) at ``level`` (0..1) does practice
-    ``run`` (1-based) of ``scenario``; ``seed`` is its ``skill.seed``."""
+    ``run`` (1-based) of ``scenario``; ``seed`` is its ``skill.seed``. ``learning``: how
+    the trainee has changed since its first run (:class:`Learning`); ``trait_levels``:
+    (trait, level) pairs its earlier runs taught it (feedback), empty: every trait at
+    ``level``."""
     trainee: int
     level: float
     run: int
     scenario: str
     seed: int
+    learning: Learning = Learning.FEEDBACK
+    trait_levels: tuple[tuple[str, float], ...] = ()
+
+    @property
+    def practice_run(self) -> int:
+        """The trainee's ``practice.run``: the run itself for the practice formula, else 1
+        (the formula left out)."""
+        return self.run if self.learning == Learning.PRACTICE else 1
+
+    def levels(self) -> dict[str, float]:
+        """Trait → the level this session's trainee has in it."""
+        return dict(self.trait_levels) if self.trait_levels else uniform_levels(self.level)
+
+
+#: What each trainee has learnt on each scenario so far: (trainee, scenario) → trait levels.
+Learnt = dict[tuple[int, str], dict[str, float]]
 
 
 def skill_levels(count: int, skill: str = 'novice', *, seed: int = 0) -> tuple[float, ...]:
@@ -73,9 +95,11 @@ def session_seed(seed: int, trainee: int, run: int) -> int:
 
 
 def plan_sessions(levels: Sequence[float], runs: int, scenarios: Sequence[str], *,
-                  seed: int = 0) -> list[PlannedSession]:
+                  seed: int = 0, learning: Learning = Learning.FEEDBACK
+                  ) -> list[PlannedSession]:
     """Every session of the study, run by run: all trainees' run 1 (each trainee through
-    every scenario) before anyone's run 2, so a study cut short still has whole runs.
+    every scenario) before anyone's run 2, so a study cut short still has whole runs (and
+    a trainee learning from feedback has its previous run's score before the next).
     ``levels``: one skill level (0..1) per trainee."""
     if not 1 <= len(levels) < MAX_COUNT:
         raise CohortError(f'the number of trainees must be in 1..{MAX_COUNT - 1}, '
@@ -90,18 +114,36 @@ def plan_sessions(levels: Sequence[float], runs: int, scenarios: Sequence[str], 
     if len(set(scenarios)) != len(scenarios):
         raise CohortError(f'scenarios named twice: {list(scenarios)}')
     return [PlannedSession(trainee, float(level), run, scenario,
-                           session_seed(seed, trainee, run))
+                           session_seed(seed, trainee, run), Learning(learning))
             for run in range(1, runs + 1)
             for trainee, level in enumerate(levels, 1)
             for scenario in scenarios]
 
 
+def taught(session: PlannedSession, learnt: Learnt) -> PlannedSession:
+    """``session`` at the trait levels its trainee has learnt on its scenario so far
+    (feedback learning, once a run of it has a final breakdown), else as planned."""
+    levels = learnt.get((session.trainee, session.scenario))
+    if session.learning != Learning.FEEDBACK or levels is None:
+        return session
+    return replace(session, trait_levels=tuple((name, levels[name]) for name in TRAITS))
+
+
+def learnt_after(session: PlannedSession, final: Mapping | None, learnt: Learnt) -> None:
+    """Keep in ``learnt`` what ``session``'s final breakdown taught its trainee (feedback
+    learning; a session without a final teaches nothing)."""
+    if session.learning == Learning.FEEDBACK and final is not None:
+        learnt[(session.trainee, session.scenario)] = learn(session.levels(), final)
+
+
 def trainee_parameters(session: PlannedSession) -> list[str]:
     """The trainee node's ``NAME:=VALUE`` overrides for ``session`` (bringup's
-    ``--trainee-param``). The level is always written as a float (``1.0``, not ``1``):
+    ``--trainee-param``). Levels are always written as floats (``1.0``, not ``1``):
     a ``-p`` value that reads as an integer would not fit a float parameter."""
-    return [f'skill.level:={float(session.level)!r}', f'practice.run:={session.run:d}',
-            f'skill.seed:={session.seed:d}']
+    return [f'skill.level:={float(session.level)!r}',
+            f'practice.run:={session.practice_run:d}', f'skill.seed:={session.seed:d}',
+            *(f'{TRAIT_LEVEL_PREFIX}{name}:={float(level)!r}'
+              for name, level in session.trait_levels)]
 
 
 def session_record(session: PlannedSession, *, name: str, final: Mapping | None,
@@ -112,7 +154,7 @@ def session_record(session: PlannedSession, *, name: str, final: Mapping | None,
     came), bringup's ``exit_code`` and the wall time (s) it took. Without a final
     breakdown the state is ``outcome`` (e.g. ``timeout``, ``error``) and the total 0."""
     record = asdict(session)
-    record.update(session=name, state=final['state'] if final else outcome,
+    record.update(trait_levels=dict(session.trait_levels), session=name, state=final['state'] if final else outcome,
                   total=float(final['total']) if final else 0.0, exit_code=exit_code,
                   wall_s=round(wall_s, 3), final=dict(final) if final else None)
     return record

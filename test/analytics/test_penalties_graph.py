@@ -61,6 +61,7 @@ class World:
         self.events = observer.collect(String, '/scenario/events', EVENT_LOG)
         self.penalties = observer.collect(String, '/score/penalty_events', EVENTS)
         self.breakdowns = observer.collect(JointState, '/score/breakdown')
+        self.heard = observer.collect(String, '/analytics/status', LATCHED)
         self.command = observer.publisher(String, '/scenario/command', EVENTS)
         self.sim = observer.publisher(String, '/sim/events', EVENTS)
         self.in_view = observer.publisher(Bool, '/PSM1/in_view', EVENTS)
@@ -106,8 +107,8 @@ class World:
     def start(self, name):
         assert self.wait(lambda: latest(self.status).get('state') == 'waiting', 20.0)
         assert self.wait(self.connected, 20.0), 'the nodes never subscribed'
-        self.command.publish(String(data=f'start {name}'))
-        assert self.wait(lambda: latest(self.status).get('state') == 'running')
+        assert self.observer.command_until(self.command, String(data=f'start {name}'),
+                                           lambda: latest(self.status).get('state') == 'running')
         assert self.wait(lambda: self.breakdowns and
                          'penalty_drops' in self.breakdowns[-1][1].name), 'no live breakdown'
 
@@ -147,6 +148,11 @@ def test_every_penalty_metric_is_scored_live_and_in_the_final(launcher, observer
         world.mtmr.publish(pose_stamped(transform(None, xyz), 'HRSV', world.now().to_msg()))
     assert world.wait(lambda: world.live('master_workspace_range') ==
                       pytest.approx(0.5, abs=1e-6))
+    # what the analytics took, per topic, as bringup reads it before it starts a session
+    assert world.wait(lambda: latest(world.heard).get('topics', {}).get(
+        '/MTMR/measured_cp') == 11), latest(world.heard)
+    assert latest(world.heard)['topics']['/PSM1/measured_js'] == 1
+    assert '/footpedals/coag' not in latest(world.heard)['topics']
 
     out_since = world.now().nanoseconds
     world.in_view.publish(Bool(data=False))

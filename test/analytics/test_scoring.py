@@ -56,9 +56,12 @@ def test_a_fast_clean_run_scores_full_marks(definition):
     scorer.on_scenario_event(event('started', 0))
     for k in range(11):
         scorer.on_joint_positions('PSM1', q_at(k * 0.1), int(k * 0.1 * S))
+    scorer.on_joint_positions('PSM1', q_at(1.2), int(1.2 * S))      # after the end
     final = scorer.on_scenario_event(event('passed', 1.0))
     assert final['state'] == 'passed' and final['total'] == pytest.approx(100.0)
     assert final['metrics'][0]['value'] == pytest.approx(1.0)
+    # what analytics reports of the samples it scored: count, first and last stamp
+    assert scorer.scored_samples == {'PSM1': (11, 0, S)}
 
 
 def test_glass_contacts_cost_their_weight_and_count_only_while_running(definition):

@@ -5,7 +5,9 @@ import pytest
 
 from isle_academy_ros.analytics.breakdown import format_breakdown
 from isle_academy_ros.interfaces.breakdown import FinalBreakdown, MetricLine, PenaltyLine
-from isle_academy_ros.bringup.cli import Bringup, parse_args
+from isle_academy_ros.bringup import cli
+from isle_academy_ros.bringup.cli import Bringup, flowing_streams, parse_args, \
+    unheard_streams
 from isle_academy_ros.bringup.graph import GRAPH
 
 
@@ -121,3 +123,67 @@ def test_the_console_with_tracked_feet_keeps_the_pedal_nodes_and_tells_the_bridg
     with pytest.raises(SystemExit):
         parse_args(['--tracked-feet'])
     assert '--tracked-feet goes with --console' in capsys.readouterr().err
+
+
+def test_a_session_waits_until_every_listener_has_heard_every_expected_stream():
+    expected = ['/PSM1/measured_js', '/MTMR/measured_cp']
+    heard_by = {'recorder': {'/PSM1/measured_js': 3, '/MTMR/measured_cp': 1},
+                'analytics': {'/PSM1/measured_js': 2, '/MTMR/measured_cp': 0}}
+    assert unheard_streams(expected, heard_by) == ['/MTMR/measured_cp (analytics)']
+    assert unheard_streams(expected, {'recorder': {}}) == [
+        '/PSM1/measured_js (recorder)', '/MTMR/measured_cp (recorder)']
+    heard_by['analytics']['/MTMR/measured_cp'] = 1
+    assert unheard_streams(expected, heard_by) == []
+    assert unheard_streams(expected, {}) == []     # neither recorder nor analytics runs
+
+
+def test_a_session_waits_for_the_masters_the_emulated_trainee_drives_not_for_a_persons():
+    arms = {'/PSM1/measured_js', '/PSM2/measured_js'}
+    masters = {'/MTMR/measured_cp', '/MTML/measured_cp'}
+    graph = {'arm_sim', 'pedal_detector', 'master_input', 'trainee', 'recorder'}
+    flowing = flowing_streams(graph)
+    assert arms | masters <= flowing
+    assert any(t.startswith('/footpedals/') for t in flowing)
+    # the console: a person's masters and pedals publish nothing until touched
+    console = graph - {'trainee', 'pedal_detector'} | {'bridge'}
+    assert flowing_streams(console) == arms
+    assert flowing_streams(graph - {'master_input'}) & masters == set()
+    assert flowing_streams(set()) == set()
+
+
+class ManagerThatMissesStarts:
+    """Stands in for bringup's session monitor: the scenario manager shows the run taken
+    only from the ``takes``-th start sent (never when None)."""
+
+    def __init__(self, takes):
+        self.takes, self.sent = takes, []
+
+    def send_start(self, scenario):
+        self.sent.append(scenario)
+
+    def run_begun(self, scenario):
+        return self.takes is not None and len(self.sent) >= self.takes
+
+
+def test_a_start_not_shown_taken_is_sent_again_until_it_is_and_then_no_more(
+        monkeypatch, capsys):
+    monkeypatch.setattr(cli, 'START_RESEND_S', 0.01)
+    bringup = Bringup(parse_args([]))
+    manager = ManagerThatMissesStarts(takes=3)
+    assert bringup.start_run(manager, 'sea_spikes_1')
+    assert manager.sent == ['sea_spikes_1'] * 3
+    said = capsys.readouterr().out
+    assert said.count('sent it again') == 2 and '[bringup] sent start sea_spikes_1' in said
+    first_time = ManagerThatMissesStarts(takes=1)
+    assert bringup.start_run(first_time, 'sea_spikes_1') and len(first_time.sent) == 1
+
+
+def test_a_start_never_taken_gives_up_after_its_stage_wait_and_says_so(monkeypatch, capsys):
+    monkeypatch.setattr(cli, 'START_RESEND_S', 0.01)
+    monkeypatch.setattr(cli, 'STAGE_WAITS', dataclasses.replace(cli.STAGE_WAITS,
+                                                                run_started_s=0.3))
+    manager = ManagerThatMissesStarts(takes=None)
+    assert not Bringup(parse_args([])).start_run(manager, 'sea_spikes_1')
+    assert len(manager.sent) > 3
+    assert 'timed out after 0.3 s waiting for the scenario manager to start sea_spikes_1' in \
+        capsys.readouterr().out

@@ -9,6 +9,8 @@ from pathlib import Path
 import pytest
 from matplotlib.image import imread
 
+from isle_academy_ros.input.learning import Learning
+from isle_academy_ros.input.skill import TRAITS
 from isle_academy_ros.study.cohort import NOVICE_LEVEL_RANGE, plan_sessions
 from isle_academy_ros.bringup.cohort_engines import graph_engine
 from isle_academy_ros.study.cohort_cli import parse_args, run_study
@@ -40,7 +42,7 @@ FAKE_BRINGUP = textwrap.dedent('''
 ''')
 
 
-def fake_study(tmp_path, monkeypatch, runs):
+def fake_study(tmp_path, monkeypatch, runs, learning=Learning.PRACTICE):
     fake = tmp_path / 'fake_bringup.py'
     fake.write_text(FAKE_BRINGUP)
     monkeypatch.setenv('FAKE_ARGV_LOG', str(tmp_path / 'argv.jsonl'))
@@ -48,7 +50,8 @@ def fake_study(tmp_path, monkeypatch, runs):
                        '--levels', '0.2,0.25', '--out', str(tmp_path / 'study'),
                        '--domain-id', '7', '--seed', '4', '--timeout-s', '60',
                        '--engine', 'graph'])
-    plan = plan_sessions(args.levels, args.runs, args.scenarios, seed=args.seed)
+    plan = plan_sessions(args.levels, args.runs, args.scenarios, seed=args.seed,
+                         learning=learning)
     code = run_study(args, {'wa1': 'Wrist Articulation 1'}, args.levels, plan,
                      graph_engine(args, [sys.executable, str(fake)]))
     document = json.loads((tmp_path / 'study' / 'cohort.json').read_text())
@@ -72,6 +75,20 @@ def test_each_session_runs_bringup_headless_on_simulated_time_with_the_trainee_p
     assert len(set(names)) == 2
     assert [s['total'] for s in document['sessions']] == [50.0, 60.0]
     assert document['study']['levels'] == [0.2, 0.25] and document['study']['skill'] == 'levels'
+
+
+def test_a_trainee_learning_from_feedback_gets_its_learnt_trait_levels_in_the_next_run(
+        tmp_path, monkeypatch):
+    code, document, argvs = fake_study(tmp_path, monkeypatch, runs=2,
+                                       learning=Learning.FEEDBACK)
+    assert code == 0 and len(argvs) == 4 and document['study']['learning'] == 'feedback'
+    params = [[a[i + 1] for i, flag in enumerate(a) if flag == '--trainee-param'] for a in argvs]
+    assert all('practice.run:=1' in p for p in params)      # the formula left out
+    assert not any(p.startswith('trait_level.') for run1 in params[:2] for p in run1)
+    # the fake's run 1 lost nothing, so trainee 2 goes on at 0.25 in every trait
+    second = [p for p in params[3] if p.startswith('trait_level.')]
+    assert len(second) == len(TRAITS) and all(p.endswith(':=0.25') for p in second)
+    assert document['sessions'][3]['trait_levels'] == {name: 0.25 for name in TRAITS}
 
 
 def test_sessions_that_time_out_or_crash_are_kept_with_their_state_and_total_zero(

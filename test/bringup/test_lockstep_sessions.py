@@ -2,12 +2,15 @@
 expert outscores the novice on every scenario, and the session is the graph's session
 (same scenario events, same scoring rules)."""
 import os
-from concurrent.futures import ProcessPoolExecutor
 
+import numpy as np
 import pytest
 
 from isle_academy_ros.scenarios.definition import list_scenarios
 from isle_academy_ros.bringup.lockstep import SessionSetup, run_session
+from isle_academy_ros.input.trainee import Trainee
+from isle_academy_ros.robot.kinematics import PSM_CHAIN, forward_kinematics
+from isle_academy_ros.study.session_pool import run_all
 from ros_harness import REPO
 
 pytestmark = pytest.mark.slow
@@ -41,8 +44,7 @@ def expert_and_novice():
     setups = [SessionSetup(name, level=level, seed=11,
                            time_limit_s=None if level == 1.0 else NOVICE_TIME_LIMIT_S)
               for name in SCENARIOS for level in (1.0, NOVICE_LEVEL)]
-    with ProcessPoolExecutor(max_workers=max(1, min(2, os.cpu_count() or 1))) as pool:
-        finals = list(pool.map(run_session, setups))
+    finals = list(run_all(run_session, setups, jobs=max(1, min(2, os.cpu_count() or 1))))
     return {(s.scenario, s.level): f for s, f in zip(setups, finals)}
 
 
@@ -58,3 +60,28 @@ def test_the_expert_outscores_the_novice(expert_and_novice, scenario):
     assert expert['repetitions_completed'] == expert['repetitions']
     assert expert['total'] >= EXPERT_MINIMUM_TOTAL
     assert expert['total'] > novice['total']
+
+
+def jaws_turn_deg(joints) -> float:
+    """The largest angle (deg) between any two directions of PSM1's jaws (its tip's z axis,
+    by forward kinematics of its joint positions, as on /PSM1/measured_js)."""
+    jaws = np.array([forward_kinematics(PSM_CHAIN, q)[:3, 2] for q in joints[::10]])
+    return float(np.degrees(np.arccos(np.clip(jaws @ jaws.T, -1.0, 1.0)).max()))
+
+
+def test_wrist_articulation_2_is_done_with_the_wrist(monkeypatch):
+    """Each repetition tilts the cube another way and its touches count only with the jaws
+    within 15° of the way in: the expert's jaws turn by 45° and more over the run, and a
+    trainee whose hand never turns does not finish."""
+    joints = []
+    final = run_session(SessionSetup('wrist_articulation_2', level=1.0),
+                        on_joints=lambda arm, q, t: joints.append(q) if arm == 'PSM1' else None)
+    assert final['state'] == 'passed' and final['total'] >= EXPERT_MINIMUM_TOTAL
+    turned = jaws_turn_deg(joints)
+    print(f"the expert's jaws turned through {turned:.1f}°")
+    assert turned >= 45.0
+
+    monkeypatch.setattr(Trainee, '_turn_wrist', lambda self, obs, axis: 0.0)
+    stiff = run_session(SessionSetup('wrist_articulation_2', level=1.0, time_limit_s=30.0))
+    assert stiff['state'] == 'failed' and stiff['repetitions_completed'] == 0
+    assert stiff['reason'] == 'time limit exceeded'

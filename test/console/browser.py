@@ -57,8 +57,32 @@ class Browser:
     def evaluate(self, expression: str):
         return self.call('evaluate', expression=expression)
 
+    def click(self, selector: str, timeout_s: float = 60.0) -> None:
+        """Click ``selector`` as a person would (playwright's checks that it is visible,
+        stable and hit). A page slow to answer (a software renderer on a loaded machine) is
+        given ``timeout_s``; a click that times out says what the page was doing."""
+        try:
+            self.call('click', selector=selector, timeout_ms=int(timeout_s * 1000))
+        except BrowserError as err:
+            raise BrowserError(f'{err}\nthe page then: {self.health()}') from err
+
+    def health(self, timeout_s: float = 5.0):
+        """What the console page is doing (its clock, frames and their cost, messages in, its
+        two connections), or that its main thread did not answer within ``timeout_s``."""
+        try:
+            return self.call('evaluateWithin', timeout_ms=int(timeout_s * 1000), expression=(
+                "(() => { const a = window.consoleApp; if (!a || !a.scene) return 'no console app';"
+                " return {now_ms: performance.now(), frames: a.scene.frames,"
+                " last_frames: a.scene.frameLog.slice(-4), received: a.connection.received,"
+                " connection: a.connection.state, outbox: a.outbox.state}; })()"))
+        except (BrowserError, BrokenPipeError) as err:
+            return f'unknown ({err})'
+
     def wait_for(self, expression: str, timeout_s: float = 20.0) -> None:
-        self.call('waitFor', expression=expression, timeout_ms=int(timeout_s * 1000))
+        try:
+            self.call('waitFor', expression=expression, timeout_ms=int(timeout_s * 1000))
+        except BrowserError as err:
+            raise BrowserError(f'{err}\nthe page then: {self.health()}') from err
 
     def close(self) -> None:
         try:

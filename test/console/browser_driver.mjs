@@ -52,7 +52,13 @@ const ops = {
     else if (action === 'wheel') await page.mouse.wheel(dx || 0, dy || 0);
     return true;
   },
-  async click({ selector }) { await page.click(selector); return true; },
+  async click({ selector, timeout_ms }) { await page.click(selector, { timeout: timeout_ms }); return true; },
+  // An expression evaluated with a deadline (a page whose main thread is held never answers).
+  async evaluateWithin({ expression, timeout_ms }) {
+    let timer;
+    const late = new Promise((resolve) => { timer = setTimeout(() => resolve(`no answer within ${timeout_ms} ms`), timeout_ms); });
+    try { return await Promise.race([page.evaluate(expression), late]); } finally { clearTimeout(timer); }
+  },
   async screenshot({ path }) { await page.screenshot({ path }); return true; },
   async closePage() { if (page) await page.close(); page = null; return true; },
   async logs() { return logs.splice(0); },

@@ -12,6 +12,11 @@ from browser import Browser
 from isle_academy_ros.shell.qos import EVENTS, LATCHED
 from ros_harness import CONFIG, DomainLease, NodeLauncher, Observer, wait_until
 
+#: How long (s) a browser test waits for what the page or the graph should show next. A
+#: condition met returns at once; a slow machine (a page rendering in software beside a
+#: whole graph on 2 cores) has taken over 15 s for one update, so the limit is generous.
+WAIT_S = 60.0
+
 __all__ = ['ConsoleGraph', 'open_page']
 
 
@@ -23,11 +28,11 @@ class ConsoleGraph:
         self.launcher.start('arm_sim', param_files=[CONFIG / 'arm_sim.yaml', CONFIG / 'cart.yaml'])
         self.launcher.start('scenario_manager', params=['scenario:=clutch_1', 'autostart:=false'])
         self.launcher.start('analytics')
-        # The page streams the masters at 60 Hz, but on a shared 2-core machine under load
-        # a browser's timers and the bridge stall for several 100 ms; past input_timeout_s
-        # (0.1 s) the arm holds and re-anchors, as designed. The tests give the stream
-        # 0.5 s, so they measure the mapping rather than the machine's load; holding on a
-        # silent page is still tested (test_closing_the_page_makes_the_arm_hold).
+        # The page streams the masters at 30 Hz (from a worker), but on a shared 2-core
+        # machine under load the browser and the bridge stall for several 100 ms; past
+        # input_timeout_s (0.1 s) the arm holds and re-anchors, as designed. The tests give
+        # the stream 0.5 s, so they measure the mapping rather than the machine's load;
+        # holding on a silent page is still tested (test_closing_the_page_makes_the_arm_hold).
         self.launcher.start('ik_controller', param_files=[CONFIG / 'ik_controller.yaml',
                                                           CONFIG / 'cart.yaml'],
                             params=['input_timeout_s:=0.5'])
@@ -73,7 +78,7 @@ def open_page(browser: Browser, graph: ConsoleGraph, size=(320, 240), drive=True
     answer = browser.goto(f'{graph.url}&width={size[0]}&height={size[1]}')
     assert answer['status'] == 200, answer
     browser.wait_for("window.consoleApp && consoleApp.ready && "
-                     "consoleApp.connection.state === 'ready'", 30.0)
+                     "consoleApp.connection.state === 'ready'", WAIT_S)
     if drive:
         browser.call('press', key='h')
-        browser.wait_for('consoleApp.masters.sent > 5', 10.0)
+        browser.wait_for('consoleApp.masters.sent > 5', WAIT_S)

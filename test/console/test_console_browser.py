@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from browser import Browser
-from console_graph import open_page
+from console_graph import WAIT_S, open_page
 from isle_academy_ros.geometry import inverse
 from isle_academy_ros.geometry.frames import T_TIP_VIEW
 from isle_academy_ros.shell.messages import pose_to_matrix
@@ -52,7 +52,7 @@ def ensure_running(page, graph) -> None:
         return json.loads(graph.status[-1][1].data).get('state') if graph.status else None
     if state() != 'running':
         page.evaluate("consoleApp.startScenario('clutch_1')")
-    assert wait_until(lambda: state() == 'running', 20.0)
+    assert wait_until(lambda: state() == 'running', WAIT_S)
 
 
 def move(page, graph, presses: list[tuple[str, int]], attempts: int = 8) -> np.ndarray:
@@ -62,7 +62,7 @@ def move(page, graph, presses: list[tuple[str, int]], attempts: int = 8) -> np.n
     holds and re-anchors (by design), losing the presses made meanwhile; such an attempt is
     made again."""
     for _ in range(attempts):
-        assert wait_until(lambda: following(graph) is True, 15.0), 'PSM1 is not following'
+        assert wait_until(lambda: following(graph) is True, WAIT_S), 'PSM1 is not following'
         start = settle(graph)
         mark = len(graph.following)
         for key, times in presses:
@@ -74,7 +74,7 @@ def move(page, graph, presses: list[tuple[str, int]], attempts: int = 8) -> np.n
                 return False
             p = graph.masters[-1][1].pose.position
             return np.linalg.norm(np.array([p.x, p.y, p.z]) - target) < 1e-6
-        assert wait_until(arrived, 10.0), 'the master pose never reached the graph'
+        assert wait_until(arrived, WAIT_S), 'the master pose never reached the graph'
         time.sleep(0.05)
         held = len(graph.following) != mark
         end = settle(graph)
@@ -100,7 +100,7 @@ def test_a_page_only_watches_until_its_user_gives_input(console_graph):
         assert browser.evaluate('consoleApp.masters.sent') == 0
         assert browser.evaluate('consoleApp.connection.outgoing.size') == 0
         browser.call('press', key='ArrowUp')
-        browser.wait_for('consoleApp.masters.sent > 5', 10.0)
+        browser.wait_for('consoleApp.masters.sent > 5', WAIT_S)
     finally:
         browser.close()
 
@@ -126,28 +126,28 @@ def test_the_page_is_refused_without_the_token_and_loads_with_it(console_graph):
 
 def test_choosing_clutch_1_in_the_menu_starts_it_and_the_hud_shows_instruction_and_live_score(
         console_graph, page):
-    page.wait_for("document.querySelector('[data-scenario=clutch_1]') !== null", 20.0)
-    page.call('click', selector='[data-scenario=clutch_1]')
+    page.wait_for("document.querySelector('[data-scenario=clutch_1]') !== null", WAIT_S)
+    page.click('[data-scenario=clutch_1]')
 
     def running():
         return any(json.loads(m.data).get('state') == 'running' and
                    json.loads(m.data).get('scenario') == 'clutch_1'
                    for _, m in list(console_graph.status))
-    assert wait_until(running, 20.0), 'clutch_1 did not start from the menu'
+    assert wait_until(running, WAIT_S), 'clutch_1 did not start from the menu'
     status = json.loads(console_graph.status[-1][1].data)
     # the HUD follows the throttled status stream: it shows the instruction once the
     # running status has reached the page (a stalled page may still show 'waiting')
     expected = json.dumps(status['instruction'])
-    page.wait_for(f"document.getElementById('instruction').textContent === {expected}", 15.0)
+    page.wait_for(f"document.getElementById('instruction').textContent === {expected}", WAIT_S)
     assert page.evaluate("document.getElementById('instruction').textContent") == \
         status['instruction']
-    page.wait_for("document.getElementById('score-total').textContent !== '–'", 15.0)
+    page.wait_for("document.getElementById('score-total').textContent !== '–'", WAIT_S)
     first = page.evaluate("document.getElementById('score-total').textContent")
     # The coag pedal (key 1) held away from any target is Misapplied Energy: the live
     # score drops once it passes the scenario's 1.5 s threshold.
     page.call('keyDown', key='1')
     try:
-        page.wait_for(f"document.getElementById('score-total').textContent !== '{first}'", 20.0)
+        page.wait_for(f"document.getElementById('score-total').textContent !== '{first}'", WAIT_S)
     finally:
         page.call('keyUp', key='1')
     assert float(page.evaluate("document.getElementById('score-total').textContent")) < \
@@ -174,16 +174,16 @@ PIXELS = """(() => {
 
 
 def test_the_3d_view_shows_the_arms_and_the_scenario_props(console_graph, page, tmp_path):
-    page.wait_for("consoleApp.latest['/scenario/status'] !== undefined", 10.0)
+    page.wait_for("consoleApp.latest['/scenario/status'] !== undefined", WAIT_S)
     if page.evaluate('consoleApp.scene.props.size') == 0:   # waiting: no scene yet
         page.evaluate("consoleApp.startScenario('clutch_1')")
-    page.wait_for('consoleApp.scene.props.size > 0', 20.0)
-    page.wait_for("consoleApp.latest['/PSM1/measured_js'] !== undefined", 10.0)
-    page.wait_for("consoleApp.latest['/ECM/measured_js'] !== undefined", 10.0)
+    page.wait_for('consoleApp.scene.props.size > 0', WAIT_S)
+    page.wait_for("consoleApp.latest['/PSM1/measured_js'] !== undefined", WAIT_S)
+    page.wait_for("consoleApp.latest['/ECM/measured_js'] !== undefined", WAIT_S)
     # the endoscope rides the ECM tip, placed by the animation loop: wait for two frames
     # drawn after the arms' joints arrived (a software renderer draws a frame in ~1 s)
     drawn = page.evaluate('consoleApp.scene.frames')
-    page.wait_for(f'consoleApp.scene.frames >= {drawn + 2}', 30.0)
+    page.wait_for(f'consoleApp.scene.frames >= {drawn + 2}', WAIT_S)
     page.call('screenshot', path=str(tmp_path / 'endoscope.png'))
     endoscope = page.evaluate(PIXELS)
     page.evaluate('consoleApp.toggleView()')
@@ -194,9 +194,45 @@ def test_the_3d_view_shows_the_arms_and_the_scenario_props(console_graph, page, 
     assert third['props'] > 50 and third['arms'] > 200, third
 
 
+def test_a_slow_renderer_leaves_the_main_thread_to_the_input(console_graph, page):
+    """Each frame's cost is measured up to the first task after it (a software renderer
+    spends most of a frame after the render call returns); the next frame waits until
+    cost / 0.25 has passed, so at least three quarters of the main thread is the input's."""
+    page.wait_for('consoleApp.scene.frameLog.length >= 12', WAIT_S)
+    log = page.evaluate('consoleApp.scene.frameLog.slice(-12)')
+    for (begin, cost), (after, _) in zip(log, log[1:]):
+        assert cost > 0 and after - begin >= cost / 0.25 - 1.0, log
+
+
+def test_the_masters_stream_on_while_the_main_thread_is_held(console_graph, page):
+    """The masters stream from the outbox's worker, not from the main thread: while a
+    script holds the main thread for 1.5 s (a software renderer's frame can hold it 50 ms
+    and more), the graph still gets the masters without a gap past the arm's input timeout
+    and PSM1 keeps following."""
+    assert wait_until(lambda: following(console_graph) is True, WAIT_S)
+    # the HUD tells the page's two connections apart when only one is ready
+    assert page.evaluate("document.getElementById('connection').textContent") == 'bridge: ready'
+    page.evaluate("consoleApp.hud.connection('ready', 'closed')")
+    assert page.evaluate("document.getElementById('connection').textContent") == \
+        'bridge: ready (input: closed)'
+    page.evaluate("consoleApp.hud.connection('ready', 'ready')")
+    begin = time.monotonic_ns()
+    held_ms = page.evaluate("(() => { const t = performance.now(); "
+                            "while (performance.now() - t < 1500) {} "
+                            "return performance.now() - t; })()")
+    end = time.monotonic_ns()
+    assert held_ms >= 1500
+    stamps = [t for t, _ in list(console_graph.masters) if begin <= t <= end]
+    gaps_s = np.diff([begin, *stamps, end]) / 1e9
+    print(f'main thread held {held_ms:.0f} ms: {len(stamps)} master poses on DDS, '
+          f'largest gap {gaps_s.max() * 1e3:.0f} ms')
+    assert len(stamps) > 10 and gaps_s.max() < 0.5, (len(stamps), gaps_s.max())
+    assert not [m for t, m in list(console_graph.following) if begin <= t and not m.data]
+
+
 def test_keys_move_psm1_by_alpha_times_the_master_and_the_clutch_holds_it_without_a_jump(
         console_graph, page):
-    page.wait_for("consoleApp.latest['/PSM1/measured_cp'] !== undefined", 10.0)
+    page.wait_for("consoleApp.latest['/PSM1/measured_cp'] !== undefined", WAIT_S)
     ensure_running(page, console_graph)
     # master +40 mm up (HRSV z), +20 mm left (HRSV y)
     moved = move(page, console_graph, [('ArrowUp', 8), ('ArrowLeft', 4)])
@@ -209,24 +245,24 @@ def test_keys_move_psm1_by_alpha_times_the_master_and_the_clutch_holds_it_withou
     held_from = settle(console_graph)
     page.call('keyDown', key='f')
     assert wait_until(lambda: console_graph.clutch and
-                      console_graph.clutch[-1][1].buttons[0] == 1, 5.0)
+                      console_graph.clutch[-1][1].buttons[0] == 1, WAIT_S)
     centre = page.evaluate("consoleApp.minimap.centre('clutch')")
     page.wait_for("(() => { const [u, v] = consoleApp.minimap.centre('clutch');"
                   " const d = consoleApp.minimap.context.getImageData(u, v, 1, 1).data;"
-                  " return d[0] === 0 && d[1] === 0 && d[2] === 0; })()", 10.0)
+                  " return d[0] === 0 && d[1] === 0 && d[2] === 0; })()", WAIT_S)
     # ik_controller has taken the clutch (the observer's copy of the pedal can arrive
     # first) before the hand comes back
-    assert wait_until(lambda: teleop_state(console_graph) == 'CLUTCHED', 5.0)
+    assert wait_until(lambda: teleop_state(console_graph) == 'CLUTCHED', WAIT_S)
     press(page, 'ArrowDown', 8)    # the hand comes back while clutched
     time.sleep(0.5)
     held = settle(console_graph)
     assert np.linalg.norm(held - held_from) < 5e-4, 'the clutch did not hold PSM1'
     page.call('keyUp', key='f')
-    assert wait_until(lambda: console_graph.clutch[-1][1].buttons[0] == 0, 5.0)
-    assert wait_until(lambda: teleop_state(console_graph) == 'ENABLED', 5.0)
+    assert wait_until(lambda: console_graph.clutch[-1][1].buttons[0] == 0, WAIT_S)
+    assert wait_until(lambda: teleop_state(console_graph) == 'ENABLED', WAIT_S)
     page.wait_for("(() => { const [u, v] = consoleApp.minimap.centre('clutch');"
                   " return consoleApp.minimap.context.getImageData(u, v, 1, 1).data[0] > 150; })()",
-                  10.0)
+                  WAIT_S)
     released = settle(console_graph)
     assert np.linalg.norm(released - held) < 5e-4, 'PSM1 jumped after the clutch'
     assert centre is not None
@@ -236,14 +272,14 @@ def test_keys_move_psm1_by_alpha_times_the_master_and_the_clutch_holds_it_withou
 
 def test_the_browser_cannot_publish_servo_jp_and_nan_is_refused_while_the_arm_holds(
         console_graph, page):
-    assert wait_until(lambda: following(console_graph) is True, 15.0)
+    assert wait_until(lambda: following(console_graph) is True, WAIT_S)
     before = settle(console_graph)
     page.evaluate("""(() => { for (let i = 0; i < 20; i++) consoleApp.connection.publish(
         '/PSM1/servo_jp', 'sensor_msgs/msg/JointState', {header: {stamp: {sec: 0, nanosec: 0},
         frame_id: ''}, name: ['outer_yaw', 'outer_pitch', 'outer_insertion', 'outer_roll',
         'outer_wrist_pitch', 'outer_wrist_yaw'], position: [0.8, 0.5, 0.2, 1, 1, 1],
         velocity: [], effort: []}); })()""")
-    assert wait_until(lambda: console_graph.refused('/PSM1/servo_jp'), 5.0)
+    assert wait_until(lambda: console_graph.refused('/PSM1/servo_jp'), WAIT_S)
     publishers = console_graph.observer.node.get_publishers_info_by_topic('/PSM1/servo_jp')
     assert {p.node_name for p in publishers} == {'ik_controller'}
     # NaN from the page instead of the master stream: refused, and the arm holds.
@@ -254,17 +290,17 @@ def test_the_browser_cannot_publish_servo_jp_and_nan_is_refused_while_the_arm_ho
           '"orientation": {"x": 0, "y": 0, "z": 0, "w": 1}}}');
         if (++n === 60) { clearInterval(t); done(n); } }, 16); })""")
     assert console_graph.refused('/MTMR/measured_cp', 'not finite')
-    assert wait_until(lambda: following(console_graph) is False, 5.0)
+    assert wait_until(lambda: following(console_graph) is False, WAIT_S)
     assert np.linalg.norm(settle(console_graph) - before) < 5e-4
     page.evaluate("consoleApp.masters.streaming = true")
-    assert wait_until(lambda: following(console_graph) is True, 10.0)
+    assert wait_until(lambda: following(console_graph) is True, WAIT_S)
 
 
 def test_closing_the_page_makes_the_arm_hold(console_graph, page):
-    assert wait_until(lambda: following(console_graph) is True, 15.0)
+    assert wait_until(lambda: following(console_graph) is True, WAIT_S)
     press(page, 'ArrowRight', 4)
     page.call('closePage')
-    assert wait_until(lambda: following(console_graph) is False, 5.0), \
+    assert wait_until(lambda: following(console_graph) is False, WAIT_S), \
         'PSM1 kept following a closed page'
     held = settle(console_graph)
     time.sleep(1.0)
@@ -276,11 +312,38 @@ def test_the_tablet_sets_the_motion_scale(console_graph, page):
 
     from isle_academy_ros.shell.qos import LATCHED
     scales = console_graph.observer.collect(Float64, '/console/teleop/scale', LATCHED)
-    assert wait_until(lambda: bool(scales), 10.0)
+    assert wait_until(lambda: bool(scales), WAIT_S)
     try:
-        page.call('click', selector='[data-scale="0.4"]')
-        assert wait_until(lambda: scales[-1][1].data == pytest.approx(0.4), 10.0)
-        page.wait_for("document.getElementById('scale-now').textContent === 'α = 0.40'", 10.0)
+        page.click('[data-scale="0.4"]')
+        assert wait_until(lambda: scales[-1][1].data == pytest.approx(0.4), WAIT_S)
+        page.wait_for("document.getElementById('scale-now').textContent === 'α = 0.40'", WAIT_S)
     finally:
-        page.call('click', selector='[data-scale="0.2"]')
-        assert wait_until(lambda: scales[-1][1].data == pytest.approx(0.2), 10.0)
+        page.click('[data-scale="0.2"]')
+        assert wait_until(lambda: scales[-1][1].data == pytest.approx(0.2), WAIT_S)
+
+
+def test_a_page_that_lost_a_state_change_catches_up(console_graph, page):
+    """A page that falls behind loses the oldest messages queued for it (foxglove-sdk's
+    per-client backlog), a one-off change of latched state among them: the bridge sends
+    latched state again every 2 s. The page here ignores /console/teleop/scale while the
+    tablet changes it, as if that message had been dropped."""
+    from std_msgs.msg import Float64
+
+    from isle_academy_ros.shell.qos import LATCHED
+    scales = console_graph.observer.collect(Float64, '/console/teleop/scale', LATCHED)
+    shown = "document.getElementById('scale-now').textContent"
+    page.wait_for(f"{shown} === 'α = 0.20'", WAIT_S)
+    handlers = "consoleApp.connection.handlers"
+    page.evaluate(f"window.kept = {handlers}.get('/console/teleop/scale'); "
+                  f"{handlers}.set('/console/teleop/scale', [])")
+    try:
+        page.click('[data-scale="0.4"]')
+        assert wait_until(lambda: scales and scales[-1][1].data == pytest.approx(0.4), WAIT_S)
+        time.sleep(0.5)        # the change itself went by while the page ignored it
+        assert page.evaluate(shown) == 'α = 0.20'
+        page.evaluate(f"{handlers}.set('/console/teleop/scale', window.kept)")
+        page.wait_for(f"{shown} === 'α = 0.40'", WAIT_S)
+    finally:
+        page.evaluate(f"if (window.kept) {handlers}.set('/console/teleop/scale', window.kept)")
+        page.click('[data-scale="0.2"]')
+        assert wait_until(lambda: scales[-1][1].data == pytest.approx(0.2), WAIT_S)

@@ -142,3 +142,24 @@ def test_the_tablet_sets_only_a_motion_scale_in_range():
     for bad in (b'{"data": 0}', b'{"data": 3}', b'{"data": NaN}', b'{"data": "0.2"}'):
         with pytest.raises(InputRefused):
             parse_input(entry, bad)
+
+
+def test_a_scored_stream_from_the_browser_keeps_the_history_of_every_scored_stream():
+    # The bridge publishes the page's masters; the recorder and the analytics must both get
+    # every sample (a depth of 10 lost some under load: the live master path and the bag's
+    # differed by 5 mm in CI).
+    from isle_academy_ros.analytics.score_keeper import SCORED_STREAMS
+    from isle_academy_ros.console.bridge_node import INPUT_PUBLISHERS
+    from isle_academy_ros.shell.qos import EVENTS, SCORED_STREAM, STREAM
+    core = BridgeCore.for_console(['tracker_left_foot', 'tracker_right_foot'], False)
+    scored = [e for e in core.inputs.values() if e.topic in SCORED_STREAMS]
+    assert {e.topic for e in scored} >= {'/MTMR/measured_cp', '/MTML/measured_cp',
+                                         '/footpedals/coag'}
+    for entry in scored:
+        _, profile = INPUT_PUBLISHERS[entry.kind]
+        if entry.kind.value == 'master_pose':          # a stream: SCORED_STREAM's 4 s
+            assert profile == SCORED_STREAM, entry.topic
+        else:                                          # a pedal: one message per change
+            assert profile == EVENTS, entry.topic
+    vr = next(e for e in core.inputs.values() if e.topic == '/vr/right_controller/pose')
+    assert INPUT_PUBLISHERS[vr.kind][1] == STREAM       # not scored: latest wins

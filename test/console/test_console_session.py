@@ -5,13 +5,15 @@ import json
 import time
 
 import pytest
+from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import Joy
 from std_msgs.msg import String
 
 from browser import Browser, browser_available
 from console_graph import open_page
 from isle_academy_ros.analytics.rescore import score_bag
 from isle_academy_ros.shell.processes import StopTimeouts, start_process
-from isle_academy_ros.shell.qos import EVENTS, LATCHED
+from isle_academy_ros.shell.qos import EVENTS, LATCHED, SCORED_STREAM
 from ros_harness import BIN, REPO, DomainLease, Observer, ros_environment, wait_until
 
 pytestmark = [pytest.mark.graph, pytest.mark.browser, pytest.mark.slow]
@@ -23,6 +25,16 @@ class _Session:
         self.url = url
 
 
+def _xyz(pose: PoseStamped) -> list[float]:
+    p = pose.pose.position
+    return [p.x, p.y, p.z]
+
+
+def _pressed(received: list) -> int | None:
+    """The latest state of a pedal on DDS (1 pressed, 0 up), None before any."""
+    return int(received[-1][1].buttons[0]) if received else None
+
+
 def test_a_person_at_the_console_is_recorded_and_scored_like_the_trainee(tmp_path):
     why = browser_available()
     if why:
@@ -31,6 +43,9 @@ def test_a_person_at_the_console_is_recorded_and_scored_like_the_trainee(tmp_pat
     observer = Observer(lease.domain_id, 'instructor')
     statuses = observer.collect(String, '/scenario/status', LATCHED)
     abort = observer.publisher(String, '/scenario/command', EVENTS)
+    masters = observer.collect(PoseStamped, '/MTMR/measured_cp', SCORED_STREAM)
+    coag = observer.collect(Joy, '/footpedals/coag', EVENTS)
+    clutch = observer.collect(Joy, '/footpedals/clutch', EVENTS)
     bringup = start_process('bringup', [
         str(BIN / 'bringup'), '--console', '--console-port', '0', '--domain-id',
         str(lease.domain_id), '--bag-root', str(tmp_path / 'bags'), '--session-name', 'person',
@@ -45,19 +60,28 @@ def test_a_person_at_the_console_is_recorded_and_scored_like_the_trainee(tmp_pat
                           60.0)
         open_page(browser, _Session(url_file.read_text().strip()))
         browser.wait_for("document.querySelector('[data-scenario=clutch_1]') !== null", 30.0)
-        browser.call('click', selector='[data-scenario=clutch_1]')
+        browser.click('[data-scenario=clutch_1]')
         assert wait_until(lambda: statuses and
                           json.loads(statuses[-1][1].data).get('state') == 'running', 30.0)
+        # Like a person, each action waits to be seen before the next: a page starved of
+        # CPU handles keys seconds late (seen: its moves came after the abort).
+        start = browser.evaluate('consoleApp.masters.masters.MTMR.position')
         for key, times in (('ArrowDown', 3), ('ArrowLeft', 4), ('PageUp', 2)):
             for _ in range(times):
                 browser.call('press', key=key)
+        moved = browser.evaluate('consoleApp.masters.masters.MTMR.position')
+        assert moved != start
+        assert wait_until(lambda: masters and _xyz(masters[-1][1]) == pytest.approx(
+            moved, abs=1e-6), 60.0), 'the moved master never reached the graph'
         browser.call('keyDown', key='1')          # coag, away from any target
-        time.sleep(3.0)
+        assert wait_until(lambda: _pressed(coag) == 1, 60.0), 'coag was not pressed'
+        time.sleep(3.0)                            # held for 3 s
         browser.call('keyUp', key='1')
+        assert wait_until(lambda: _pressed(coag) == 0, 60.0), 'coag was not released'
         browser.call('keyDown', key='f')          # a clutch press
-        time.sleep(0.5)
+        assert wait_until(lambda: _pressed(clutch) == 1, 60.0), 'clutch was not pressed'
         browser.call('keyUp', key='f')
-        time.sleep(1.0)
+        assert wait_until(lambda: _pressed(clutch) == 0, 60.0), 'clutch was not released'
         abort.publish(String(data='abort'))       # the instructor ends the run
         assert wait_until(lambda: not bringup.running(), 120.0), 'bringup did not finish'
         assert bringup.returncode() == 0, (tmp_path / 'bringup.log').read_text()[-3000:]

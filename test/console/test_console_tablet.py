@@ -23,7 +23,7 @@ from isle_academy_ros.shell.qos import EVENTS
 from ros_harness import CONFIG, wait_until
 from test_console_browser import teleop_state
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.graph, pytest.mark.browser]
 
 FEET = load_feet_trackers_config(CONFIG / 'console.yaml')
 CLUTCH = next(p for p in load_pedal_layout(CONFIG / 'pedals.yaml').pedals if p.name == 'clutch')
@@ -130,7 +130,7 @@ def calibrate_floor(page, timeout_s: float = 20.0) -> None:
     clicks = 0
     while True:
         page.evaluate(f"{status}.textContent = ''")
-        page.call('click', selector='#calibrate-floor')
+        page.click('#calibrate-floor')
         clicks += 1
         try:
             page.wait_for(f"{status}.textContent.includes('calibrate_floor')", 15.0)
@@ -179,7 +179,7 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
         # the head height is refused while PSM1 follows the master
         assert wait_until(lambda: teleop_state(graph) == 'ENABLED', 15.0)
         page.wait_for("consoleApp.tablet.state.following.length === 2", 10.0)
-        page.call('click', selector='[data-head="1"]')
+        page.click('[data-head="1"]')
         tablet_says(page, '✗ viewer_height 1.210: MTML_PSM2, MTMR_PSM1 following: hold the clutch')
         assert parameter(graph, 'master_input', 'viewer_position_m')[2] == pytest.approx(1.2)
 
@@ -192,7 +192,7 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
         # with the clutch held (as the bridge has it too) the head height goes to
         # master_input and to the page's eyes
         page.wait_for("consoleApp.tablet.state.following.length === 0", 10.0)
-        page.call('click', selector='[data-head="1"]')
+        page.click('[data-head="1"]')
         tablet_says(page, '✓ viewer_height 1.210')
         assert parameter(graph, 'master_input', 'viewer_position_m') == \
             pytest.approx([0.0, 0.0, 1.21])
@@ -206,7 +206,7 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
 
         # the pedal block 1 cm away from the trainee: pedal_detector and the mini-map
         before = page.evaluate("consoleApp.minimap.centre('clutch')")
-        page.call('click', selector='[data-block="1,0"]')
+        page.click('[data-block="1,0"]')
         tablet_says(page, '✓ pedal_block 0.010 0.000')
         assert parameter(graph, 'pedal_detector', 'pedal_block_offset') == \
             pytest.approx([0.01, 0.0, 0.0])

@@ -66,12 +66,24 @@ def test_the_tablet_shows_what_the_nodes_confirmed_and_the_last_outcome():
     done = KNOWN.confirmed(request, True, 'ok', 'viewer_height 1.3')
     state = json.loads(done.to_json())
     assert state['viewer_position_m'] == [0.0, 0.0, 1.3]
-    assert state['last'] == {'command': 'viewer_height 1.3', 'ok': True, 'message': 'ok'}
+    assert state['last'] == {'command': 'viewer_height 1.3', 'ok': True, 'message': 'ok',
+                             'number': 1}
     assert Tablet(True).reported('pedal_detector', 'pedal_block_offset', [0.1, 0, 0]) \
         .pedal_block_m == (0.1, 0.0, 0.0)
     assert Tablet(True).reported('pedal_detector', 'other', [0.1, 0, 0]) == Tablet(True)
     following = Tablet(True).teleop({'MTMR_PSM1': FOLLOWING, 'MTML_PSM2': CLUTCHED})
     assert json.loads(following.to_json())['following'] == ['MTMR_PSM1']
+
+
+def test_the_same_answer_twice_is_two_documents():
+    # the page skips a state document it already has (the bridge sends it every 2 s)
+    once = Tablet(True).refused('calibrate_floor', 'left foot: no current pose')
+    twice = once.refused('calibrate_floor', 'left foot: no current pose')
+    assert once.to_json() != twice.to_json()
+    assert [json.loads(t.to_json())['last']['number'] for t in (once, twice)] == [1, 2]
+    request = KNOWN.request(ViewerHeight(1.3), {})
+    assert KNOWN.confirmed(request, True, 'ok', 'viewer_height 1.3').confirmed(
+        request, True, 'ok', 'viewer_height 1.3').last.number == 2
 
 
 def test_a_tablet_message_is_validated_like_any_browser_input():

@@ -69,6 +69,32 @@ def reaches(observer, tips, expected, tolerance_m=1.5e-3, timeout_s=40.0):
     return ok
 
 
+def follows_by_the_scale(observer, console, tips, states, move, scale=0.2, attempts=3):
+    """Move the master by ``move`` (m, HRSV) and wait until the tip has moved by ``scale``
+    × ``move`` in the camera view. A hold the test did not ask for (a state other than
+    ENABLED: the master stream or the controller stalled past ``input_timeout_s`` on a
+    loaded machine) stops the arm where it is and re-anchors there, by design, so the rest
+    of that move is lost: the move is then made again from where the arm stopped, back
+    the other way, up to ``attempts`` times."""
+    for attempt in range(attempts):
+        seen, start = len(states), tip_in_view(tips)
+        expected = start + scale * np.asarray(move)
+        held = lambda: any(m.data != 'ENABLED' for _, m in states[seen:])  # noqa: E731
+        console.position = console.position + move
+        observer.wait_for(lambda: np.linalg.norm(tip_in_view(tips) - expected) < 1.5e-3 or
+                          held(), 40.0)
+        if np.linalg.norm(tip_in_view(tips) - expected) < 1.5e-3 and not held():
+            return True
+        if not held():
+            return reaches(observer, tips, expected, timeout_s=0.0)   # says how far it was
+        print(f'attempt {attempt + 1}: the pair held mid-move '
+              f'({[m.data for _, m in states[seen:]]}); again from where the arm stopped')
+        assert observer.wait_for(lambda: states[-1][1].data == 'ENABLED', 20.0)
+        assert settled(observer, tips)
+        move = -np.asarray(move)
+    return False
+
+
 def settled(observer, tips, count=20, spread_m=2e-4, timeout_s=30.0):
     """Wait until the last ``count`` tip samples lie within ``spread_m`` of each other."""
     def still():
@@ -94,10 +120,8 @@ def test_master_motion_moves_the_instrument_by_the_scale_and_clutch_holds_it(lau
     assert observer.wait_for(lambda: len(commands) > 10 and len(tips) > 10, 30.0), \
         'teleop never engaged'
     assert after_commands(observer, commands)
-    start = tip_in_view(tips)
 
-    console.position = MASTER_HOME + [0.05, -0.03, 0.02]
-    assert reaches(observer, tips, start + 0.2 * np.array([0.05, -0.03, 0.02]))
+    assert follows_by_the_scale(observer, console, tips, states, np.array([0.05, -0.03, 0.02]))
 
     console.press_clutch(True)
     assert observer.wait_for(lambda: states and states[-1][1].data == 'CLUTCHED', 20.0)
@@ -110,8 +134,7 @@ def test_master_motion_moves_the_instrument_by_the_scale_and_clutch_holds_it(lau
     console.press_clutch(False)
     assert observer.wait_for(lambda: states[-1][1].data == 'ENABLED', 20.0)
     np.testing.assert_allclose(tip_in_view(tips), held, atol=1e-3)   # no jump on release
-    console.position = MASTER_HOME + [0.0, 0.05, 0.0]
-    assert reaches(observer, tips, held + [0.0, 0.01, 0.0])
+    assert follows_by_the_scale(observer, console, tips, states, np.array([0.0, 0.05, 0.0]))
 
     assert settled(observer, tips)
     before = tip_in_view(tips)
@@ -210,12 +233,9 @@ def drive_the_graph_like_a_console(launcher, observer, ros_domain, bringup):
     assert observer.wait_for(lambda: len(commands) > 10 and len(tips) > 10, 90.0), \
         'teleop never engaged through bringup'
     assert after_commands(observer, commands)
-    start = tip_in_view(tips)
 
     # α × the master displacement, in the directions seen from the endoscope.
-    move = np.array([0.04, -0.05, 0.03])
-    console.position = MASTER_HOME + move
-    assert reaches(observer, tips, start + 0.2 * move)
+    assert follows_by_the_scale(observer, console, tips, states, np.array([0.04, -0.05, 0.03]))
 
     console.press_clutch(True)
     assert observer.wait_for(lambda: states and states[-1][1].data == 'CLUTCHED', 20.0)
@@ -231,8 +251,7 @@ def drive_the_graph_like_a_console(launcher, observer, ros_domain, bringup):
     assert after_commands(observer, commands)
     track = np.array([tip_in_view(tips[:k]) for k in range(release, len(tips) + 1)])
     assert np.max(np.linalg.norm(track - held, axis=1)) < 1e-3       # no jump on release
-    console.position = MASTER_HOME + [0.0, 0.05, 0.0]
-    assert reaches(observer, tips, held + [0.0, 0.01, 0.0])
+    assert follows_by_the_scale(observer, console, tips, states, np.array([0.0, 0.05, 0.0]))
 
     # Latency: master step → servo_jp in another process, against a bare relay.
     steps = []

@@ -13,17 +13,19 @@ import pytest
 import yaml
 from rosbags.highlevel import AnyReader
 from geometry_msgs.msg import PoseStamped
+from jumps import steps_beyond_the_master
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
+from std_msgs.msg import Float64, String
 
 from demo_run import SESSION, processes_on_domain, start_bringup
 from isle_academy_ros.analytics.rescore import score_bag
 from isle_academy_ros.bringup.graph import COMPOSED
+from isle_academy_ros.config import node_parameters
 from isle_academy_ros.recording.bag_metadata import read_metadata
 from isle_academy_ros.recording.bag_reader import BagReader
 from isle_academy_ros.robot.kinematics import PSM_CHAIN, forward_kinematics
 from isle_academy_ros.shell.messages import stamp_to_ns
-from isle_academy_ros.shell.qos import LATCHED
+from isle_academy_ros.shell.qos import LATCHED, SCORED_STREAM
 from ros_harness import REPO, logs_tail, ros_environment, wait_until
 
 pytestmark = pytest.mark.graph
@@ -59,7 +61,9 @@ def kill_mid_session(domain, tmp_path, observer, victims, *extra, expect=0,
     clock = ('--sim-time',) if sim_time else ()
     process, out = start_bringup(domain, tmp_path, *clock, '--linger-s', '0', *extra)
     try:
-        assert observer.wait_for(lambda: running_for(3.0), 120.0), out.read_text()
+        assert observer.wait_for(lambda: running_for(3.0), 120.0), \
+            out.read_text() + f'\nlast status heard: {status[-1][1].data if status else None}' + \
+            logs_tail(tmp_path / 'logs', lines=40)
         if victims:
             said = faults(domain, *(f'kill:{name}' for name in victims))
             assert said.count('[faults] killed') == len(victims), said
@@ -225,24 +229,15 @@ def test_composed_the_inputs_group_killed_is_restarted_and_the_run_goes_on(
     assert not (logs / 'master_input.log').exists(), 'master_input ran alone'
 
 
-def step_across_the_longest_pause(commands, start_s: float, end_s: float
-                                  ) -> tuple[float, float, float, float]:
-    """PSM1's commands around their longest pause that began while a fault was on
-    (``start_s`` .. ``end_s``, monotonic s as the observer stamps them): the tip distance
-    (m) from the last command before it to the first after it, the pause (s), the time
-    between their stamps (s, the node's clock), and the largest of the next three steps
-    (m: the motion right after)."""
+def longest_pause(commands, start_s: float, end_s: float) -> int:
+    """Where PSM1's commands (in the order sent) pause longest, of the pauses that began
+    while a fault was on (``start_s`` .. ``end_s``, monotonic s as the observer stamps
+    them): the index of the last command before it."""
     times = np.array([t for t, _ in commands], dtype=float) / 1e9
     gaps = np.diff(times)
     during = np.flatnonzero((times[:-1] >= start_s - 0.5) & (times[:-1] <= end_s))
     assert len(during), 'no command around the fault'
-    gap = int(during[np.argmax(gaps[during])])
-    tips = [forward_kinematics(PSM_CHAIN, np.array(m.position))[:3, 3]
-            for _, m in commands[gap:gap + 5]]
-    steps = np.linalg.norm(np.diff(tips, axis=0), axis=1)
-    stamps = [stamp_to_ns(commands[i][1].header.stamp) / 1e9 for i in (gap, gap + 1)]
-    return (float(steps[0]), float(gaps[gap]), stamps[1] - stamps[0],
-            float(max(steps[1:], default=0.0)))
+    return int(during[np.argmax(gaps[during])])
 
 
 def no_jump(step: float, *ordinary: float) -> bool:
@@ -293,18 +288,27 @@ INJECTED = (('stall', 'ik_controller', 2.0, '/PSM1/servo_jp', JointState),
 PACE_SILENCE_S = yaml.safe_load((REPO / 'config' / 'arm_sim.yaml').read_text())[
     '/**']['ros__parameters']['pace_silence_s']
 
+#: ik_controller's input_timeout_s (ns): it follows a master it heard within this, and
+#: holds and re-anchors across a longer silence (of the master or of its own periods).
+INPUT_TIMEOUT_NS = int(float(node_parameters([REPO / 'config' / 'ik_controller.yaml'],
+                                             'ik_controller')['input_timeout_s']) * 1e9)
+
+#: How long after a fault's pause (s of the controller's clock) every step of PSM1 is
+#: checked against its master: the arm catches up with what the master did meanwhile.
+CATCH_UP_S = 0.5
+
 
 def silences(received, start_s: float, end_s: float, shortest_s: float = 0.1,
              begun_by_s: float | None = None) -> list[float]:
     """The gaps (s) longer than ``shortest_s`` between two messages of ``received`` that
     overlap ``start_s`` .. ``end_s`` (monotonic s as the observer stamps them); with
-    ``begun_by_s``, only those that began after it (a fault's own, not one still going on
-    from the fault before it)."""
+    ``begun_by_s``, only those that began from then until ``end_s`` (a fault's own: not
+    one still going on from the fault before it, nor one the next fault began)."""
     times = np.sort(np.array([t for t, _ in received], dtype=float)) / 1e9
     gaps = np.diff(times)
     overlap = (times[1:] >= start_s) & (times[:-1] <= end_s) & (gaps > shortest_s)
     if begun_by_s is not None:
-        overlap &= times[:-1] >= begun_by_s
+        overlap &= (times[:-1] >= begun_by_s) & (times[:-1] <= end_s)
     return [float(g) for g in gaps[overlap]]
 
 
@@ -318,15 +322,21 @@ def test_a_node_stalled_or_its_input_dropped_lets_the_arm_hold_and_go_on_without
         ros_domain, tmp_path, observer):
     """Through the ``faults`` command, 1 s apart: ik_controller stalled 2 s, master_input
     1.5 s (SIGSTOP, then SIGCONT), pedal_detector's input dropped 1 s: each shows as a gap
-    that long on the topic it stops; the arm holds, and when the input comes back the first
-    command is no jump (within 1 mm of the last one before, or no larger than the arm's
-    steps right after it or away from the faults); the physics, which waits for the graph
-    on simulated time, steps on once the node is back; the run goes on and passes."""
+    that long on the topic it stops; the arm holds, and when the input comes back it does
+    not jump: from the last command before the pause through the next ``CATCH_UP_S`` of
+    its clock, no step of PSM1 goes farther than its master (MTMR) took it (jumps.py:
+    α times the master's motion between the samples the two commands can have been
+    computed from); the physics, which waits for the graph on simulated time, steps on
+    once the node is back; the run goes on and passes."""
     import time
     # the times the nodes sent them: what a stopped node had on its way arrives late
-    commands = observer.collect(JointState, '/PSM1/servo_jp', sent=True)
+    commands = observer.collect(JointState, '/PSM1/servo_jp', SCORED_STREAM, sent=True)
     states = observer.collect(JointState, '/PSM1/measured_js', sent=True)
     shown = {topic: observer.collect(kind, topic, sent=True) for *_, topic, kind in INJECTED}
+    # every master sample (its publisher keeps 4 s of them: none lost to a slow observer)
+    # and the motion scale in use, which ik_controller announces latched
+    masters = observer.collect(PoseStamped, '/MTMR/measured_cp', SCORED_STREAM)
+    scales = observer.collect(Float64, '/console/teleop/scale', LATCHED)
     windows = []
 
     def stall(out):
@@ -339,9 +349,16 @@ def test_a_node_stalled_or_its_input_dropped_lets_the_arm_hold_and_go_on_without
     kill_mid_session(ros_domain, tmp_path, observer, [], while_down=stall)   # no kill: stalls
     final = json.loads((tmp_path / 'bags' / SESSION / 'score.json').read_text())
     assert final['state'] == 'passed'
+    ordered = sorted(commands, key=sent_at)
     tips = np.array([forward_kinematics(PSM_CHAIN, np.array(m.position))[:3, 3]
-                     for _, m in sorted(commands, key=sent_at)])
+                     for _, m in ordered])
+    stamps = np.array([stamp_to_ns(m.header.stamp) for _, m in ordered], dtype=np.int64)
     steps = np.linalg.norm(np.diff(tips, axis=0), axis=1)
+    assert scales, 'ik_controller never said its motion scale'
+    scale = max(m.data for _, m in scales)
+    master_stamps = [stamp_to_ns(m.header.stamp) for _, m in masters]
+    master_positions = [(m.pose.position.x, m.pose.position.y, m.pose.position.z)
+                        for _, m in masters]
     sent = np.array(sorted(t for t, _ in commands), dtype=float)[:-1] / 1e9
     away = np.ones(len(steps), dtype=bool)
     for start, end in windows:
@@ -351,8 +368,17 @@ def test_a_node_stalled_or_its_input_dropped_lets_the_arm_hold_and_go_on_without
           f' mm, largest away from the faults {ordinary * 1e3:.3f} mm')
     for (kind, node, seconds, topic, _), window in zip(INJECTED, windows, strict=True):
         gap = longest_gap(list(shown[topic]), *window)
-        jump, pause, stamped, after = step_across_the_longest_pause(
-            sorted(commands, key=sent_at), *window)
+        last = longest_pause(ordered, *window)
+        pause = (ordered[last + 1][0] - ordered[last][0]) / 1e9
+        stamped = (stamps[last + 1] - stamps[last]) / 1e9
+        jump, after = steps[last], float(max(steps[last + 1:last + 4], default=0.0))
+        # the step across the pause and the catch-up after it: each within the master's
+        # motion (the first command after a stall can take several of the master's
+        # samples at once, the newest winning: more than one ordinary step, no jump)
+        checked = np.flatnonzero((np.arange(len(steps)) >= last) &
+                                 (stamps[1:] <= stamps[last + 1] + int(CATCH_UP_S * 1e9)))
+        beyond, closest = steps_beyond_the_master(
+            stamps, tips, master_stamps, master_positions, scale, INPUT_TIMEOUT_NS, checked)
         # on simulated time the physics waits for the stalled node, and not much longer:
         # once it is back, every node hears the time again (arm_sim says it again while
         # it holds) and the world steps on; what the stopped node's input lost on the
@@ -360,15 +386,21 @@ def test_a_node_stalled_or_its_input_dropped_lets_the_arm_hold_and_go_on_without
         # a lost one waited for its repair, and the world for them, until the topic
         # counted as silent, PACE_SILENCE_S later; the pacing's usual short holds, under
         # 0.5 s, are not counted)
-        # the holds this fault began (under load the one before may still be ending)
-        held = silences(list(states), window[0], window[1] + 1.0, shortest_s=0.5,
+        # the holds this fault began, while its node was stopped (under load the one
+        # before may still be ending, and the next fault's may begin within a second)
+        held = silences(list(states), window[0], window[1], shortest_s=0.5,
                         begun_by_s=window[0] - 0.25)
         print(f'\n{kind} {node} {seconds:g} s: {topic} silent {gap:.2f} s, PSM1 held '
               f'{pause:.2f} s ({stamped:.3f} s of its clock); the step across it '
-              f'{jump * 1e3:.3f} mm (then {after * 1e3:.3f}); the physics held '
+              f'{jump * 1e3:.3f} mm (then {after * 1e3:.3f}); of the {len(checked)} steps '
+              f'from it, the nearest to outrunning the master {closest.moved_m * 1e3:.3f} '
+              f'of {closest.explained_m * 1e3:.3f} mm; the physics held '
               f'{" + ".join(f"{h:.2f}" for h in held)} s')
         assert gap > 0.8 * seconds, f'{kind} {node}: {topic} never stopped'
-        assert no_jump(jump, after, ordinary), f'{kind} {node}: PSM1 jumped'
+        assert not beyond, f'{kind} {node}: PSM1 jumped: ' + ', '.join(
+            f'{s.moved_m * 1e3:.3f} mm where its master moved it {s.explained_m * 1e3:.3f} '
+            f'(step {s.index - last} from the pause, '
+            f'{(stamps[s.index] - stamps[last]) / 1e9:.3f} s after it)' for s in beyond)
         # not much longer than the node was silent (under load a continued process takes
         # a moment to speak again)
         assert sum(held) < max(seconds, gap) + 0.5, \

@@ -60,7 +60,11 @@ class PerfectConsole:
             self.history.append((self.index, self.tip.copy(), self.pressed))
             if self.index < len(self.steps):
                 step = self.steps[self.index]
-                goal = np.asarray(self.props[step['body']]['position_m'])
+                name = step['body'] or next((n for n, p in self.props.items()
+                                             if p['role'] == step.get('role')), None)
+                if name not in self.props:
+                    continue                       # nothing to touch in the scene yet
+                goal = np.asarray(self.props[name]['position_m'])
                 energy = step.get('energy_pedal')
                 if np.linalg.norm(self.tip - goal) < self.reach and \
                         (energy is None or energy in self.pressed):
@@ -167,3 +171,86 @@ def test_a_late_tick_advances_the_person_by_the_time_that_passed_up_to_a_limit()
     assert tick_seconds(7, 7, nominal) == nominal                    # the clock stood still
     assert tick_seconds(9_000_000, 1_000, nominal) == nominal        # the simulation restarted
 
+
+
+def test_a_step_announced_before_its_scene_is_planned_once_the_target_can_be_seen():
+    # Between repetitions the scene is empty; under load the next repetition's status
+    # reached the trainee before its scene, and the trainee waited for ever (seen in CI).
+    props = {'a': ball(0.02, 0.0, 0.0)}
+    trainee = make()
+    for step in (touch('a'), touch(None, role='target')):
+        console = PerfectConsole(trainee, {}, [step])
+        console.run(1.0)
+        assert console.index == 0
+        console.props = props                     # the scene arrives
+        console.run(20.0)
+        assert console.index == 1, f'{step} was never touched'
+        assert trainee.task['retries'] == 0, 'seeing the target late is no retry'
+        trainee = make()
+
+
+def test_grasp_and_place_steps_wait_for_their_objects_too():
+    trainee = make()
+    tip = transform(None, [0.0, 0.0, 0.03])
+    grasp = {'kind': 'grasp', 'body': 'ring', 'role': None}
+    trainee.step(DT, Observation('running', grasp, (1, 1), tip, np.eye(4), {}))
+    assert trainee.task['aim'] is None
+    ring = {'role': 'object', 'shape': 'ring', 'radius_m': 0.01, 'thickness_m': 0.003,
+            'position_m': [0.02, 0.0, 0.0]}
+    for _ in range(int(trainee.skill.hesitation_s / DT) + 3):
+        trainee.step(DT, Observation('running', grasp, (1, 1), tip, np.eye(4), {'ring': ring}))
+    assert trainee.task['aim'] is not None, 'the grasp is planned once the ring is seen'
+
+
+def test_the_trainee_turns_the_jaws_to_the_way_in_through_the_view_at_its_wrist_speed():
+    """A perfect orientation loop, the view turned against world: the instrument turns by
+    the hand's rotation as seen in the view (R_tip = R_view R_hand R_hand0ᵀ R_viewᵀ
+    R_tip0). A touch that judges the tool axis turns the jaws towards the way in, never
+    faster than the skill's wrist speed, and stops within its aiming error; one that does
+    not judge it leaves the wrist alone."""
+    from isle_academy_ros.geometry import rot_x, rot_y, rot_z, rotation_angle
+
+    def run(step, seconds=4.0):
+        trainee = make()
+        view = transform(rot_z(0.7) @ rot_x(0.3), [0.0, 0.0, 0.1])
+        tip0 = rot_x(np.pi)                              # jaws straight down
+        axis = rot_y(np.radians(40.0)) @ np.array([0.0, 0.0, -1.0])
+        hand0, jaws = trainee.right[:3, :3].copy(), []
+        tip = tip0
+        for _ in range(int(seconds / DT)):
+            obs = Observation('running', step, (1, 1), transform(tip, [0.0, 0.0, 0.05]), view,
+                              {'a': ball(0.0, 0.0, -0.1)}, None, pedals=frozenset(),
+                              approach_axis=axis)
+            devices = trainee.step(DT, obs)
+            turn = devices.right_hand[:3, :3] @ hand0.T
+            tip = view[:3, :3] @ turn @ view[:3, :3].T @ tip0
+            jaws.append(tip[:, 2].copy())
+        return np.array(jaws), axis, trainee
+
+    jaws, axis, trainee = run(touch('a', tool_axis_within_deg=15.0))
+    rates = np.degrees(np.arccos(np.clip(np.sum(jaws[1:] * jaws[:-1], axis=1), -1, 1))) / DT
+    assert rates.max() <= np.degrees(trainee.skill.wrist_speed_rad_s) + 1e-6
+    off = np.degrees(np.arccos(np.clip(jaws[-1] @ axis, -1, 1)))
+    assert off < 3.0 * trainee.skill.wrist_error_deg + 0.5, off
+    start = np.degrees(np.arccos(jaws[0] @ axis))
+    assert start > 35.0
+    # the shortest way: the jaws' path is no longer than the angle they closed
+    assert rates.sum() * DT < 1.02 * (start - off), (rates.sum() * DT, start - off)
+
+    still, _, trainee = run(touch('a'))
+    assert np.allclose(still, still[0]) and rotation_angle(trainee.right[:3, :3]) == 0.0
+
+
+def test_a_clutched_trainee_turns_its_hands_back_upright_with_them_home():
+    from isle_academy_ros.geometry import rot_y, rotation_angle
+    trainee = make()
+    trainee.right[:3, :3] = rot_y(0.8)
+    trainee.right[:3, 3] += [0.05, 0.0, 0.0]
+    trainee.recentring = 'press'
+    home = trainee.right_home
+    for _ in range(int(3.0 / DT)):
+        trainee.step(DT, Observation('running', touch('a'), (1, 1), np.eye(4), np.eye(4),
+                                     {'a': ball(0.0, 0.0, 0.0)}, pedals=frozenset({'clutch'})))
+    assert trainee.recentring == 'release'
+    assert rotation_angle(trainee.right[:3, :3] @ home[:3, :3].T) < 1e-9
+    assert np.allclose(trainee.right[:3, 3], home[:3, 3])

@@ -42,6 +42,30 @@ def live_final(bag):
     return finals[-1]
 
 
+def scored_samples_report(bag) -> str:
+    """The joint samples of the run per arm (count, first and last stamp in ns): those the
+    bag holds, and those the live analytics scored (its last ``/analytics/status``)."""
+    stamps, events, status = {}, {}, {}
+    with BagReader(bag) as reader:
+        for m in decoded_messages(reader, ['/scenario/events', '/analytics/status',
+                                           '/PSM1/measured_js', '/PSM2/measured_js']):
+            if m.topic == '/scenario/events':
+                event = json.loads(m.message.data)
+                events.setdefault(event['type'], event['stamp_ns'])
+            elif m.topic == '/analytics/status':
+                status = json.loads(m.message.data)
+            else:
+                stamp = m.message.header.stamp
+                stamps.setdefault(m.topic.split('/')[1], []).append(
+                    stamp.sec * 1_000_000_000 + stamp.nanosec)
+    start = events.get('started', 0)
+    end = next((events[k] for k in ('passed', 'failed', 'aborted') if k in events), 0)
+    in_bag = {arm: [s for s in sorted(v) if start <= s <= end] for arm, v in stamps.items()}
+    return (f"joint samples of the run {start}..{end}: in the bag "
+            f"{ {arm: [len(v), v[0], v[-1]] if v else [0] for arm, v in in_bag.items()} }, "
+            f"scored live {status.get('scored')}; taken live {status.get('topics')}")
+
+
 def test_every_message_of_the_demo_bag_decodes_with_rosbags_and_with_mcap_ros2(demo_bag):
     with BagReader(demo_bag) as reader:
         expected = {name: info.message_count for name, info in reader.topics.items()}
@@ -67,7 +91,7 @@ def test_score_of_the_demo_bag_equals_the_live_final_breakdown_recorded_in_it(de
                                                                               tmp_path):
     recorded = live_final(demo_bag)
     assert recorded['state'] == 'passed' and recorded['total'] > 0
-    assert score_bag(demo_bag).final == recorded
+    assert score_bag(demo_bag).final == recorded, scored_samples_report(demo_bag)
     result = subprocess.run([str(ros_harness.BIN / 'score'), str(demo_bag), '--json',
                              str(tmp_path / 'final.json')], capture_output=True, text=True,
                             timeout=120, env=ros_harness.ros_environment(0))
@@ -75,6 +99,23 @@ def test_score_of_the_demo_bag_equals_the_live_final_breakdown_recorded_in_it(de
     assert 'TOTAL' in result.stdout and '100.0 %' in result.stderr   # table and progress
     assert json.loads((tmp_path / 'final.json').read_text()) == recorded
     assert json.loads((demo_bag / 'score.json').read_text()) == recorded
+
+
+def test_the_bag_holds_every_scored_stream_from_before_the_run_began(demo_bag):
+    # bringup starts the run once the recorder and the analytics hear each of them
+    streams = ('/PSM1/measured_js', '/PSM2/measured_js', '/MTMR/measured_cp',
+               '/MTML/measured_cp')
+    first = {}
+    with BagReader(demo_bag) as reader:
+        for m in decoded_messages(reader, ['/scenario/events', *streams]):
+            if m.topic == '/scenario/events':
+                event = json.loads(m.message.data)
+                if event['type'] == 'started':
+                    break
+            else:
+                first.setdefault(m.topic, m.log_time_ns)
+    assert event['type'] == 'started', 'no started event in the demo bag'
+    assert sorted(first) == sorted(streams), f'not recorded before the start: {first}'
 
 
 def test_score_of_a_bag_without_a_finished_run_says_so_and_exits_1(demo_bag, tmp_path):

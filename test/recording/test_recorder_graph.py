@@ -217,3 +217,48 @@ def test_the_recorder_splits_its_bag_by_recorded_duration(launcher, observer, tm
                     for c, _, raw in reader.messages() if c.topic == '/ticks']
     assert recorded == sorted(recorded) and len(recorded) >= 100
     assert len(set(recorded)) == len(recorded)
+
+
+def mcap_records_parse_end_to_end(path):
+    """Read ``path`` record by record from the magic to the footer (no index used): a
+    record cut or written out of turn ends in an error here."""
+    from mcap.records import Footer, Message
+    from mcap.stream_reader import StreamReader
+    messages, footer = 0, False
+    with open(path, 'rb') as stream:
+        for record in StreamReader(stream).records:
+            messages += isinstance(record, Message)
+            footer = footer or isinstance(record, Footer)
+    return messages, footer
+
+
+def test_a_recorder_stopped_with_ctrl_c_while_it_writes_finishes_an_intact_bag(
+        launcher, observer, tmp_path):
+    from std_msgs.msg import String
+
+    from isle_academy_ros.shell.qos import EVENTS, LATCHED
+    publisher = observer.publisher(String, '/ticks', EVENTS)
+    statuses = observer.collect(String, '/recorder/status', LATCHED)
+    # a Ctrl-C lands wherever the recorder is: with a stream this busy, often inside the
+    # MCAP writer (a KeyboardInterrupt there once left a half-written record in the file)
+    for attempt in range(3):
+        session = f'stopped_{attempt}'
+        recorder = start_recorder(launcher, tmp_path, session, 'chunk_size_kib:=4',
+                                  'flush_period_s:=0.05')
+        assert observer.wait_for(lambda: recorded_counts(statuses).get('/ticks') is not None
+                                 and latest_status(statuses)['bag'].endswith(session)
+                                 and publisher.get_subscription_count() > 0, 20.0)
+        ticks = TickPublisher(publisher, 2000.0)
+        assert observer.wait_for(lambda: recorded_counts(statuses).get('/ticks', 0) >= 500,
+                                 20.0), latest_status(statuses)
+        code, how = recorder.stop()
+        ticks.stop()
+        assert (code, how) == (0, 'SIGINT'), recorder.log_tail()
+        bag = tmp_path / 'bags' / session
+        messages, footer = mcap_records_parse_end_to_end(bag / f'{session}_0.mcap')
+        assert footer, f'{session}: no footer'
+        assert messages == read_metadata(bag / 'metadata.yaml')['message_count']
+        with BagReader(bag) as reader:
+            got = [m.data for m in reader.messages(['/ticks'])]
+            assert not reader.problems, reader.problems
+        assert got == [delivered(d) for d in ticks.sent[:len(got)]]

@@ -122,6 +122,12 @@ def call(observer, client, timeout_s=10.0):
     return future.result()
 
 
+def answered(observer, client, timeout_s=2.0) -> bool:
+    """Whether ``client``'s service answers a call within ``timeout_s``."""
+    from std_srvs.srv import Trigger
+    return observer.wait_for(client.call_async(Trigger.Request()).done, timeout_s)
+
+
 def test_a_paused_replay_steps_one_message_at_a_time_then_resumes_on_a_remapped_topic(
         launcher, observer, tmp_path):
     from std_msgs.msg import String
@@ -134,9 +140,16 @@ def test_a_paused_replay_steps_one_message_at_a_time_then_resumes_on_a_remapped_
     replay = launcher.start('replay', params=[f'bag:={tmp_path / "ticks"}', 'start_paused:=true',
                                               'remap:=["/chatter:=/talk"]',
                                               'wait_for_subscribers_s:=15.0'])
+    # A server answers a client only once it has matched the client's reply reader, and
+    # Fast DDS waits 100 ms for that (then "failed to send response (timeout)": the answer
+    # is lost), though the client already sees the service. So the step client comes
+    # first, and pause (already paused: it changes nothing) is asked until it answers: the
+    # server has then matched the readers announced before its, the step client's too.
     clients = {name: observer.node.create_client(Trigger, f'/replay/{name}')
-               for name in ('pause', 'resume', 'step')}
+               for name in ('step', 'resume', 'pause')}
     assert observer.wait_for(lambda: all(c.service_is_ready() for c in clients.values()), 15.0)
+    assert ros_harness.wait_until(lambda: answered(observer, clients['pause']), 30.0), \
+        '/replay/pause never answered'
     for k in range(1, 4):
         answer = call(observer, clients['step'])
         assert answer.success, answer.message
@@ -156,11 +169,13 @@ def test_rate_two_plays_a_bag_in_half_its_recorded_duration(launcher, observer, 
 
     from isle_academy_ros.shell.qos import EVENTS
     payloads = make_ticks_bag(tmp_path / 'ticks', 31, 100)     # 3.0 s of bag time
-    received = observer.collect(String, '/chatter', EVENTS, raw=True)
+    # stamped when the replay sent each (DDS source time): a reader that matched the
+    # writer late gets the first messages at once, which would shorten the span received
+    received = observer.collect(String, '/chatter', EVENTS, raw=True, sent=True)
     replay = launcher.start('replay', params=[f'bag:={tmp_path / "ticks"}', 'rate:=2.0',
                                               'wait_for_subscribers_s:=15.0'])
     assert ros_harness.wait_until(lambda: not replay.running(), 30.0), 'replay did not end'
     assert observer.wait_for(lambda: len(received) == len(payloads), 5.0), len(received)
     span_s = (received[-1][0] - received[0][0]) / 1e9
-    # 1.5 s expected; lateness can only stretch it, and only by a scheduling delay
+    # 1.5 s expected; a late send can only stretch it, and only by a scheduling delay
     assert 1.4 <= span_s <= 2.1, f'rate 2.0 played 3.0 s of bag in {span_s:.3f} s'

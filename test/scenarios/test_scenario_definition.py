@@ -1,5 +1,6 @@
 """Scenario files: the shipped ones load; malformed ones fail naming file and field."""
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -198,6 +199,14 @@ def scenario_yaml(name):
      r"excessive force \(3\.0\), got 2\.0"),
     ('clutch_1', lambda d: d['scoring']['penalties']['misapplied_energy'].update(threshold=-1),
      r"field 'scoring\.penalties\.misapplied_energy\.threshold': must be >= 0"),
+    ('sea_spikes_1', lambda d: d['steps'][0]['success'].update(tool_axis_within_deg=10.0),
+     r"field 'steps\[0\]\.success\.tool_axis_within_deg': only a touch step"),
+    ('wrist_articulation_2', lambda d: d['steps'][0]['success'].update(tool_axis_within_deg=0.5),
+     r"field 'steps\[0\]\.success\.tool_axis_within_deg': must be >= 1"),
+    ('wrist_articulation_1', lambda d: d['approach'].update(axis=[0.0, 0.0, 0.0]),
+     r"field 'approach\.axis': must be a direction"),
+    ('wrist_articulation_1', lambda d: d['approach'].update(axis=[0.0, 1.0]),
+     r"field 'approach\.axis': expected 3 finite numbers"),
 ])
 def test_a_malformed_step_failure_or_metric_names_the_file_and_field(tmp_path, name, mutate,
                                                                     message):
@@ -214,3 +223,19 @@ def test_every_shipped_scenario_weighs_a_drop_above_an_excessive_force_and_lists
         rules = {m.name: m for m in load_scenario(SCENARIOS / f'{name}.yaml').metrics}
         assert set(rules) == set(PENALTY_METRICS), name
         assert rules['drops'].points_per_unit > rules['excessive_force'].points_per_unit, name
+
+
+def test_the_way_in_turns_with_each_repetitions_fixture(tmp_path):
+    """``approach.axis`` (fixture frame, normalised on load; straight down unless set) is
+    published in ``world``, turned by each repetition's fixture pose."""
+    from isle_academy_ros.scenarios.definition import scene_for_repetition
+    data = scenario_yaml('wrist_articulation_1')
+    data['approach']['axis'] = [0.0, 0.0, -2.0]
+    data['repetitions'] = [{'fixture_pose': {'xyz': [0.0, 0.0, 0.0], 'rpy': [0.0, 0.0, 0.0]}},
+                           {'fixture_pose': {'xyz': [0.0, 0.0, 0.0], 'rpy': [0.5, 0.0, 0.0]}}]
+    definition = load_scenario(write(tmp_path, data))
+    assert definition.approach_axis == (0.0, 0.0, -1.0)
+    assert scene_for_repetition(definition, 0).approach_axis == pytest.approx((0.0, 0.0, -1.0))
+    assert scene_for_repetition(definition, 1).approach_axis == \
+        pytest.approx((0.0, math.sin(0.5), -math.cos(0.5)))
+    assert load_scenario(SCENARIOS / 'clutch_1.yaml').approach_axis == (0.0, 0.0, -1.0)

@@ -42,8 +42,8 @@ def test_a_run_is_judged_from_contacts_and_scored_for_late_joiners(launcher, obs
             'role': role, 'repetition': repetition, 'force_n': 0.5,
             'position_m': [0, 0, 0], 'stamp_ns': now().nanoseconds})))
 
-    command.publish(String(data='start wrist_articulation_1'))
-    assert observer.wait_for(lambda: latest(status).get('state') == 'running', 10.0)
+    assert observer.command_until(command, String(data='start wrist_articulation_1'),
+                                  lambda: latest(status).get('state') == 'running', 10.0)
     assert observer.wait_for(lambda: totals and totals[-1][1].vector.x > 0, 10.0)
     contact('glass', 0)
     assert observer.wait_for(lambda: len(penalties) == 1, 10.0)
@@ -104,5 +104,5 @@ def test_the_menu_lists_every_scenario_and_a_broken_file_with_its_error(launcher
     assert latest(status)['current_step'] == {
         'instruction': 'Touch the first target.', 'kind': 'touch', 'role': None,
         'body': 'target_1', 'onto': None, 'scope_deg': None, 'within_deg': None,
-        'energy_pedal': None, 'clutch_required': False}
+        'energy_pedal': None, 'clutch_required': False, 'tool_axis_within_deg': None}
     assert latest(status)['active_targets'] == ['target_1']

@@ -3,10 +3,13 @@ tip withdrawn, and the time limit fails a run."""
 from pathlib import Path
 
 import dataclasses
+import math
 
+import numpy as np
 import pytest
 
-from isle_academy_ros.scenarios.definition import load_scenario
+from isle_academy_ros.geometry import rot_x, rot_y, transform
+from isle_academy_ros.scenarios.definition import Step, load_scenario
 from isle_academy_ros.scenarios.session import FAILED, PASSED, RESETTING, RUNNING, WAITING, \
     ScenarioSession
 from corridors import sim_event as typed_sim_event
@@ -26,7 +29,7 @@ def touch(role, repetition, instrument='PSM1', kind='contact_begin'):
 
 
 def high_tip():
-    return (0.0, 0.0, 0.5)
+    return transform(None, (0.0, 0.0, 0.5))
 
 
 def test_a_run_waits_until_started(session):
@@ -53,8 +56,8 @@ def test_every_repetition_needs_a_touch_and_a_withdrawal_then_the_run_passes(ses
         assert 'repetition_completed' in [e.type for e in events]
         if k + 1 < repetitions:
             assert session.state == RESETTING and session.scene().props == ()
-            assert session.on_tip_position((0.0, 0.0, 0.01), (k + 1) * S) == []
-            started = session.on_tip_position(high_tip(), (k + 1) * S)
+            assert session.on_tip_pose(transform(None, (0.0, 0.0, 0.01)), (k + 1) * S) == []
+            started = session.on_tip_pose(high_tip(), (k + 1) * S)
             assert [e.type for e in started] == ['repetition_started']
             assert session.scene().repetition == k + 1
     assert session.state == PASSED
@@ -64,7 +67,7 @@ def test_every_repetition_needs_a_touch_and_a_withdrawal_then_the_run_passes(ses
 def test_a_late_contact_with_the_previous_scene_is_ignored(session):
     session.start(0)
     session.on_contact(touch('target', 0), S)
-    session.on_tip_position(high_tip(), S)
+    session.on_tip_pose(high_tip(), S)
     assert session.on_contact(touch('target', 0), 2 * S) == []
     assert session.status(2 * S)['repetition'] == 2
 
@@ -175,7 +178,6 @@ def test_a_tower_detach_fails_the_exercise_at_once():
 
 
 def test_a_scope_step_completes_on_the_scope_and_a_centre_step_on_the_view_angle():
-    import numpy as np
     from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
     session = load('camera_targeting_1')
     session.start(0)
@@ -213,3 +215,47 @@ def test_one_touch_that_begins_several_contacts_is_one_step_and_no_missed_target
     assert session.on_contact(sim('contact_begin', 'target_3', part='jaw_2'), 3 * S + 10) == []
     assert types(session.on_contact(sim('contact_begin', 'target_3'), 5 * S)) == \
         ['missed_target'], 'a second touch later is another miss'
+
+
+# -- steps that judge the tool axis or where the tip is --------------------------------
+def jaws_off_down(angle_deg, xyz=(0.0, 0.0, 0.2)):
+    """A tip pose (world) whose jaws (z axis) point ``angle_deg`` off straight down, the
+    way in of repetition 1 (an upright fixture)."""
+    a = math.radians(angle_deg)
+    return transform(rot_x(math.pi) @ rot_y(a), xyz)
+
+
+def with_steps(*steps):
+    return ScenarioSession(dataclasses.replace(load_scenario(SCENARIO), steps=steps))
+
+
+def test_a_touch_that_judges_the_tool_axis_counts_once_the_jaws_point_into_the_fixture():
+    session = with_steps(Step('Touch it pointing in.', 'touch', role='target',
+                              tool_axis_within_deg=15.0))
+    assert not session.needs_tip
+    session.start(0)
+    assert session.needs_tip
+    assert session.on_tip_pose(jaws_off_down(30.0), S) == []
+    assert session.on_contact(touch('target', 0), S) == []          # touched at 30°
+    assert session.on_tip_pose(jaws_off_down(20.0), S + 1) == []
+    events = session.on_tip_pose(jaws_off_down(10.0), S + 2)         # the wrist turned
+    assert [e.type for e in events][:2] == ['step_completed', 'repetition_completed']
+    assert events[0].body == 'target' and events[0].angle_deg == pytest.approx(10.0)
+
+
+def test_a_touch_at_a_wrong_angle_that_ended_is_not_completed_by_a_later_turn():
+    session = with_steps(Step('Touch it pointing in.', 'touch', role='target',
+                              tool_axis_within_deg=15.0))
+    session.start(0)
+    session.on_tip_pose(jaws_off_down(40.0), S)
+    assert session.on_contact(touch('target', 0), S) == []
+    assert session.on_contact(touch('target', 0, kind='contact_end'), S + 1) == []
+    assert session.on_tip_pose(jaws_off_down(3.0), S + 2) == []
+    assert session.on_contact(touch('target', 0), 2 * S)[0].type == 'step_completed'
+
+
+def test_a_touch_without_a_tool_axis_ignores_the_jaws():
+    session = with_steps(Step('Touch it.', 'touch', role='target'))
+    session.start(0)
+    assert not session.needs_tip
+    assert session.on_contact(touch('target', 0), S)[0].type == 'step_completed'

@@ -12,7 +12,8 @@ from isle_academy_ros.study.cohort import (NOVICE_LEVEL_RANGE, PLOT_SIZE_PX, Coh
                                              PlannedSession, cohort_csv, cohort_markdown,
                                              cohort_table, plan_sessions, scenario_plot_png,
                                              session_record, session_seed, skill_levels,
-                                             trainee_parameters)
+                                             taught, learnt_after, trainee_parameters)
+from isle_academy_ros.input.learning import Learning
 
 PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
 SCENARIOS = ['wrist_articulation_1', 'needle_pass']
@@ -82,9 +83,37 @@ def test_a_plan_with_levels_out_of_range_or_a_scenario_twice_is_refused():
 
 
 def test_trainee_parameters_write_the_level_as_a_float_and_the_run_and_seed_as_ints():
-    session = PlannedSession(trainee=2, level=1, run=3, scenario='a', seed=2003)
+    session = PlannedSession(trainee=2, level=1, run=3, scenario='a', seed=2003,
+                             learning=Learning.PRACTICE)
     assert trainee_parameters(session) == ['skill.level:=1.0', 'practice.run:=3',
                                            'skill.seed:=2003']
+
+
+def test_only_the_practice_formula_reads_the_run_and_feedback_passes_each_trait_level():
+    plain = PlannedSession(trainee=2, level=0.2, run=3, scenario='a', seed=2003)
+    assert plain.learning == Learning.FEEDBACK and plain.practice_run == 1
+    assert trainee_parameters(plain) == ['skill.level:=0.2', 'practice.run:=1',
+                                         'skill.seed:=2003']
+    learnt = {}
+    taught_nothing = taught(plain, learnt)
+    assert taught_nothing == plain
+    slow = {'state': 'passed', 'metrics': [{'name': 'time', 'points': 0.0, 'max_points': 50.0}],
+            'penalties': []}
+    learnt_after(plain, slow, learnt)
+    learnt_after(plain, None, learnt)              # a session without a final teaches nothing
+    after = taught(plain, learnt)
+    levels = dict(after.trait_levels)
+    assert levels['tip_speed_m_s'] == pytest.approx(0.6) and levels['tremor_m'] == 0.2
+    params = trainee_parameters(after)
+    assert f"trait_level.tip_speed_m_s:={levels['tip_speed_m_s']!r}" in params
+    assert sum(p.startswith('trait_level.') for p in params) == len(levels)
+    assert session_record(after, name='s', final=None)['trait_levels'] == levels
+    # the other ways of learning take nothing from feedback
+    for learning in (Learning.PRACTICE, Learning.NONE):
+        other = PlannedSession(2, 0.2, 3, 'a', 2003, learning)
+        learnt_after(other, slow, learnt)
+        assert taught(other, learnt) == other
+    assert PlannedSession(2, 0.2, 3, 'a', 2003, Learning.NONE).practice_run == 1
 
 
 def test_a_session_without_a_final_breakdown_keeps_its_outcome_and_scores_zero():

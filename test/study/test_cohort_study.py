@@ -1,14 +1,17 @@
 """The cohort study the VR Isle Academy paper reports, reproduced headless: four novice
-virtual trainees practise three times, and the average score rises from the first run to
-the third. ``make test`` runs it on Wrist Articulation 1 (about a minute); ``make study``
-runs the paper's three scenarios, Wrist Articulation 1, Sea Spikes 1 and Roller Coaster 1
-(about 8 minutes on two cores: their novice sessions are long)."""
+virtual trainees practise three times, learning from each run's feedback, and the average
+score rises from the first run to the third. ``make test`` runs it on Wrist Articulation 1
+(about two minutes); ``make study`` runs the paper's three scenarios, Wrist Articulation 1,
+Sea Spikes 1 and Roller Coaster 1 (about 8 minutes on two cores: their novice sessions are
+long). The same study without learning, on a Dask distributed cluster, gives the same
+first runs and no rise: the rise comes from the feedback, not from the run index."""
 import json
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from distributed import LocalCluster
 from matplotlib.image import imread
 
 from ros_harness import REPO, ros_environment
@@ -19,32 +22,74 @@ COHORT = Path(sys.prefix) / 'bin' / 'cohort'
 PAPER_SCENARIOS = ('wrist_articulation_1', 'sea_spikes_1', 'roller_coaster_1')
 
 
-def four_novices_three_runs(tmp_path, scenarios):
-    """Run the cohort as a user would; assert the average rises on each scenario."""
-    out = tmp_path / 'cohort'
+def cohort(out, scenarios, runs, *extra, trainees=4):
+    """``trainees`` novices (their levels drawn in turn from the seed: the first k of four
+    are the same k), ``runs`` runs, as a user would run it; cohort.json."""
     result = subprocess.run(
-        [str(COHORT), '--trainees', '4', '--runs', '3', '--scenarios', ','.join(scenarios),
-         '--skill', 'novice', '--seed', '1', '--out', str(out)],
+        [str(COHORT), '--trainees', str(trainees), '--runs', str(runs), '--scenarios',
+         ','.join(scenarios), '--skill', 'novice', '--seed', '1', '--out', str(out), *extra],
         cwd=REPO, env=ros_environment(0), capture_output=True, text=True, timeout=3500)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
-    document = json.loads((out / 'cohort.json').read_text())
+    return json.loads((out / 'cohort.json').read_text())
+
+
+def outcomes(sessions):
+    """What a study keeps of each session, but its name and wall time."""
+    return [(s['trainee'], s['level'], s['run'], s['scenario'], s['seed'], s['state'],
+             s['total'], s['final']) for s in sessions]
+
+
+def averages(sessions, scenario, trainees=(1, 2, 3, 4)):
+    """The average total of ``trainees`` in each run on ``scenario``."""
+    return {run: sum(s['total'] for s in sessions if s['scenario'] == scenario and
+                     s['run'] == run and s['trainee'] in trainees) / len(trainees)
+            for run in (1, 2, 3)}
+
+
+def four_novices_three_runs(tmp_path, scenarios):
+    """Run the cohort as a user would; assert the average rises on each scenario and
+    that the later runs had what the earlier ones taught."""
+    out = tmp_path / 'cohort'
+    document = cohort(out, scenarios, 3)
     sessions = document['sessions']
     assert document['study']['engine'] == 'lockstep' and len(sessions) == 4 * 3 * len(scenarios)
+    assert document['study']['learning'] == 'feedback'
     print()
     for scenario in scenarios:
-        average = {run: sum(s['total'] for s in sessions
-                            if s['scenario'] == scenario and s['run'] == run) / 4
-                   for run in (1, 2, 3)}
+        average = averages(sessions, scenario)
         print(f'{scenario}: average by run ' +
               ', '.join(f'{run}: {value:.1f}' for run, value in average.items()))
         assert average[3] > average[1], scenario
         assert imread(out / f'{scenario}.png').shape[:2] == (500, 800)
+        for s in sessions:
+            if s['scenario'] == scenario:   # run 1 as drawn; later runs at learnt levels
+                assert bool(s['trait_levels']) == (s['run'] > 1), s['session']
     print((out / 'cohort.md').read_text())
+    return sessions
 
 
 @pytest.mark.timeout(1200)
-def test_four_novices_improve_over_three_runs(tmp_path):
-    four_novices_three_runs(tmp_path, PAPER_SCENARIOS[:1])
+def test_four_novices_improve_over_three_runs_from_feedback_and_not_without(tmp_path):
+    scenario = PAPER_SCENARIOS[0]
+    sessions = four_novices_three_runs(tmp_path, [scenario])
+    # the first two of them without learning, on the engine's local cluster (two
+    # single-thread workers): the same first runs, and no rise
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host='127.0.0.1',
+                      dashboard_address=None) as cluster:
+        unlearnt = cohort(tmp_path / 'distributed', [scenario], 3, '--learning', 'none',
+                          '--scheduler', cluster.scheduler_address, trainees=2)['sessions']
+        ran = cluster.scheduler.task_prefixes['run_lockstep_session'].state_counts['memory']
+    assert ran == 6, f'the cluster ran {ran} of the 6 sessions'
+    assert outcomes([s for s in unlearnt if s['run'] == 1]) == outcomes(
+        [s for s in sessions if s['run'] == 1 and s['trainee'] <= 2]), \
+        "a cluster's sessions ended otherwise"
+    learnt, flat = averages(sessions, scenario, (1, 2)), averages(unlearnt, scenario, (1, 2))
+    print('trainees 1 and 2 with feedback: average by run ' +
+          ', '.join(f'{run}: {value:.1f}' for run, value in learnt.items()))
+    print('trainees 1 and 2 without learning: average by run ' +
+          ', '.join(f'{run}: {value:.1f}' for run, value in flat.items()))
+    rise = learnt[3] - learnt[1]
+    assert rise > 0 and flat[3] - flat[1] < rise / 2, (learnt, flat)
 
 
 @pytest.mark.study

@@ -16,8 +16,9 @@ from rosbags.highlevel import AnyReader
 from std_msgs.msg import String
 
 from demo_run import SESSION, processes_on_domain, start_bringup
+from isle_academy_ros.config import node_parameters
 from isle_academy_ros.shell.qos import LATCHED
-from ros_harness import logs_tail
+from ros_harness import REPO, logs_tail
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -122,7 +123,6 @@ def test_on_simulated_time_the_demo_scores_what_it_scores_on_wall_time(wall_demo
     for final in (wall_final, sim_final):
         assert final['state'] == 'passed'
         assert final['repetitions_completed'] == final['repetitions']
-    assert sim_final['total'] == wall_final['total']
     assert processes_on_domain(ros_domain) == []
     # Everything in the simulated-time bag is stamped with the simulation's clock, which
     # starts at zero, and /clock itself was recorded.
@@ -130,3 +130,36 @@ def test_on_simulated_time_the_demo_scores_what_it_scores_on_wall_time(wall_demo
     assert counts.get('/clock', 0) > 100
     stamp = decoded['/PSM1/measured_js'].header.stamp
     assert 0 < stamp.sec + stamp.nanosec * 1e-9 < 3600, 'state is not stamped with simulated time'
+    # The same score holds while the wall-time graph keeps up. On a machine too slow for
+    # it the masters fall silent past ik_controller's input timeout, the arms hold, the
+    # trainee takes longer and loses time points (issue 14: a CPU budget for the graph).
+    gap_s, timeout_s = longest_master_silence(wall_demo.bag), ik_input_timeout_s()
+    if gap_s > timeout_s and sim_final['total'] != wall_final['total']:
+        pytest.skip(f'the wall-time graph did not keep up on this machine: the masters fell '
+                    f'silent {gap_s:.2f} s (input_timeout_s {timeout_s:g}), the arms held; '
+                    f'wall total {wall_final["total"]:.2f}, simulated {sim_final["total"]:.2f}')
+    assert sim_final['total'] == wall_final['total']
+
+
+def ik_input_timeout_s() -> float:
+    """ik_controller's input_timeout_s as config/ik_controller.yaml sets it."""
+    return float(node_parameters([REPO / 'config' / 'ik_controller.yaml'],
+                                 'ik_controller')['input_timeout_s'])
+
+
+def longest_master_silence(bag) -> float:
+    """The longest gap (s, recording time) between two /MTMR/measured_cp messages while
+    the bag's run went on (from its started to its end event)."""
+    events, times = [], []
+    with AnyReader([bag]) as reader:
+        wanted = [c for c in reader.connections
+                  if c.topic in ('/MTMR/measured_cp', '/scenario/events')]
+        for connection, t, raw in reader.messages(wanted):
+            if connection.topic == '/scenario/events':
+                events.append((t, json.loads(reader.deserialize(raw, connection.msgtype).data)))
+            else:
+                times.append(t)
+    start = next(t for t, e in events if e['type'] == 'started')
+    end = next(t for t, e in events if e['type'] in ('passed', 'failed', 'aborted'))
+    inside = [t for t in times if start <= t <= end]
+    return max((b - a for a, b in zip(inside, inside[1:])), default=0) / 1e9

@@ -6,6 +6,7 @@ import { Hud } from './hud.js';
 import { Masters } from './masters.js';
 import { Menu } from './menu.js';
 import { Minimap } from './minimap.js';
+import { Outbox } from './outbox.js';
 import { Scene } from './scene.js';
 import { Tablet } from './tablet.js';
 import { Xr } from './xr.js';
@@ -21,15 +22,21 @@ class ConsoleApp {
     const setup = await (await fetch('/console/setup.json')).json();
     const params = new URLSearchParams(location.search);
     const scheme = location.protocol === 'https:' ? 'wss' : 'ws';
-    this.connection = new Connection(`${scheme}://${location.host}/ws?token=${encodeURIComponent(params.get('token') || '')}`);
+    const url = `${scheme}://${location.host}/ws?token=${encodeURIComponent(params.get('token') || '')}`;
+    // The page receives on this connection; it publishes through the outbox's worker, whose
+    // stream does not wait on the main thread.
+    this.outbox = new Outbox(url, { pedalsFromPage: !setup.pedals_from_feet });
+    this.connection = new Connection(url, { outbox: this.outbox });
     this.hud = new Hud();
-    this.connection.onState = (state) => this.hud.connection(state);
+    const shown = () => this.hud.connection(this.connection.state, this.outbox.state);
+    this.connection.onState = shown;
+    this.outbox.onState = shown;
     const width = Number(params.get('width')) || window.innerWidth;
     const height = Number(params.get('height')) || window.innerHeight;
     this.scene = new Scene(document.getElementById('view'), setup, width, height);
     await this.scene.loadArms('/urdf/');
     this.minimap = new Minimap(document.getElementById('minimap'), setup);
-    this.masters = new Masters(this.connection, 60, !setup.pedals_from_feet);
+    this.masters = new Masters(this.outbox, !setup.pedals_from_feet);
     this.desktop = new Desktop(this.masters, this.scene.renderer.domElement, (code) => {
       if (code === 'KeyP') this.toggleView();
     });
@@ -52,27 +59,36 @@ class ConsoleApp {
   #subscribe() {
     const c = this.connection;
     const keep = (topic, fn) => c.on(topic, (m) => { this.latest[topic] = m; if (fn) fn(m); });
+    // State (latched topics): the bridge sends the last message again every 2 s, for a page
+    // that lost one while it fell behind; a copy of what the page has changes nothing.
+    const seen = {};
+    const keepState = (topic, fn) => keep(topic, (m) => {
+      const text = JSON.stringify(m);
+      if (seen[topic] === text) return;
+      seen[topic] = text;
+      fn(m);
+    });
     for (const arm of ['PSM1', 'PSM2', 'ECM']) keep(`/${arm}/measured_js`, (m) => this.scene.setJoints(arm, m));
     for (const arm of ['PSM1', 'PSM2']) keep(`/${arm}/jaw/measured_js`, (m) => this.scene.setJaw(arm, m));
     keep('/PSM1/measured_cp');
     keep('/MTMR/measured_cp');
-    keep('/ECM/scope', (m) => { this.scene.scope = m.data; });
-    keep('/console/teleop/scale', (m) => this.tablet.scale(m.data));
-    keep('/console/tablet/state', (m) => this.tablet.setState(JSON.parse(m.data)));
+    keepState('/ECM/scope', (m) => { this.scene.scope = m.data; });
+    keepState('/console/teleop/scale', (m) => this.tablet.scale(m.data));
+    keepState('/console/tablet/state', (m) => this.tablet.setState(JSON.parse(m.data)));
     for (const foot of ['left', 'right']) {
       keep(`/feet/${foot}/pose`, (m) => this.minimap.setFoot(foot, m.pose.position));
     }
-    keep('/scenario/scene', (m) => {
+    keepState('/scenario/scene', (m) => {
       const scene = JSON.parse(m.data);
       this.scene.setScene(scene);
       for (const prop of scene.props || []) {
         keep(`/sim/props/${prop.name}/pose`, (p) => this.scene.setPropPose(prop.name, p.pose));
       }
     });
-    keep('/scenario/status', (m) => this.hud.status(JSON.parse(m.data)));
-    keep('/scenario/list', (m) => this.menu.list(JSON.parse(m.data)));
+    keepState('/scenario/status', (m) => this.hud.status(JSON.parse(m.data)));
+    keepState('/scenario/list', (m) => this.menu.list(JSON.parse(m.data)));
     keep('/score/total', (m) => this.hud.total(m.vector));
-    keep('/score/final', (m) => this.hud.final(m.data));
+    keepState('/score/final', (m) => this.hud.final(m.data));
     keep('/sim/events', (m) => this.scene.onSimEvent(JSON.parse(m.data)));
     keep('/diagnostics', (m) => this.hud.diagnostics(m));
     keep('/console/bridge/refusals');

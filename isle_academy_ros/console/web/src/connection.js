@@ -1,6 +1,7 @@
-// The one WebSocket to the bridge (Foxglove WebSocket protocol): subscribes to every
-// channel the bridge offers, decodes CDR with the channel's ros2msg schema, and publishes
-// the page's input as JSON on channels it advertises (the bridge checks them all).
+// A WebSocket to the bridge (Foxglove WebSocket protocol): subscribes to every channel the
+// bridge offers (unless told not to: the outbox's worker only publishes), decodes CDR with
+// the channel's ros2msg schema, and publishes the page's input as JSON on channels it
+// advertises (the bridge checks them all), or hands it to the page's outbox.
 import { FoxgloveClient } from '@foxglove/ws-protocol';
 import { parse as parseDefinition } from '@foxglove/rosmsg';
 import { MessageReader } from '@foxglove/rosmsg2-serialization';
@@ -8,8 +9,10 @@ import { MessageReader } from '@foxglove/rosmsg2-serialization';
 const encoder = new TextEncoder();
 
 export class Connection {
-  constructor(url) {
+  constructor(url, { subscribe = true, outbox = null } = {}) {
     this.url = url;
+    this.subscribeAll = subscribe;
+    this.outbox = outbox;
     this.handlers = new Map();      // topic -> [fn(message)]
     this.channels = new Map();      // server channel id -> {topic, reader}
     this.subscriptions = new Map(); // subscription id -> channel
@@ -42,9 +45,13 @@ export class Connection {
 
   close() { if (this.ws) this.ws.close(); }
 
+  // Bytes handed to the socket and not yet sent.
+  backlog() { return this.ws ? this.ws.bufferedAmount : 0; }
+
   #setState(state) { this.state = state; this.onState(state); }
 
   #subscribe(channel) {
+    if (!this.subscribeAll) return;
     if (channel.encoding !== 'cdr' || channel.schemaEncoding !== 'ros2msg') return;
     const reader = new MessageReader(parseDefinition(channel.schema, { ros2: true }));
     const entry = { topic: channel.topic, reader };
@@ -64,6 +71,7 @@ export class Connection {
 
   // Publish ``text`` (JSON in the shape of the ROS message) on ``topic``.
   publishText(topic, schemaName, text) {
+    if (this.outbox) return this.outbox.publishText(topic, schemaName, text);
     if (!this.canPublish || this.state !== 'ready') return false;
     let id = this.outgoing.get(topic);
     if (id === undefined) {

@@ -8,7 +8,10 @@ export class Hud {
     this.score = null;
   }
 
-  connection(state) { $('connection').textContent = `bridge: ${state}`; }
+  // The page's two connections: the one it receives on, and its outbox's (its input).
+  connection(state, input) {
+    $('connection').textContent = `bridge: ${state}` + (input === state ? '' : ` (input: ${input})`);
+  }
 
   status(status) {
     $('scenario-label').textContent = `${status.title || status.scenario} — ${status.label || status.state}`;

@@ -58,6 +58,7 @@ export class Scene {
     this.onXrFrame = null;
     this.frames = 0;
     this.frameTimes = [];
+    this.frameLog = [];        // [start, cost]: cost = ms to the first task after it
     this.renderTimes = [];
   }
 
@@ -186,24 +187,37 @@ export class Scene {
   camera() { return this.thirdPerson ? this.overview : this.endoscope; }
 
   // Renders on each animation frame, but on a slow (software) renderer leaves the main
-  // thread free most of the time: after a render that took d ms the next waits ~3 d, so
-  // the input devices keep streaming (a stalled stream makes the arms hold).
+  // thread free most of the time, so the input devices keep streaming (a stalled stream
+  // makes the arms hold). A frame costs more than the render call: with SwiftShader most
+  // of it is spent after the callback returns (the commit waits for the GPU process), so
+  // its cost is measured up to the first task that runs after it; after a frame that cost
+  // d ms the next waits until d / dutyFraction has passed. In a headset every frame renders.
   start(dutyFraction = 0.25) {
     let last = performance.now();
     let nextAllowed = 0;
+    const afterFrame = new MessageChannel();
+    afterFrame.port1.onmessage = ({ data: begin }) => {
+      const cost = performance.now() - begin;
+      this.frameLog.push([begin, cost]);
+      if (this.frameLog.length > 120) this.frameLog.shift();
+      nextAllowed = begin + cost / dutyFraction;
+    };
     this.renderer.setAnimationLoop((time, frame) => {
       if (frame && this.onXrFrame) this.onXrFrame(frame);
       const begin = performance.now();
-      if (!this.renderer.xr.isPresenting && begin < nextAllowed) return;
+      const presenting = this.renderer.xr.isPresenting;
+      if (!presenting && begin < nextAllowed) return;
       this.frameTimes.push(begin - last);
       if (this.frameTimes.length > 120) this.frameTimes.shift();
       last = begin;
       this.#placeEndoscope();
-      this.renderer.render(this.scene, this.renderer.xr.isPresenting ? this.endoscope : this.camera());
-      const took = performance.now() - begin;
-      this.renderTimes.push(took);
+      this.renderer.render(this.scene, presenting ? this.endoscope : this.camera());
+      this.renderTimes.push(performance.now() - begin);
       if (this.renderTimes.length > 120) this.renderTimes.shift();
-      nextAllowed = begin + took / dutyFraction;
+      if (!presenting) {
+        nextAllowed = Infinity;      // until this frame's cost is known
+        afterFrame.port2.postMessage(begin);
+      }
       this.frames += 1;
     });
   }
