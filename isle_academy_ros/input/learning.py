@@ -23,7 +23,10 @@ import enum
 import math
 from collections.abc import Mapping
 
-from isle_academy_ros.input.skill import TRAITS
+from isle_academy_ros.input.skill import TRAITS, check_levels
+from isle_academy_ros.interfaces.breakdown import FinalBreakdown
+from isle_academy_ros.interfaces.events import RunState
+from isle_academy_ros.scenarios.model import PENALTY_METRICS
 
 __all__ = ['Learning', 'LESSONS', 'CONTACT_LESSON', 'FAILED_RUN_LESSON', 'FULL_LESSON_POINTS',
            'FEEDBACK_RATE', 'uniform_levels', 'lessons', 'learn']
@@ -48,7 +51,7 @@ LESSONS: Mapping[str, tuple[str, ...]] = {
     'misapplied_energy': ('pedal_mistake_rate', 'energy_early_m'),
 }
 #: What a scenario's own contact penalty (``glass_contact``, ...: a count of contacts with a
-#: prop role, named in the scenario file) teaches.
+#: prop role, named in the scenario file; any penalty not of PENALTY_METRICS) teaches.
 CONTACT_LESSON = ('push_m', 'push_hold_s', 'overshoot', 'tremor_m')
 #: A run that did not pass (a time limit, a broken pane) teaches what the time line does, in full.
 FAILED_RUN_LESSON = LESSONS['time']
@@ -69,46 +72,39 @@ def _share(lost: float, at_stake: float) -> float:
     return min(1.0, max(0.0, lost / at_stake))
 
 
-def lessons(final: Mapping) -> dict[str, float]:
-    """Trait → lesson (0..1) of a final breakdown (the JSON of ``/score/final``): for each
-    trait, the largest share of points lost on a line that teaches it; traits no line
-    teaches are left out. A metric's share is its points lost of its ``max_points``; a
-    penalty's, its points of :data:`FULL_LESSON_POINTS`. Names not in :data:`LESSONS` are
-    a scenario's contact penalties (:data:`CONTACT_LESSON`) when counted per contact,
-    otherwise they teach nothing."""
+def lessons(final: FinalBreakdown) -> dict[str, float]:
+    """Trait → lesson (0..1) of a run's final breakdown: for each trait, the largest share
+    of points lost on a line that teaches it; traits no line teaches are left out. A
+    metric's share is its points lost of its ``max_points``; a penalty's, its points of
+    :data:`FULL_LESSON_POINTS`. A penalty metric (``PENALTY_METRICS``) teaches what
+    :data:`LESSONS` says for it (maybe nothing); any other penalty is one of the scenario's
+    contact penalties (:data:`CONTACT_LESSON`)."""
     taught: dict[str, float] = {}
 
     def teach(traits, share):
         for trait in traits:
             if share > 0:
                 taught[trait] = max(taught.get(trait, 0.0), share)
-    for metric in final.get('metrics', ()):
-        teach(LESSONS.get(metric['name'], ()),
-              _share(float(metric['max_points']) - float(metric['points']),
-                     float(metric['max_points'])))
-    for penalty in final.get('penalties', ()):
-        traits = LESSONS.get(penalty['name'])
-        if traits is None:
-            traits = CONTACT_LESSON if 'threshold' not in penalty else ()
-        teach(traits, _share(float(penalty['points']), FULL_LESSON_POINTS))
-    if final.get('state') != 'passed':
+    for metric in final.metrics:
+        teach(LESSONS.get(metric.name, ()),
+              _share(metric.max_points - metric.points, metric.max_points))
+    for penalty in final.penalties:
+        traits = LESSONS.get(penalty.name, ()) if penalty.name in PENALTY_METRICS \
+            else CONTACT_LESSON
+        teach(traits, _share(penalty.points, FULL_LESSON_POINTS))
+    if final.state != RunState.PASSED:
         teach(FAILED_RUN_LESSON, 1.0)
     return taught
 
 
-def learn(levels: Mapping[str, float], final: Mapping,
+def learn(levels: Mapping[str, float], final: FinalBreakdown,
           rate: float = FEEDBACK_RATE) -> dict[str, float]:
-    """The trait levels after a run at ``levels`` whose final breakdown is ``final``: each
-    taught trait closes ``rate`` × its lesson of the gap to expert (see :func:`lessons`)."""
+    """The trait levels after a run at ``levels`` (every trait, each in [0, 1]) whose final
+    breakdown is ``final``: each taught trait closes ``rate`` × its lesson of the gap to
+    expert (see :func:`lessons`)."""
     if not (0.0 <= rate <= 1.0):
         raise ValueError(f'feedback rate must be in [0, 1], got {rate}')
-    if set(levels) != set(TRAITS):
-        raise ValueError(f'levels must name every trait of TRAITS (unknown: '
-                         f'{sorted(set(levels) - set(TRAITS))}, missing: '
-                         f'{sorted(set(TRAITS) - set(levels))})')
-    bad = {t: v for t, v in levels.items() if not (0.0 <= v <= 1.0)}
-    if bad:
-        raise ValueError(f'trait levels must be in [0, 1], got {bad}')
+    check_levels(levels)
     taught = lessons(final)
     return {trait: level + rate * taught.get(trait, 0.0) * (1.0 - level)
             for trait, level in levels.items()}

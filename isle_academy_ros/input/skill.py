@@ -16,7 +16,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
-__all__ = ['Skill', 'TRAITS', 'skill_for_level', 'skill_for_levels', 'practised_level',
+__all__ = ['Skill', 'TRAITS', 'skill_for_level', 'skill_for_levels', 'check_levels',
+           'practised_level',
            'skill_from_parameters', 'PRACTICE_DEFAULTS', 'TRAIT_LEVEL_PREFIX', 'FROM_LEVEL']
 
 
@@ -100,9 +101,9 @@ def skill_for_level(level: float, base: Skill = Skill()) -> Skill:
     return skill_for_levels({name: level for name in TRAITS}, base)
 
 
-def skill_for_levels(levels: Mapping[str, float], base: Skill = Skill()) -> Skill:
-    """``base`` with each trait of :data:`TRAITS` set for its own level in ``levels``
-    (0 novice, 1 expert; every trait named)."""
+def check_levels(levels: Mapping[str, float]) -> None:
+    """ValueError unless ``levels`` names every trait of :data:`TRAITS` (and nothing else)
+    with a level in [0, 1]."""
     if set(levels) != set(TRAITS):
         raise ValueError(f'levels must name every trait: missing '
                          f'{sorted(set(TRAITS) - set(levels))}, unknown '
@@ -110,6 +111,12 @@ def skill_for_levels(levels: Mapping[str, float], base: Skill = Skill()) -> Skil
     for name, level in levels.items():
         if not (0.0 <= level <= 1.0 and math.isfinite(level)):
             raise ValueError(f'skill level of {name} must be in [0, 1], got {level}')
+
+
+def skill_for_levels(levels: Mapping[str, float], base: Skill = Skill()) -> Skill:
+    """``base`` with each trait of :data:`TRAITS` set for its own level in ``levels``
+    (0 novice, 1 expert; every trait named: :func:`check_levels`)."""
+    check_levels(levels)
     return replace(base, **{name: novice + (expert - novice) * levels[name]
                             for name, (novice, expert) in TRAITS.items()})
 

@@ -19,11 +19,13 @@ from dataclasses import asdict, dataclass, replace
 
 from isle_academy_ros.input.learning import Learning, learn, uniform_levels
 from isle_academy_ros.input.skill import TRAIT_LEVEL_PREFIX, TRAITS
+from isle_academy_ros.interfaces import FinalBreakdown, decode
 
 __all__ = ['CohortError', 'SKILLS', 'NOVICE_LEVEL_RANGE', 'MIXED_LEVEL_RANGE', 'MAX_COUNT',
            'PlannedSession', 'skill_levels', 'session_seed', 'plan_sessions',
            'Learnt', 'taught', 'learnt_after', 'trainee_parameters', 'session_record',
-           'CohortTable', 'cohort_table', 'cohort_csv', 'cohort_markdown', 'PLOT_SIZE_PX', 'PLOT_DPI', 'scenario_plot_png']
+           'CohortTable', 'cohort_table', 'cohort_csv', 'cohort_markdown', 'PLOT_SIZE_PX',
+           'PLOT_DPI', 'scenario_plot_png']
 
 #: The ``--skill`` presets.
 SKILLS = ('novice', 'expert', 'mixed')
@@ -133,7 +135,8 @@ def learnt_after(session: PlannedSession, final: Mapping | None, learnt: Learnt)
     """Keep in ``learnt`` what ``session``'s final breakdown taught its trainee (feedback
     learning; a session without a final teaches nothing)."""
     if session.learning == Learning.FEEDBACK and final is not None:
-        learnt[(session.trainee, session.scenario)] = learn(session.levels(), final)
+        learnt[(session.trainee, session.scenario)] = learn(
+            session.levels(), decode(FinalBreakdown, final, where='final breakdown'))
 
 
 def trainee_parameters(session: PlannedSession) -> list[str]:
@@ -154,7 +157,8 @@ def session_record(session: PlannedSession, *, name: str, final: Mapping | None,
     came), bringup's ``exit_code`` and the wall time (s) it took. Without a final
     breakdown the state is ``outcome`` (e.g. ``timeout``, ``error``) and the total 0."""
     record = asdict(session)
-    record.update(trait_levels=dict(session.trait_levels), session=name, state=final['state'] if final else outcome,
+    record.update(trait_levels=dict(session.trait_levels), session=name,
+                  state=final['state'] if final else outcome,
                   total=float(final['total']) if final else 0.0, exit_code=exit_code,
                   wall_s=round(wall_s, 3), final=dict(final) if final else None)
     return record

@@ -14,6 +14,7 @@ from isle_academy_ros.input.skill import TRAITS
 from isle_academy_ros.study.cohort import NOVICE_LEVEL_RANGE, plan_sessions
 from isle_academy_ros.bringup.cohort_engines import graph_engine
 from isle_academy_ros.study.cohort_cli import parse_args, run_study
+from corridors import final_json
 from ros_harness import REPO, ros_environment
 
 COHORT = Path(sys.prefix) / 'bin' / 'cohort'
@@ -32,14 +33,13 @@ FAKE_BRINGUP = textwrap.dedent('''
     if run == 1:
         trainee = seed // 1000 % 1000
         with open(summary, 'w') as out:
-            json.dump({'state': 'passed', 'total': 40.0 + 10 * trainee, 'title': 'T',
-                       'metrics': [], 'penalties': []}, out)
+            json.dump({**json.loads(FINAL), 'total': 40.0 + 10 * trainee}, out)
         sys.exit(0)
     if run == 4:
         os.kill(os.getppid(), signal.SIGINT)
         time.sleep(30)
     sys.exit({2: 3, 3: 1}[run])
-''')
+''').replace('FINAL', repr(json.dumps(final_json())))
 
 
 def fake_study(tmp_path, monkeypatch, runs, learning=Learning.PRACTICE):

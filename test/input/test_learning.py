@@ -5,23 +5,13 @@ from isle_academy_ros.input.learning import CONTACT_LESSON, FULL_LESSON_POINTS, 
     learn, lessons, uniform_levels
 from isle_academy_ros.input.skill import TRAITS, skill_for_level, skill_for_levels, \
     skill_from_parameters
+from isle_academy_ros.interfaces import FinalBreakdown, decode
+
+from corridors import final_json
 
 
 def breakdown(state='passed', time_points=50.0, economy_points=50.0, **penalties):
-    """A final breakdown as /score/final has it: time and economy out of 50 each, and
-    penalties by name (points; a counted penalty has a threshold, a contact one not)."""
-    lines = []
-    for name, points in penalties.items():
-        line = {'name': name, 'count': 1, 'points_each': points, 'points': points}
-        if name in LESSONS:
-            line.update(threshold=0.0, points_per_unit=points, value=1)
-        lines.append(line)
-    return {'state': state, 'total': time_points + economy_points - sum(penalties.values()),
-            'metrics': [{'name': 'time', 'points': time_points, 'max_points': 50.0},
-                        {'name': 'economy_of_motion', 'points': economy_points,
-                         'max_points': 50.0},
-                        {'name': 'tip_path_length', 'points': 0.0, 'max_points': 0.0}],
-            'penalties': lines}
+    return decode(FinalBreakdown, final_json(state, time_points, economy_points, **penalties))
 
 
 def test_every_trait_is_taught_by_some_line():
@@ -57,6 +47,13 @@ def test_each_taught_trait_closes_its_share_of_the_gap_to_expert_the_others_stay
     # and again: the gap keeps closing, never past expert
     again = learn(after, breakdown(time_points=0.0), rate=0.5)
     assert after['tip_speed_m_s'] < again['tip_speed_m_s'] < 1.0
+
+
+def test_a_penalty_metric_without_a_lesson_teaches_nothing_and_a_contact_penalty_does():
+    out_of_view = breakdown(instruments_out_of_view=FULL_LESSON_POINTS)
+    assert lessons(out_of_view) == {}      # a penalty metric LESSONS has nothing for
+    contact = lessons(breakdown(tower_contact=FULL_LESSON_POINTS))
+    assert contact == {trait: 1.0 for trait in CONTACT_LESSON}
 
 
 def test_a_run_that_timed_out_teaches_speed_in_full():

@@ -15,6 +15,8 @@ from isle_academy_ros.study.cohort import (NOVICE_LEVEL_RANGE, PLOT_SIZE_PX, Coh
                                              taught, learnt_after, trainee_parameters)
 from isle_academy_ros.input.learning import Learning
 
+from corridors import final_json
+
 PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
 SCENARIOS = ['wrist_articulation_1', 'needle_pass']
 TITLES = {'wrist_articulation_1': 'Wrist Articulation 1', 'needle_pass': 'Needle Pass'}
@@ -97,8 +99,7 @@ def test_only_the_practice_formula_reads_the_run_and_feedback_passes_each_trait_
     learnt = {}
     taught_nothing = taught(plain, learnt)
     assert taught_nothing == plain
-    slow = {'state': 'passed', 'metrics': [{'name': 'time', 'points': 0.0, 'max_points': 50.0}],
-            'penalties': []}
+    slow = final_json(time_points=0.0)
     learnt_after(plain, slow, learnt)
     learnt_after(plain, None, learnt)              # a session without a final teaches nothing
     after = taught(plain, learnt)
