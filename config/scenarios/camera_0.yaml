@@ -5,6 +5,10 @@ name: camera_0
 title: Camera 0
 instrument: PSM1
 time_limit_s: 240.0
+# What to avoid, shown with the instructions (the console's HUD and menu).
+avoid:
+  - touching the table or the marker stands
+  - letting the instrument leave the view
 
 props:
   - {name: post, role: environment, shape: cylinder, radius: 0.004, length: 0.016, pose: {xyz: [0.0, 0.0, 0.008]}}

@@ -5,6 +5,10 @@ name: camera_targeting_1
 title: Camera Targeting 1
 instrument: PSM1
 time_limit_s: 300.0
+# What to avoid, shown with the instructions (the console's HUD and menu).
+avoid:
+  - touching the table or the marker stands
+  - letting the instrument leave the view
 scope_deg: 30
 
 props:

@@ -5,6 +5,10 @@ name: clutch_1
 title: Clutch
 instrument: PSM1
 time_limit_s: 240.0
+# What to avoid, shown with the instructions (the console's HUD and menu).
+avoid:
+  - touching the table or the target stands
+  - stretching your hand far from its home (clutch instead)
 
 props:
   - {name: post_1, role: environment, shape: cylinder, radius: 0.004, length: 0.020, pose: {xyz: [0.0, -0.045, 0.010]}}

@@ -6,6 +6,11 @@ name: energy_switching_1
 title: Energy Switching 1
 instrument: PSM1
 time_limit_s: 240.0
+# What to avoid, shown with the instructions (the console's HUD and menu).
+avoid:
+  - the wrong energy pedal on a target (a missed target)
+  - energy on while touching nothing
+  - touching the table or the target stands
 
 props:
   - {name: post_a, role: environment, shape: cylinder, radius: 0.004, length: 0.016, pose: {xyz: [-0.02, -0.02, 0.008]}}

@@ -8,6 +8,11 @@ name: ring_tower_transfer_1
 title: Ring Tower Transfer 1
 instrument: PSM1
 time_limit_s: 240.0
+# What to avoid, shown with the instructions (the console's HUD and menu).
+avoid:
+  - pulling on a tower (over 3 N tears it off and ends the exercise)
+  - knocking the towers
+  - dropping the ring away from a tower
 
 props:
   - {name: start_pin_a, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.015, 0.0, 0.006]}}

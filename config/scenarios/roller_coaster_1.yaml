@@ -11,6 +11,11 @@ name: roller_coaster_1
 title: Roller Coaster 1
 instrument: PSM1
 time_limit_s: 240.0
+# What to avoid, shown with the instructions (the console's HUD and menu).
+avoid:
+  - pulling the ring against the wire
+  - letting go of the ring before the marker
+  - touching the table or the stand
 
 props:
   - {name: pin_a, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.0173, 0.010, 0.006]}}

@@ -6,6 +6,10 @@ name: sea_spikes_1
 title: Sea Spikes 1
 instrument: PSM1
 time_limit_s: 240.0
+# What to avoid, shown with the instructions (the console's HUD and menu).
+avoid:
+  - dropping the ring away from the spike
+  - touching the table or the stand
 
 props:
   - {name: pin_a, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.015, 0.0, 0.006]}}

@@ -6,6 +6,10 @@ name: sea_spikes_2
 title: Sea Spikes 2
 instrument: PSM1
 time_limit_s: 360.0
+# What to avoid, shown with the instructions (the console's HUD and menu).
+avoid:
+  - dropping a ring away from its spike
+  - touching the table or the stands
 
 props:
   - {name: first_pin_a, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.015, 0.0, 0.006]}}

@@ -7,6 +7,10 @@ name: wrist_articulation_1
 title: Wrist Articulation 1
 instrument: PSM1
 time_limit_s: 240.0
+# What to avoid, shown with the instructions (the console's HUD and menu).
+avoid:
+  - touching the glass (pushed hard, it breaks and ends the exercise)
+  - pressing hard on the ball
 
 # Glass panes give a little (contact stiffness, N/m) and break when pushed harder than
 # break_force_n (N); pressing on the ball harder than excessive_force_n is reported.

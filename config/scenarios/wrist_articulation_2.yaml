@@ -7,6 +7,11 @@ name: wrist_articulation_2
 title: Wrist Articulation 2
 instrument: PSM1
 time_limit_s: 300.0
+# What to avoid, shown with the instructions (the console's HUD and menu).
+avoid:
+  - touching the glass (pushed hard, it breaks and ends the exercise)
+  - pressing hard on the balls
+  - touching a ball with the jaws not pointing into the cube (it does not count)
 
 props:
   - {name: glass_bottom, role: glass, shape: box, size: [0.075, 0.075, 0.004], pose: {xyz: [0.0, 0.0, 0.002]}, contact_stiffness_n_m: 5000.0, break_force_n: 10.0}

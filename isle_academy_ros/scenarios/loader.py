@@ -22,7 +22,7 @@ from isle_academy_ros.scenarios.model import FAILURE_EVENTS, PENALTY_METRICS, RO
     EconomyScoring, MetricRule, Penalty, Prop, ScenarioDefinition, Step, TimeScoring
 
 __all__ = ['load_scenario', 'scenario_path', 'list_scenarios', 'scenario_menu',
-           'MESH_DIRECTORY', 'MIN_WIRE_SEGMENT_M']
+           'MESH_DIRECTORY', 'MIN_WIRE_SEGMENT_M', 'MAX_AVOID_CHARS']
 
 MESH_DIRECTORY = 'meshes'  # beside the scenario file
 #: Consecutive wire points closer than this (m) would make a degenerate segment.
@@ -42,6 +42,24 @@ def _unit(mapping: Any, name: str, source: str) -> tuple[float, float, float]:
     if norm < 1e-6:
         raise ConfigError(f"{source}: field 'approach.{name}': must be a direction, got {list(v)}")
     return tuple(float(c) / norm for c in v)
+
+
+#: The longest "avoid" line a scenario file may give (characters): a line of the HUD.
+MAX_AVOID_CHARS = 120
+
+
+def _avoid(raw: Any, source: str) -> tuple[str, ...]:
+    """The scenario's ``avoid`` list: one or more lines of text, each non-empty and at most
+    :data:`MAX_AVOID_CHARS` long (every exercise says what to avoid, as its instructions
+    say what to do)."""
+    lines = field(raw, 'avoid', list, source=source)
+    if not lines:
+        raise ConfigError(f"{source}: field 'avoid': must name at least one thing to avoid")
+    for i, line in enumerate(lines):
+        if not isinstance(line, str) or not line.strip() or len(line) > MAX_AVOID_CHARS:
+            raise ConfigError(f"{source}: field 'avoid[{i}]': must be a line of text of 1 to "
+                              f'{MAX_AVOID_CHARS} characters, got {str(line)[:80]!r}')
+    return tuple(line.strip() for line in lines)
 
 
 def _mesh_path(raw: Any, *, source: str, prefix: str, directory: Path) -> str:
@@ -274,6 +292,7 @@ def _parse(raw: Any, source: str) -> ScenarioDefinition:
         title=field(raw, 'title', str, source=source),
         instrument=field(raw, 'instrument', str, source=source),
         time_limit_s=number(raw, 'time_limit_s', source=source, minimum=1.0),
+        avoid=_avoid(raw, source),
         props=props,
         approach_xyz=_pose(field(approach, 'pose', dict, source=source, prefix='approach'),
                            source=source, prefix='approach.pose')[0],
@@ -316,7 +335,7 @@ def list_scenarios(directory: str | Path) -> list[str]:
 
 def scenario_menu(directory: str | Path) -> list[dict]:
     """One entry per scenario file, for a front end's menu: ``name``, ``title``,
-    ``repetitions``, ``steps``, ``time_limit_s``, ``scope_deg``; a file that does not load
+    ``repetitions``, ``steps``, ``time_limit_s``, ``scope_deg``, ``avoid``; a file that does not load
     is listed with its ``error`` (file, field, problem) instead."""
     menu = []
     for name in list_scenarios(directory):
@@ -327,5 +346,5 @@ def scenario_menu(directory: str | Path) -> list[dict]:
             continue
         menu.append({'name': name, 'title': d.title, 'repetitions': d.repetitions,
                      'steps': len(d.steps), 'time_limit_s': d.time_limit_s,
-                     'scope_deg': d.scope_deg})
+                     'scope_deg': d.scope_deg, 'avoid': list(d.avoid)})
     return menu

@@ -156,6 +156,9 @@ class ScenarioDefinition:
     #: The fixture's way in (a unit vector in the fixture frame): the direction the jaws
     #: point entering it through ``approach_xyz``.
     approach_axis: tuple[float, float, float] = (0.0, 0.0, -1.0)
+    #: What the trainee should avoid, shown with the instructions (the console's HUD and
+    #: menu): the mistakes that cost points or end the run in this exercise.
+    avoid: tuple[str, ...] = ()
 
     @property
     def repetitions(self) -> int:

@@ -56,7 +56,7 @@ def definition_to_json(definition: ScenarioDefinition) -> dict:
 
 def definition_from_json(data: dict) -> ScenarioDefinition:
     """Inverse of :func:`definition_to_json` (also of older JSON: without the mesh and
-    wire fields, the step kinds, the penalty metrics)."""
+    wire fields, the step kinds, the penalty metrics, the avoid lines)."""
     def pose(p):
         return tuple(tuple(v) for v in p)
 
@@ -79,7 +79,8 @@ def definition_from_json(data: dict) -> ScenarioDefinition:
         metrics=tuple(MetricRule(**m) for m in data.get('metrics', ())),
         failure_events=tuple(data.get('failure_events', ())),
         scope_deg=data.get('scope_deg', 0),
-        approach_axis=tuple(data.get('approach_axis', (0.0, 0.0, -1.0))))
+        approach_axis=tuple(data.get('approach_axis', (0.0, 0.0, -1.0))),
+        avoid=tuple(data.get('avoid', ())))
 
 
 def _step_from_json(data: dict) -> Step:

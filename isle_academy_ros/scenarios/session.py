@@ -322,6 +322,7 @@ class ScenarioSession:
                 'repetition': self._progress.repetition + 1,
                 'repetitions': self.definition.repetitions, 'step': self._progress.step + 1,
                 'steps': len(self.definition.steps), 'instruction': self.instruction(),
+                'avoid': list(self.definition.avoid),
                 'current_step': None if step is None else dict(vars(step)),
                 'active_targets': active, 'scope_deg': self.definition.scope_deg,
                 'elapsed_s': round(self.elapsed_s(now_ns), 3)}

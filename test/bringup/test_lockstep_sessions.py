@@ -3,15 +3,14 @@ expert outscores the novice on every scenario, and the session is the graph's se
 (same scenario events, same scoring rules)."""
 import os
 
-import numpy as np
 import pytest
 
 from isle_academy_ros.scenarios.definition import list_scenarios
 from isle_academy_ros.bringup.lockstep import SessionSetup, run_session
 from isle_academy_ros.input.trainee import Trainee
-from isle_academy_ros.robot.kinematics import PSM_CHAIN, forward_kinematics
 from isle_academy_ros.study.session_pool import run_all
 from ros_harness import REPO
+from wrist import jaws_turn_deg
 
 pytestmark = pytest.mark.slow
 
@@ -60,13 +59,6 @@ def test_the_expert_outscores_the_novice(expert_and_novice, scenario):
     assert expert['repetitions_completed'] == expert['repetitions']
     assert expert['total'] >= EXPERT_MINIMUM_TOTAL
     assert expert['total'] > novice['total']
-
-
-def jaws_turn_deg(joints) -> float:
-    """The largest angle (deg) between any two directions of PSM1's jaws (its tip's z axis,
-    by forward kinematics of its joint positions, as on /PSM1/measured_js)."""
-    jaws = np.array([forward_kinematics(PSM_CHAIN, q)[:3, 2] for q in joints[::10]])
-    return float(np.degrees(np.arccos(np.clip(jaws @ jaws.T, -1.0, 1.0)).max()))
 
 
 def test_wrist_articulation_2_is_done_with_the_wrist(monkeypatch):

@@ -124,9 +124,10 @@ def test_the_page_is_refused_without_the_token_and_loads_with_it(console_graph):
         browser.close()
 
 
-def test_choosing_clutch_1_in_the_menu_starts_it_and_the_hud_shows_instruction_and_live_score(
+def test_choosing_clutch_1_in_the_menu_starts_it_and_the_hud_shows_instruction_avoid_and_score(
         console_graph, page):
     page.wait_for("document.querySelector('[data-scenario=clutch_1]') !== null", WAIT_S)
+    tooltip = page.evaluate("document.querySelector('[data-scenario=clutch_1]').title")
     page.click('[data-scenario=clutch_1]')
 
     def running():
@@ -141,6 +142,10 @@ def test_choosing_clutch_1_in_the_menu_starts_it_and_the_hud_shows_instruction_a
     page.wait_for(f"document.getElementById('instruction').textContent === {expected}", WAIT_S)
     assert page.evaluate("document.getElementById('instruction').textContent") == \
         status['instruction']
+    # and what to avoid in this exercise, from the same status
+    avoid = 'Avoid: ' + ' · '.join(status['avoid'])
+    assert status['avoid'] and tooltip == avoid
+    assert page.evaluate("document.getElementById('avoid').textContent") == avoid
     page.wait_for("document.getElementById('score-total').textContent !== '–'", WAIT_S)
     first = page.evaluate("document.getElementById('score-total').textContent")
     # The coag pedal (key 1) held away from any target is Misapplied Energy: the live

@@ -11,7 +11,8 @@ from isle_academy_ros.interfaces.codec import encode, from_text, to_text
 from isle_academy_ros.interfaces.scene import Scene
 from isle_academy_ros.config import ConfigError
 from isle_academy_ros.scenarios.definition import definition_from_json, definition_to_json, \
-    list_scenarios, load_scenario, scenario_path, scene_for_repetition
+    list_scenarios, load_scenario, scenario_menu, scenario_path, scene_for_repetition
+from isle_academy_ros.scenarios.session import ScenarioSession
 
 SCENARIOS = Path(__file__).resolve().parents[2] / 'config' / 'scenarios'
 
@@ -75,12 +76,30 @@ def test_malformed_yaml_names_the_file_and_line(tmp_path):
     (lambda d: d['scoring']['time'].update(threshold_s=-1), r"scoring\.time\.threshold_s': must be >="),
     (lambda d: d.update(repetitions=[]), r"field 'repetitions': needs at least one"),
     (lambda d: d['props'].append(dict(d['props'][0])), r"duplicate prop names \['glass_bottom'\]"),
+    (lambda d: d.pop('avoid'), r"field 'avoid': missing"),
+    (lambda d: d.update(avoid=[]), r"field 'avoid': must name at least one thing"),
+    # an unquoted 'a: b' in YAML is a mapping, not a line
+    (lambda d: d['avoid'].append({'touching the glass': 'it breaks'}),
+     r"field 'avoid\[2\]': must be a line of text"),
+    (lambda d: d['avoid'].append('x' * 121), r"field 'avoid\[2\]': must be a line of text"),
 ])
 def test_invalid_fields_are_reported_by_dotted_name(tmp_path, mutate, message):
     data = wrist_yaml()
     mutate(data)
     with pytest.raises(ConfigError, match=r'broken\.yaml: .*' + message):
         load_scenario(write(tmp_path, data))
+
+
+def test_every_exercise_says_what_to_avoid_and_the_menu_and_status_show_it():
+    menu = {e['name']: e for e in scenario_menu(SCENARIOS)}
+    for name in list_scenarios(SCENARIOS):
+        definition = load_scenario(SCENARIOS / f'{name}.yaml')
+        assert definition.avoid and all(definition.avoid), name
+        assert menu[name]['avoid'] == list(definition.avoid)
+    wrist = load_scenario(SCENARIOS / 'wrist_articulation_1.yaml')
+    assert any('glass' in line for line in wrist.avoid)
+    status = ScenarioSession(wrist).status(0)
+    assert status['avoid'] == list(wrist.avoid) and status['state'] == 'waiting'
 
 
 def test_unknown_scenario_lists_the_known_ones():

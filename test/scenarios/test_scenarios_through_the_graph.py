@@ -6,7 +6,8 @@ expert headless with the same assertions (test/bringup/test_lockstep_sessions.py
 the graph one scenario of each kind of work is played, so that every path a kind of work
 takes through the topics is exercised: the scope pedal and the camera pedal moving the
 ECM (Camera Targeting 1), grasp, carry and place through the jaw topics (Sea Spikes 1)
-and following a wire (Roller Coaster 1); the energy pedals go through the graph
+and following a wire (Roller Coaster 1); the wrist turned to touch (Wrist Articulation 2,
+recorded, its wrist joints read back from the bag); the energy pedals go through the graph
 in the novice test below, touches and the clutch in the demo (Wrist Articulation 1) and
 the console tests (Clutch 1).
 
@@ -21,9 +22,12 @@ from pathlib import Path
 
 import pytest
 
+from isle_academy_ros.recording.bag_reader import BagReader
+from isle_academy_ros.recording.decoding import decoded_messages
 from isle_academy_ros.scenarios.definition import list_scenarios, load_scenario
 from isle_academy_ros.study.calibration import CalibrationRule
 from ros_harness import REPO, logs_tail, ros_environment
+from wrist import jaws_turn_deg
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -36,19 +40,20 @@ EXPERT_MINIMUM_TOTAL = 70.0
 WALL_GUARD_S = 540.0
 
 
-def run_graph_session(scenario, domain, tmp_path, *extra, time_limit_s=None):
+def run_graph_session(scenario, domain, tmp_path, *extra, time_limit_s=None, record=False):
     """bringup for ``scenario`` on simulated time, ended by the scenario's time limit (or
-    ``time_limit_s``) on the simulated clock at the latest; (exit code, final breakdown,
-    output)."""
+    ``time_limit_s``) on the simulated clock at the latest, recorded to
+    ``tmp_path/bags/<scenario>`` with ``record``; (exit code, final breakdown, output)."""
     definition = load_scenario(SCENARIOS / f'{scenario}.yaml')
     limit_s = time_limit_s or definition.time_limit_s
     if time_limit_s is not None:
         extra = (*extra, '--time-limit-s', str(time_limit_s))
+    extra = (*extra, *(('--bag-root', str(tmp_path / 'bags')) if record else ('--no-record',)))
     summary = tmp_path / 'final.json'
     out = tmp_path / 'bringup.out'
     with open(out, 'w') as log:
         code = subprocess.run(
-            [str(BRINGUP), '--scenario', scenario, '--sim-time', '--no-record',
+            [str(BRINGUP), '--scenario', scenario, '--sim-time',
              '--domain-id', str(domain), '--log-dir', str(tmp_path / 'logs'),
              '--session-name', scenario, '--linger-s', '0', '--summary-json', str(summary),
              '--timeout-s', str(limit_s + 30.0), '--wall-timeout-s', str(WALL_GUARD_S),
@@ -85,6 +90,28 @@ def test_the_expert_trainee_passes_the_scenario_through_the_graph(scenario, ros_
     assert final['state'] == 'passed', output[-6000:]
     assert final['repetitions_completed'] == final['repetitions']
     assert final['total'] >= EXPERT_MINIMUM_TOTAL, json.dumps(final, indent=1)
+
+
+@pytest.mark.timeout(600)
+def test_through_the_graph_the_expert_turns_the_wrist_on_wrist_articulation_2(ros_domain,
+                                                                              tmp_path):
+    """Wrist Articulation 2 counts a touch only with the jaws pointing into the tilted cube:
+    the expert passes it through the graph, and the wrist joints the recorder kept on
+    /PSM1/measured_js turn the jaws through 45° and more (as headless, in
+    test/bringup/test_lockstep_sessions.py)."""
+    code, final, output = run_graph_session('wrist_articulation_2', ros_domain, tmp_path,
+                                            record=True)
+    assert code == 0 and final is not None, output[-6000:]
+    assert final['state'] == 'passed', output[-6000:]
+    assert final['repetitions_completed'] == final['repetitions']
+    assert final['total'] >= EXPERT_MINIMUM_TOTAL, json.dumps(final, indent=1)
+    with BagReader(tmp_path / 'bags' / 'wrist_articulation_2') as reader:
+        joints = [m.message.position
+                  for m in decoded_messages(reader, ['/PSM1/measured_js'])]
+    turned = jaws_turn_deg(joints)
+    print(f"wrist_articulation_2 through the graph: total {final['total']:.2f}, the jaws "
+          f"turned through {turned:.1f}° ({len(joints)} recorded joint states)")
+    assert len(joints) > 1000 and turned >= 45.0
 
 
 #: Simulated seconds the novice gets (see the test).

@@ -1,4 +1,4 @@
-// The HUD: instruction and state (/scenario/status), live score (/score/*), the final
+// The HUD: instruction, what to avoid and state (/scenario/status), live score (/score/*), the final
 // breakdown, warnings (workspace limit, trackers from /diagnostics, arms holding).
 const $ = (id) => document.getElementById(id);
 
@@ -16,6 +16,8 @@ export class Hud {
   status(status) {
     $('scenario-label').textContent = `${status.title || status.scenario} — ${status.label || status.state}`;
     $('instruction').textContent = status.instruction || '';
+    const avoid = Array.isArray(status.avoid) ? status.avoid.filter((l) => typeof l === 'string') : [];
+    $('avoid').textContent = avoid.length ? `Avoid: ${avoid.join(' · ')}` : '';
     if (status.state === 'running') $('final').hidden = true;
   }
 

@@ -1,5 +1,5 @@
-// The scenario menu: one button per entry of /scenario/list; choosing one sends
-// `start <name>` on /scenario/command.
+// The scenario menu: one button per entry of /scenario/list (its tooltip: what to avoid);
+// choosing one sends `start <name>` on /scenario/command.
 export class Menu {
   constructor(element, onChoose) {
     this.element = element;
@@ -13,6 +13,7 @@ export class Menu {
       button.dataset.scenario = entry.name;
       button.textContent = entry.error ? `${entry.name} (broken)` : entry.title;
       button.disabled = Boolean(entry.error);
+      if (Array.isArray(entry.avoid)) button.title = `Avoid: ${entry.avoid.join(' · ')}`;
       button.addEventListener('click', () => this.onChoose(entry.name));
       this.element.appendChild(button);
     }
