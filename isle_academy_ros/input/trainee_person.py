@@ -50,6 +50,7 @@ class Trainee(TraineePlans, TraineeHands):
         self.recentring = None       # None | 'press' | 'moving' | 'release'
         self.trigger = 1.0
         self.step_id: tuple = ()
+        self.approached = None       # the repetition whose fixture the tip has gone into
         self.task: dict = {}
         self.phase = 'idle'
 
@@ -58,6 +59,8 @@ class Trainee(TraineePlans, TraineeHands):
         self._dt = dt
         self.t_s += dt
         left_wanted = right_wanted = None
+        if obs.state != 'running':
+            self.approached = None
         if self.recentring is not None:
             left_wanted = self._recentre(obs)
         elif obs.state == 'running' and obs.step and obs.tip is not None:

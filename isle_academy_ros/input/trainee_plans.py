@@ -28,6 +28,8 @@ CAMERA_HAND_GAIN = 0.3
 CAMERA_HAND_SPEED_M_S = 0.06
 
 
+#: The steps that move the tip (the others move only the camera).
+_TIP_STEPS = ('touch', 'grasp', 'place')
 #: The props a step of each kind needs to be planned (the keys of the step naming them).
 _OBJECTS_OF = {'grasp': ('body',), 'place': ('body', 'onto')}
 
@@ -50,7 +52,9 @@ class TraineePlans:
         task = {'kind': kind, 'start_s': self.task['start_s'] if replan else
                 self.t_s + self.skill.hesitation_s, 'moves': [], 'aim': None,
                 'retries': retries, 'energy': None, 'axis': None}
-        first = obs.step_id[1] == 1 and task['retries'] == 0
+        # The way into the fixture (the scenario's approach) is taken by the repetition's
+        # first step that moves the tip; steps of the camera alone (centre, scope) do not.
+        first = self.approached != obs.step_id[0] and task['retries'] == 0
         if step.get('tool_axis_within_deg') is not None and obs.approach_axis is not None:
             task['axis'] = self._aimed_axis(obs.approach_axis)
         if kind == 'touch':
@@ -85,6 +89,8 @@ class TraineePlans:
             task['aim'] = task['moves'].pop()
             if threaded:           # along a wire every via point counts, corners too
                 task['tolerance'] = min(self.skill.approach_tolerance_m, WIRE_TOLERANCE_M)
+        if kind in _TIP_STEPS and not task.get('unseen', False):
+            self.approached = obs.step_id[0]
         self.task = task
         self.step_id = obs.step_id
         if step.get('clutch_required') and task['retries'] == 0 and not replan:

@@ -5,12 +5,13 @@ import os
 
 import pytest
 
-from isle_academy_ros.scenarios.definition import list_scenarios
+from isle_academy_ros.scenarios.definition import list_scenarios, load_scenario
+from isle_academy_ros.scenarios.placement import scene_for_repetition
 from isle_academy_ros.bringup.lockstep import SessionSetup, run_session
 from isle_academy_ros.input.trainee import Trainee
 from isle_academy_ros.study.session_pool import run_all
 from ros_harness import REPO
-from wrist import jaws_turn_deg
+from wrist import closest_tip_approach_m, jaws_turn_deg
 
 pytestmark = pytest.mark.slow
 
@@ -72,8 +73,42 @@ def test_wrist_articulation_2_is_done_with_the_wrist(monkeypatch):
     turned = jaws_turn_deg(joints)
     print(f"the expert's jaws turned through {turned:.1f}°")
     assert turned >= 45.0
+    ball = far_ball()
+    assert closest_tip_approach_m(joints, ball.position_m) < ball.radius_m + 0.003
 
     monkeypatch.setattr(Trainee, '_turn_wrist', lambda self, obs, axis: 0.0)
     stiff = run_session(SessionSetup('wrist_articulation_2', level=1.0, time_limit_s=30.0))
     assert stiff['state'] == 'failed' and stiff['repetitions_completed'] == 0
     assert stiff['reason'] == 'time limit exceeded'
+
+
+def far_ball():
+    """Wrist Articulation 2's ball in its first repetition (placed far off to the side)."""
+    definition = load_scenario(REPO / 'config' / 'scenarios' / 'wrist_articulation_2.yaml')
+    return scene_for_repetition(definition, 0).prop('low_ball')
+
+
+def never_clutches(self, obs):
+    self.recentring = None
+    return None
+
+
+def test_on_wrist_articulation_2_the_ball_is_found_with_the_camera_and_reached_with_the_clutch(
+        monkeypatch):
+    """The first cube stands far off to the side: a trainee that never presses the camera
+    pedal does not finish, and one that never clutches does not get its tip within 4 cm of
+    the ball (the masters' workspace ends first), so neither completes a repetition."""
+    with monkeypatch.context() as patch:
+        patch.setattr(Trainee, '_centre_camera', lambda self, obs: None)
+        blind = run_session(SessionSetup('wrist_articulation_2', level=1.0, time_limit_s=30.0))
+    assert blind['state'] == 'failed' and blind['repetitions_completed'] == 0
+    assert blind['reason'] == 'time limit exceeded'
+
+    monkeypatch.setattr(Trainee, '_recentre', never_clutches)
+    joints = []
+    stuck = run_session(SessionSetup('wrist_articulation_2', level=1.0, time_limit_s=30.0),
+                        on_joints=lambda arm, q, t: joints.append(q) if arm == 'PSM1' else None)
+    assert stuck['state'] == 'failed' and stuck['repetitions_completed'] == 0
+    closest = closest_tip_approach_m(joints, far_ball().position_m)
+    print(f'without the clutch the tip came no closer to the ball than {100 * closest:.1f} cm')
+    assert closest > 0.04

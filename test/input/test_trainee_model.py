@@ -26,8 +26,10 @@ class PerfectConsole:
     press height over it; a touch step completes when the tip is within ``reach_m`` of
     its target with the energy pedal it names (if any) down."""
 
-    def __init__(self, trainee, props, steps, scale=0.2, reach_m=0.007, floor_z=None):
+    def __init__(self, trainee, props, steps, scale=0.2, reach_m=0.007, floor_z=None,
+                 approach=(0.0, 0.0, 0.03)):
         self.trainee, self.props, self.steps = trainee, props, steps
+        self.approach = np.array(approach, float)
         self.floor_z = floor_z           # the tip cannot go below it (a table)
         self.scale, self.reach = scale, reach_m
         self.tip = np.zeros(3)
@@ -39,7 +41,7 @@ class PerfectConsole:
             return Observation('passed', pedals=self.pressed)
         return Observation('running', self.steps[self.index], (1, self.index + 1),
                            transform(None, self.tip), np.eye(4), self.props,
-                           np.array([0.0, 0.0, 0.03]), pedals=self.pressed)
+                           self.approach, pedals=self.pressed)
 
     def run(self, seconds):
         for _ in range(int(seconds / DT)):
@@ -60,6 +62,9 @@ class PerfectConsole:
             self.history.append((self.index, self.tip.copy(), self.pressed))
             if self.index < len(self.steps):
                 step = self.steps[self.index]
+                if step['kind'] == 'centre':       # the view is centred at once
+                    self.index += 1
+                    continue
                 name = step['body'] or next((n for n, p in self.props.items()
                                              if p['role'] == step.get('role')), None)
                 if name not in self.props:
@@ -91,6 +96,24 @@ def test_the_trainee_touches_each_target_in_turn_and_clutches_when_the_hand_stra
     assert max(np.linalg.norm(tip - [0.0, 0.0, 0.03]) for tip in first[:1]) < 0.04
     assert any(np.linalg.norm(tip - [0.0, 0.0, 0.03]) < 0.004 for tip in first), \
         'the first step goes through the approach point'
+
+
+def test_the_way_in_is_taken_by_the_first_step_that_moves_the_tip_not_by_a_camera_step():
+    # Wrist Articulation 2: centre the view on the ball, then touch it; the touch is the
+    # repetition's second step, yet the first to move the tip, so it goes in by the
+    # approach (here off to the side, where the way up and across would not pass).
+    approach = (0.03, -0.03, 0.04)
+    centre = {'kind': 'centre', 'body': 'a', 'role': None, 'within_deg': 8.0}
+    console = PerfectConsole(make(), {'a': ball(0.02, 0.0, 0.0)}, [centre, touch('a')],
+                             approach=approach).run(20.0)
+    assert console.index == 2
+    assert any(np.linalg.norm(tip - approach) < 0.004 for _, tip, _ in console.history)
+    # a second touch in the same repetition goes up and across, not by the way in again
+    again = PerfectConsole(make(), {'a': ball(0.02, 0.0, 0.0), 'b': ball(0.0, 0.02, 0.0)},
+                           [touch('a'), touch('b')], approach=approach).run(30.0)
+    assert again.index == 2
+    second = [tip for index, tip, _ in again.history if index == 1]
+    assert second and min(np.linalg.norm(tip - approach) for tip in second) > 0.01
 
 
 def test_an_energy_touch_waits_for_its_pedal_and_the_pedal_is_let_go_afterwards():

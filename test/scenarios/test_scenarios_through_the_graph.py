@@ -6,8 +6,8 @@ expert headless with the same assertions (test/bringup/test_lockstep_sessions.py
 the graph one scenario of each kind of work is played, so that every path a kind of work
 takes through the topics is exercised: the scope pedal and the camera pedal moving the
 ECM (Camera Targeting 1), grasp, carry and place through the jaw topics (Sea Spikes 1)
-and following a wire (Roller Coaster 1); the wrist turned to touch (Wrist Articulation 2,
-recorded, its wrist joints read back from the bag); the energy pedals go through the graph
+and following a wire (Roller Coaster 1); the camera found, the clutch used and the wrist
+turned to touch (Wrist Articulation 2, recorded, its wrist joints read back from the bag); the energy pedals go through the graph
 in the novice test below, touches and the clutch in the demo (Wrist Articulation 1) and
 the console tests (Clutch 1).
 
@@ -95,8 +95,9 @@ def test_the_expert_trainee_passes_the_scenario_through_the_graph(scenario, ros_
 @pytest.mark.timeout(600)
 def test_through_the_graph_the_expert_turns_the_wrist_on_wrist_articulation_2(ros_domain,
                                                                               tmp_path):
-    """Wrist Articulation 2 counts a touch only with the jaws pointing into the tilted cube:
-    the expert passes it through the graph, and the wrist joints the recorder kept on
+    """Wrist Articulation 2 wants the camera pedal, the clutch and a touch with the jaws
+    pointing into the tilted cube: the expert passes it through the graph, and the wrist
+    joints the recorder kept on
     /PSM1/measured_js turn the jaws through 45° and more (as headless, in
     test/bringup/test_lockstep_sessions.py)."""
     code, final, output = run_graph_session('wrist_articulation_2', ros_domain, tmp_path,
