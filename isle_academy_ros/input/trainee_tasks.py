@@ -52,12 +52,12 @@ def prop_top_z(prop: dict) -> float:
 
 
 def touch_path(tip: np.ndarray, goal: np.ndarray, approach: np.ndarray | None,
-               first_in_repetition: bool) -> list[np.ndarray]:
-    """Via points to a touch target at ``goal``: the scenario's approach point on the
-    repetition's first step that moves the tip (the way into a fixture; steps of the
-    camera alone come before it), else up from where the tip is and across above the
+               going_in: bool) -> list[np.ndarray]:
+    """Via points to a touch target at ``goal``: the scenario's approach point when
+    ``going_in`` (the repetition's first step that moves the tip takes the way into the
+    fixture; steps of the camera alone come before it), else up from where the tip is and across above the
     goal."""
-    if first_in_repetition and approach is not None:
+    if going_in and approach is not None:
         return [np.asarray(approach, float)]
     up = np.array(tip[:3, 3], float)
     up[2] = max(up[2], goal[2]) + ABOVE_M

@@ -18,6 +18,7 @@ import secrets
 import sys
 from pathlib import Path
 
+from isle_academy_ros.files import write_atomically
 from isle_academy_ros.store import StoreError
 
 __all__ = ['main', 'load_secret']
@@ -31,9 +32,10 @@ def load_secret(path: Path) -> str:
         return path.read_text(encoding='utf-8').strip()
     path.parent.mkdir(parents=True, exist_ok=True)
     key = secrets.token_hex(32)
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-    with os.fdopen(fd, 'w') as stream:
-        stream.write(key + '\n')
+    try:   # whole or not at all; another portal starting at once keeps its key
+        write_atomically(path, key + '\n', mode=0o600, exclusive=True)
+    except FileExistsError:
+        return path.read_text(encoding='utf-8').strip()
     return key
 
 

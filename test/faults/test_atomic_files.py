@@ -79,3 +79,34 @@ def test_a_full_disk_is_an_oserror_and_the_previous_file_stays(tmp_path, monkeyp
     monkeypatch.undo()
     assert target.read_bytes() == b'run,total\n1,80\n'
     assert sorted(p.name for p in tmp_path.iterdir()) == ['cohort.csv']
+
+
+def test_an_exclusive_write_keeps_a_file_that_is_there_and_leaves_no_partial(tmp_path):
+    target = tmp_path / 'portal_secret'
+    write_atomically(target, 'first key\n', mode=0o600, exclusive=True)
+    assert target.read_text() == 'first key\n' and stat.S_IMODE(target.stat().st_mode) == 0o600
+    with pytest.raises(FileExistsError):
+        write_atomically(target, 'second key\n', mode=0o600, exclusive=True)
+    assert target.read_text() == 'first key\n'
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['portal_secret']
+
+
+def test_the_portal_key_is_made_once_whole_and_kept_by_a_second_portal(tmp_path, monkeypatch):
+    from isle_academy_ros.portal import portal_cli
+    monkeypatch.delenv('ISLE_PORTAL_SECRET', raising=False)
+    target = tmp_path / 'data' / 'portal_secret'
+    key = portal_cli.load_secret(target)
+    assert len(key) == 64 and target.read_text() == key + '\n'
+    assert stat.S_IMODE(target.stat().st_mode) == 0o600
+    assert portal_cli.load_secret(target) == key
+    # another portal that wrote the file between this one's look and its write wins: both
+    # go on with the key on disk
+    other = tmp_path / 'raced' / 'portal_secret'
+    real_write = portal_cli.write_atomically
+
+    def another_portal_first(path, data, **kwargs):
+        real_write(path, 'the other portal key\n', **kwargs)
+        real_write(path, data, **kwargs)
+    monkeypatch.setattr(portal_cli, 'write_atomically', another_portal_first)
+    assert portal_cli.load_secret(other) == 'the other portal key'
+    assert other.read_text() == 'the other portal key\n'

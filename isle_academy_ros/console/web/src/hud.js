@@ -2,6 +2,13 @@
 // breakdown, warnings (workspace limit, trackers from /diagnostics, arms holding).
 const $ = (id) => document.getElementById(id);
 
+// The one line that says what to avoid ('' when there is nothing to say): the HUD shows
+// it under the instruction, the menu as each exercise's tooltip.
+export function avoidText(avoid) {
+  const lines = Array.isArray(avoid) ? avoid.filter((l) => typeof l === 'string' && l) : [];
+  return lines.length ? `Avoid: ${lines.join(' · ')}` : '';
+}
+
 export class Hud {
   constructor() {
     this.warnings = new Map();
@@ -16,8 +23,7 @@ export class Hud {
   status(status) {
     $('scenario-label').textContent = `${status.title || status.scenario} — ${status.label || status.state}`;
     $('instruction').textContent = status.instruction || '';
-    const avoid = Array.isArray(status.avoid) ? status.avoid.filter((l) => typeof l === 'string') : [];
-    $('avoid').textContent = avoid.length ? `Avoid: ${avoid.join(' · ')}` : '';
+    $('avoid').textContent = avoidText(status.avoid);
     if (status.state === 'running') $('final').hidden = true;
   }
 

@@ -1,5 +1,7 @@
 // The scenario menu: one button per entry of /scenario/list (its tooltip: what to avoid);
 // choosing one sends `start <name>` on /scenario/command.
+import { avoidText } from './hud.js';
+
 export class Menu {
   constructor(element, onChoose) {
     this.element = element;
@@ -13,7 +15,8 @@ export class Menu {
       button.dataset.scenario = entry.name;
       button.textContent = entry.error ? `${entry.name} (broken)` : entry.title;
       button.disabled = Boolean(entry.error);
-      if (Array.isArray(entry.avoid)) button.title = `Avoid: ${entry.avoid.join(' · ')}`;
+      const avoid = avoidText(entry.avoid);
+      if (avoid) button.title = avoid;
       button.addEventListener('click', () => this.onChoose(entry.name));
       this.element.appendChild(button);
     }
