@@ -2,14 +2,15 @@
 
 The graph and headless lockstep are one composition with two executors (see
 test/bringup/test_one_wiring.py), and every one of the twelve scenarios is played by the
-expert headless with the same assertions (test/bringup/test_lockstep_sessions.py). Through
-the graph one scenario of each kind of work is played, so that every path a kind of work
-takes through the topics is exercised: the scope pedal and the camera pedal moving the
-ECM (Camera Targeting 1), grasp, carry and place through the jaw topics (Sea Spikes 1)
-and following a wire (Roller Coaster 1); the camera found, the clutch used and the wrist
-turned to touch (Wrist Articulation 2, recorded, its wrist joints read back from the bag); the energy pedals go through the graph
-in the novice test below, touches and the clutch in the demo (Wrist Articulation 1) and
-the console tests (Clutch 1).
+expert headless with the same assertions (test/bringup/test_lockstep_sessions.py). Here
+every one of them is played through the graph as well, so that every path an exercise's
+work takes through the topics is exercised: touches and the clutch (Wrist Articulation 1,
+Clutch 1), the camera pedal and the scope pedal moving the ECM (Camera 0, Camera Targeting
+1), the energy pedals (Energy Switching 1), grasp, carry and place through the jaw topics
+(Sea Spikes, Ring Tower Transfer), following a wire (Roller Coaster); and the camera
+found, the clutch used and the wrist turned to touch (Wrist Articulation 2, recorded, its
+wrist joints read back from the bag). A novice's penalties go through the graph in the
+energy test below.
 
 Each test runs bringup on simulated time (every node a process, the trainee driving the
 arms through its devices only) and reads the final breakdown bringup received on
@@ -67,13 +68,16 @@ def run_graph_session(scenario, domain, tmp_path, *extra, time_limit_s=None, rec
     return code, final, output
 
 
-#: One scenario of each kind of work (see the module's docstring).
-THROUGH_THE_GRAPH = ('camera_targeting_1', 'sea_spikes_1', 'roller_coaster_1')
+#: Played by the wrist test below, with its recording; every other scenario by the
+#: expert test.
+WRIST_TEST = 'wrist_articulation_2'
+THROUGH_THE_GRAPH = tuple(n for n in list_scenarios(SCENARIOS) if n != WRIST_TEST)
 
 
-def test_there_are_twelve_scenarios_and_the_graph_plays_one_of_each_kind():
+def test_there_are_twelve_scenarios_and_the_graph_plays_every_one():
     names = list_scenarios(SCENARIOS)
-    assert len(names) == 12 and set(THROUGH_THE_GRAPH) <= set(names)
+    assert len(names) == 12 and WRIST_TEST in names
+    assert sorted((*THROUGH_THE_GRAPH, WRIST_TEST)) == sorted(names)
 
 
 # One rerun: on a fresh clone the expert on Sea Spikes 1 once completed no step in its 240 s
@@ -100,13 +104,12 @@ def test_through_the_graph_the_expert_turns_the_wrist_on_wrist_articulation_2(ro
     joints the recorder kept on
     /PSM1/measured_js turn the jaws through 45° and more (as headless, in
     test/bringup/test_lockstep_sessions.py)."""
-    code, final, output = run_graph_session('wrist_articulation_2', ros_domain, tmp_path,
-                                            record=True)
+    code, final, output = run_graph_session(WRIST_TEST, ros_domain, tmp_path, record=True)
     assert code == 0 and final is not None, output[-6000:]
     assert final['state'] == 'passed', output[-6000:]
     assert final['repetitions_completed'] == final['repetitions']
     assert final['total'] >= EXPERT_MINIMUM_TOTAL, json.dumps(final, indent=1)
-    with BagReader(tmp_path / 'bags' / 'wrist_articulation_2') as reader:
+    with BagReader(tmp_path / 'bags' / WRIST_TEST) as reader:
         joints = [m.message.position
                   for m in decoded_messages(reader, ['/PSM1/measured_js'])]
     turned = jaws_turn_deg(joints)
