@@ -1,6 +1,7 @@
 # Ring Tower Transfer 1 — lift the ring off its tower and lower it over the other tower.
-# The towers are welded to the table but tear off when pulled harder than 3 N: that
-# fails the exercise at once.
+# The towers are welded to the table but tear off when pulled harder than 3 N, or when
+# the instrument knocks one faster than 0.15 m/s (six times the emulated expert's
+# cruising tip speed of 25 mm/s): that fails the exercise at once.
 # Frames and units as in wrist_articulation_1.yaml. As in sea_spikes_1.yaml, the fixture
 # yaw (2.783 rad) turns its x axis across the jaws of the instrument at its home roll:
 # each ring rests flat on three pins and is taken by its rim on the +y side.
@@ -11,16 +12,16 @@ time_limit_s: 240.0
 # What to avoid, shown with the instructions (the console's HUD and menu).
 avoid:
   - pulling on a tower (over 3 N tears it off and ends the exercise)
-  - knocking the towers
+  - knocking a tower (faster than 0.15 m/s knocks it loose and ends the exercise)
   - dropping the ring away from a tower
 
 props:
   - {name: start_pin_a, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.015, 0.0, 0.006]}}
   - {name: start_pin_b, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [-0.015, 0.0, 0.006]}}
   - {name: start_pin_c, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.0, -0.015, 0.006]}}
-  - {name: start_tower, role: tower, shape: cylinder, radius: 0.003, length: 0.035, mass: 0.01, attach_force_n: 3.0, pose: {xyz: [0.0, 0.0, 0.0175]}}
+  - {name: start_tower, role: tower, shape: cylinder, radius: 0.003, length: 0.035, mass: 0.01, attach_force_n: 3.0, detach_speed_m_s: 0.15, pose: {xyz: [0.0, 0.0, 0.0175]}}
   - {name: ring, role: ring, shape: ring, radius: 0.015, thickness: 0.002, mass: 0.003, pose: {xyz: [0.0, 0.0, 0.0135]}}
-  - {name: goal_tower, role: tower, shape: cylinder, radius: 0.003, length: 0.035, mass: 0.01, attach_force_n: 3.0, pose: {xyz: [0.055, 0.0, 0.0175]}}
+  - {name: goal_tower, role: tower, shape: cylinder, radius: 0.003, length: 0.035, mass: 0.01, attach_force_n: 3.0, detach_speed_m_s: 0.15, pose: {xyz: [0.055, 0.0, 0.0175]}}
 
 approach: {name: above_ring, pose: {xyz: [0.0, 0.015, 0.06]}}
 

@@ -1,5 +1,6 @@
 # Ring Tower Transfer 2 — two rings, each from its tower to the tower across from it.
-# Tearing any tower off (pull over 3 N) fails the exercise at once.
+# Tearing any tower off (a pull over 3 N, or a knock by the instrument faster than
+# 0.15 m/s) fails the exercise at once.
 # Frames and units as in wrist_articulation_1.yaml. As in sea_spikes_1.yaml, the fixture
 # yaw (2.783 rad) turns its x axis across the jaws of the instrument at its home roll:
 # each ring rests flat on three pins and is taken by its rim on the +y side.
@@ -10,22 +11,22 @@ time_limit_s: 360.0
 # What to avoid, shown with the instructions (the console's HUD and menu).
 avoid:
   - pulling on a tower (over 3 N tears it off and ends the exercise)
-  - knocking the towers
+  - knocking a tower (faster than 0.15 m/s knocks it loose and ends the exercise)
   - dropping a ring away from a tower
 
 props:
   - {name: first_pin_a, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.015, 0.0, 0.006]}}
   - {name: first_pin_b, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [-0.015, 0.0, 0.006]}}
   - {name: first_pin_c, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.0, -0.015, 0.006]}}
-  - {name: first_tower, role: tower, shape: cylinder, radius: 0.003, length: 0.035, mass: 0.01, attach_force_n: 3.0, pose: {xyz: [0.0, 0.0, 0.0175]}}
+  - {name: first_tower, role: tower, shape: cylinder, radius: 0.003, length: 0.035, mass: 0.01, attach_force_n: 3.0, detach_speed_m_s: 0.15, pose: {xyz: [0.0, 0.0, 0.0175]}}
   - {name: first_ring, role: ring, shape: ring, radius: 0.015, thickness: 0.002, mass: 0.003, pose: {xyz: [0.0, 0.0, 0.0135]}}
   - {name: second_pin_a, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.015, -0.045, 0.006]}}
   - {name: second_pin_b, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [-0.015, -0.045, 0.006]}}
   - {name: second_pin_c, role: environment, shape: cylinder, radius: 0.0015, length: 0.012, pose: {xyz: [0.0, -0.06, 0.006]}}
-  - {name: second_tower, role: tower, shape: cylinder, radius: 0.003, length: 0.035, mass: 0.01, attach_force_n: 3.0, pose: {xyz: [0.0, -0.045, 0.0175]}}
+  - {name: second_tower, role: tower, shape: cylinder, radius: 0.003, length: 0.035, mass: 0.01, attach_force_n: 3.0, detach_speed_m_s: 0.15, pose: {xyz: [0.0, -0.045, 0.0175]}}
   - {name: second_ring, role: ring, shape: ring, radius: 0.015, thickness: 0.002, mass: 0.003, pose: {xyz: [0.0, -0.045, 0.0135]}}
-  - {name: third_tower, role: tower, shape: cylinder, radius: 0.003, length: 0.035, mass: 0.01, attach_force_n: 3.0, pose: {xyz: [0.055, 0.0, 0.0175]}}
-  - {name: fourth_tower, role: tower, shape: cylinder, radius: 0.003, length: 0.035, mass: 0.01, attach_force_n: 3.0, pose: {xyz: [0.055, -0.045, 0.0175]}}
+  - {name: third_tower, role: tower, shape: cylinder, radius: 0.003, length: 0.035, mass: 0.01, attach_force_n: 3.0, detach_speed_m_s: 0.15, pose: {xyz: [0.055, 0.0, 0.0175]}}
+  - {name: fourth_tower, role: tower, shape: cylinder, radius: 0.003, length: 0.035, mass: 0.01, attach_force_n: 3.0, detach_speed_m_s: 0.15, pose: {xyz: [0.055, -0.045, 0.0175]}}
 
 approach: {name: above_first_ring, pose: {xyz: [0.0, 0.015, 0.06]}}
 

@@ -41,8 +41,9 @@ class SimEvent:
     and its link ``part`` against ``body`` (of ``role``; ``instrument`` or ``camera`` for
     an arm) of scene ``repetition``; ``force_n`` (N) and ``position_m`` (``world``: the
     contact point or the body's position) at ``stamp_ns`` (int ns, ROS time). ``reason``
-    (release, drop, placed), ``onto`` (placed) and ``sim_time_ns`` (simulated time, set
-    by arm_sim when it publishes) are written only when set."""
+    (release, drop, placed, tower_detached), ``onto`` (placed), ``speed_m_s`` (a tower
+    struck loose: the striking link's speed) and ``sim_time_ns`` (simulated time, set by
+    arm_sim when it publishes) are written only when set."""
     type: SimEventType
     instrument: str | None
     part: str | None
@@ -54,6 +55,7 @@ class SimEvent:
     stamp_ns: int
     reason: str | None = field(default=None, metadata=OMIT_NONE)
     onto: str | None = field(default=None, metadata=OMIT_NONE)
+    speed_m_s: float | None = field(default=None, metadata=OMIT_NONE)
     sim_time_ns: int | None = field(default=None, metadata=OMIT_NONE)
 
 

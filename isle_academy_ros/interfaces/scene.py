@@ -56,6 +56,7 @@ class PlacedProp:
     mesh_path: str | None
     scale: tuple[float, float, float] | None
     points_m: tuple[tuple[float, float, float], ...] | None
+    detach_speed_m_s: float | None = None
 
     @property
     def movable(self) -> bool:

@@ -147,10 +147,14 @@ def _prop(raw: Any, index: int, source: str, directory: Path) -> Prop:
     if (optional('attach_force_n') is not None or attach_to) and mass <= 0.0:
         raise ConfigError(f"{source}: field '{prefix}.mass': an attached prop must be "
                           f'movable (mass > 0), got {mass}')
+    if optional('detach_speed_m_s') is not None and optional('attach_force_n') is None \
+            and not attach_to:
+        raise ConfigError(f"{source}: field '{prefix}.detach_speed_m_s': only an attached "
+                          'prop (attach_force_n or attach_to) can be knocked loose')
     return Prop(name, role, shape, pose, size, radius, length, mass, thickness,
                 optional('break_force_n'), optional('excessive_force_n'),
                 optional('attach_force_n'), attach_to, optional('contact_stiffness_n_m'),
-                rgba, mesh_path, scale, points)
+                rgba, mesh_path, scale, points, optional('detach_speed_m_s'))
 
 
 def _scope(raw: Any, source: str, prefix: str) -> int | None:

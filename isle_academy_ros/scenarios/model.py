@@ -53,7 +53,9 @@ class Prop:
     (glass); ``excessive_force_n``: an instrument contact above this normal force is an
     ``excessive_force`` event; ``attach_force_n``: the body is held where it was placed by
     a fixed constraint (to the world, or to the prop ``attach_to``) that breaks above
-    this force (a tower); ``contact_stiffness_n_m``: a compliant contact (N/m, with
+    this force (a tower); ``detach_speed_m_s``: the same weld also breaks when an
+    instrument strikes the body faster than this (m/s, the speed of the striking link at
+    the contact's first step: a tower knocked, not pushed); ``contact_stiffness_n_m``: a compliant contact (N/m, with
     critical-ish damping) instead of a rigid one; ``rgba``: its colour."""
     name: str
     role: str
@@ -73,6 +75,7 @@ class Prop:
     mesh_path: str | None = None
     scale: tuple[float, float, float] | None = None
     points_m: tuple[tuple[float, float, float], ...] | None = None
+    detach_speed_m_s: float | None = None
 
 
 @dataclass(frozen=True)

@@ -37,7 +37,7 @@ def scene_for_repetition(definition: ScenarioDefinition, repetition: int) -> Sce
             excessive_force_n=prop.excessive_force_n, attach_force_n=prop.attach_force_n,
             attach_to=prop.attach_to, contact_stiffness_n_m=prop.contact_stiffness_n_m,
             rgba=prop.rgba, mesh_path=prop.mesh_path, scale=prop.scale,
-            points_m=prop.points_m))
+            points_m=prop.points_m, detach_speed_m_s=prop.detach_speed_m_s))
     approach = fixture @ transform(None, definition.approach_xyz)
     axis = fixture[:3, :3] @ np.asarray(definition.approach_axis, float)
     return Scene(definition.name, repetition, tuple(props), tuple(approach[:3, 3].tolist()),

@@ -37,11 +37,11 @@ class WorldContacts:
                 key = (arm, state.link_names.get(point[3], str(point[3])), other)
                 force = float(point[9])
                 if key not in seen or force > seen[key][0]:
-                    seen[key] = (force, tuple(round(v, 5) for v in point[5]))
+                    seen[key] = (force, tuple(round(v, 5) for v in point[5]), point[3])
         self._seen = seen
         events = []
         broken = []
-        for key, (force, position) in seen.items():
+        for key, (force, position, link) in seen.items():
             contact = self._contacts.get(key)
             body = self.bodies[key[2]]
             if contact is None:
@@ -55,6 +55,7 @@ class WorldContacts:
                 if body.role == 'target' and not body.touched:
                     body.touched = True
                     c.changeVisualShape(body.uid, -1, rgbaColor=list(TOUCHED_COLOUR))
+                events += self._knocked_loose(body, key[0], link, force)
             else:
                 contact.last_ns = self.time_ns
                 contact.max_force_n = max(contact.max_force_n, force)
@@ -118,8 +119,24 @@ class WorldContacts:
             if force > limit:
                 c.removeConstraint(body.attach_cid)
                 body.attach_cid = None
-                events.append(self._body_event('tower_detached', body, force))
+                events.append(self._body_event('tower_detached', body, force, reason='force'))
         return events
+
+    def _knocked_loose(self, body: _Body, arm: str, link: int, force: float) -> list[SimEvent]:
+        """A welded body that an instrument's link strikes faster than its
+        ``detach_speed_m_s`` comes loose: the weld is removed, and the ``tower_detached``
+        event says ``reason`` struck (a weld pulled too hard says pulled)."""
+        limit = body.prop.detach_speed_m_s if body.prop is not None else None
+        if not limit or body.attach_cid is None:
+            return []
+        state = self.client.getLinkState(self.arms[arm].uid, link, computeLinkVelocity=1)
+        speed = float(np.linalg.norm(state[6]))
+        if speed <= limit:
+            return []
+        self.client.removeConstraint(body.attach_cid)
+        body.attach_cid = None
+        return [self._body_event('tower_detached', body, force, instrument=arm,
+                                 reason='speed', speed_m_s=round(speed, 4))]
 
     def _update_grasps(self) -> list[SimEvent]:
         events = []

@@ -82,6 +82,11 @@ def test_malformed_yaml_names_the_file_and_line(tmp_path):
     (lambda d: d['avoid'].append({'touching the glass': 'it breaks'}),
      r"field 'avoid\[2\]': must be a line of text"),
     (lambda d: d['avoid'].append('x' * 121), r"field 'avoid\[2\]': must be a line of text"),
+    # only a welded prop can be knocked loose; a detach speed must be positive
+    (lambda d: d['props'][6].update(detach_speed_m_s=0.1),
+     r"field 'props\[6\]\.detach_speed_m_s': only an attached prop"),
+    (lambda d: d['props'][6].update(mass=0.01, attach_force_n=3.0, detach_speed_m_s=0.0),
+     r"field 'props\[6\]\.detach_speed_m_s': must be >="),
 ])
 def test_invalid_fields_are_reported_by_dotted_name(tmp_path, mutate, message):
     data = wrist_yaml()
@@ -258,3 +263,13 @@ def test_the_way_in_turns_with_each_repetitions_fixture(tmp_path):
     assert scene_for_repetition(definition, 1).approach_axis == \
         pytest.approx((0.0, math.sin(0.5), -math.cos(0.5)))
     assert load_scenario(SCENARIOS / 'clutch_1.yaml').approach_axis == (0.0, 0.0, -1.0)
+
+
+def test_the_ring_tower_transfer_towers_come_loose_by_force_and_by_a_knock():
+    for name in ('ring_tower_transfer_1', 'ring_tower_transfer_2'):
+        definition = load_scenario(SCENARIOS / f'{name}.yaml')
+        towers = [p for p in scene_for_repetition(definition, 0).props if p.role == 'tower']
+        assert towers and all(t.attach_force_n == 3.0 and t.detach_speed_m_s == 0.15
+                              for t in towers), name
+        assert 'tower_detached' in definition.failure_events
+        assert any('knocking' in line for line in definition.avoid)

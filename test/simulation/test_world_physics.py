@@ -123,8 +123,53 @@ def test_pulling_a_held_ring_hard_against_its_tower_detaches_the_tower(grasp_wor
     mover.move_by([0.0, 0.0, -0.03])
     detached = [e for e in mover.events if e.type == 'tower_detached']
     assert len(detached) == 1 and detached[0].body == 'peg'
-    assert detached[0].force_n > 1.0
+    assert detached[0].force_n > 1.0 and detached[0].reason == 'force'
     assert mover.violations == []
+
+
+def struck_tower_world(speed_m_s, detach_speed_m_s=0.1):
+    """PSM1's jaws swept 2 cm along world x at ``speed_m_s`` into a tower standing 1.5 cm
+    ahead of them, welded with 50 N and
+    ``detach_speed_m_s``; the events."""
+    world = make_world()
+    mover = ArmMover(world)
+    mover.run(300)
+    T = wrist_pose(world)
+    tower = {'name': 'tower', 'role': 'tower', 'shape': 'cylinder', 'radius_m': 0.003,
+             'length_m': 0.035, 'mass_kg': 0.01,
+             'position_m': (T[:3, 3] + 0.006 * T[:3, 1] + [0.015, 0.0, 0.0]).tolist(),
+             'orientation_xyzw': [0.0, 0.0, 0.0, 1.0], 'attach_force_n': 50.0,
+             'detach_speed_m_s': detach_speed_m_s}
+    world.set_scene(scene_of({'scenario': 'test', 'repetition': 0, 'props': [tower],
+                              'approach_position_m': None}))
+    mover.run(100)
+    mover.move_by([0.02, 0.0, 0.0], speed_m_s=speed_m_s)
+    mover.run(100)
+    world.close()
+    assert mover.violations == [], (speed_m_s, detach_speed_m_s, mover.violations[:3])
+    return mover.events
+
+
+def knocked(events):
+    return [e for e in events if e.type == 'tower_detached' and e.reason == 'speed']
+
+
+def test_a_tower_knocked_faster_than_its_detach_speed_comes_loose_and_a_slow_touch_does_not():
+    # at 2 cm/s the jaws touch the tower without knocking it loose; pushed on, the weld's
+    # then tears it off by force (reason force), as before
+    slow = struck_tower_world(0.02)
+    touched = [k for k, e in enumerate(slow) if e.type == 'contact_begin' and e.body == 'tower']
+    detached = [k for k, e in enumerate(slow) if e.type == 'tower_detached']
+    assert touched and knocked(slow) == []
+    assert all(slow[k].reason == 'force' and k > touched[0] for k in detached)
+    fast = struck_tower_world(0.3)
+    detached = [e for e in fast if e.type == 'tower_detached']
+    assert len(detached) == 1 and detached[0].body == 'tower'
+    assert detached[0].reason == 'speed' and detached[0].instrument == 'PSM1'
+    assert detached[0].speed_m_s > 0.1
+    assert encode(detached[0])['speed_m_s'] == detached[0].speed_m_s
+    # the same knock with no detach speed set is not a knock
+    assert knocked(struck_tower_world(0.3, detach_speed_m_s=None)) == []
 
 
 def test_an_object_that_leaves_the_table_is_reported_once():
