@@ -4,7 +4,6 @@ through the graph."""
 import numpy as np
 
 from isle_academy_ros.bringup.lockstep import SessionSetup
-from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
 from isle_academy_ros.robot.kinematics import PSM_CHAIN, forward_kinematics
 
 __all__ = ['jaws_turn_deg', 'closest_tip_approach_m']
@@ -23,8 +22,7 @@ def jaws_turn_deg(joints, every: int = 10) -> float:
 def closest_tip_approach_m(joints, point, every: int = 10) -> float:
     """How close (m) PSM1's tip came to ``point`` (world), by forward kinematics of its
     joint positions from the base the package's cart configuration mounts it on."""
-    sim = SessionSetup('').composition().parameters('arm_sim')
-    base = cart_from_parameters(lambda name: sim(name, CART_PARAMETER_DEFAULTS[name])).bases
+    base = SessionSetup('').composition().cart().bases
     tips = np.array([(base['PSM1'] @ forward_kinematics(PSM_CHAIN, np.asarray(q, float)))[:3, 3]
                      for q in list(joints)[::every]])
     return float(np.linalg.norm(tips - np.asarray(point, float), axis=1).min())

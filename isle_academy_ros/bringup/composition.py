@@ -11,6 +11,7 @@ from typing import Any
 
 from isle_academy_ros.bringup.graph import GRAPH
 from isle_academy_ros.config import ConfigError, ParameterFiles, share_path
+from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, CartSetup, cart_from_parameters
 
 __all__ = ['Composition']
 
@@ -36,3 +37,10 @@ class Composition:
     def path(self, *parts: str) -> Path:
         """A file under the configuration directory (e.g. ``pedals.yaml``)."""
         return Path(self.config_dir).joinpath(*parts)
+
+    def cart(self) -> CartSetup:
+        """The cart as arm_sim sets it up: where each arm is mounted, from its parameters
+        (``cart.yaml`` and the overrides)."""
+        sim = self.parameters('arm_sim')
+        return cart_from_parameters(lambda name: sim(name, CART_PARAMETER_DEFAULTS[name]),
+                                    source=str(self.path('cart.yaml')))

@@ -35,7 +35,6 @@ from isle_academy_ros.interfaces.events import ScenarioEvent
 from isle_academy_ros.pedals.detection import PedalDetector, detector_config
 from isle_academy_ros.pedals.layout import load_pedal_layout
 from isle_academy_ros.robot.arms import PSM_ARMS
-from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
 from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.scenarios.definition import definition_to_json, load_scenario, \
     scenario_path
@@ -119,8 +118,7 @@ class _Lockstep:
         definition = load_scenario(scenario_path(scenario, directory))
         if manager('time_limit_s', 0.0) > 0:
             definition = replace(definition, time_limit_s=float(manager('time_limit_s')))
-        cart = cart_from_parameters(lambda name: sim(name, CART_PARAMETER_DEFAULTS[name]),
-                                    source=str(composition.path('cart.yaml')))
+        cart = composition.cart()
         self.world = World(world_config(
             sim, psm_urdf=share_path('urdf', 'psm.urdf'), ecm_urdf=share_path('urdf', 'ecm.urdf'),
             bases=cart.bases, ecm_joint_positions=cart.ecm_joint_positions))
