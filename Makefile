@@ -66,8 +66,8 @@ check: venv
 test: venv console-web system-deps
 	$(VPY) -m pytest -m "not study"
 
-# The paper's cohort study in full (three scenarios, about 8 min), left out of make test,
-# which runs it on one scenario.
+# The paper's cohort study in full (its five exercises, about 35 min on two cores), left out
+# of make test, which runs it on one exercise.
 study: venv
 	$(VPY) -m pytest -m study
 

@@ -1,10 +1,12 @@
 """The cohort study the VR Isle Academy paper reports, reproduced headless: four novice
 virtual trainees practise three times, learning from each run's feedback, and the average
 score rises from the first run to the third. ``make test`` runs it on Wrist Articulation 1
-(about two minutes); ``make study`` runs the paper's three scenarios, Wrist Articulation 1,
-Sea Spikes 1 and Roller Coaster 1 (about 8 minutes on two cores: their novice sessions are
-long). The same study without learning, on a Dask distributed cluster, gives the same
-first runs and no rise: the rise comes from the feedback, not from the run index."""
+(about two minutes); ``make study`` runs the paper's five exercises, Wrist Articulation 1,
+Clutch, Camera 0, Sea Spikes 1 and Roller Coaster 1, and asks for the rise on four of
+them at least (about 35 minutes on two cores: the novices' sessions are long, and the
+costly contacts of a ring wedged on its wire run slower than real time). The same study
+without learning, on a Dask distributed cluster, gives the same first runs and no rise:
+the rise comes from the feedback, not from the run index."""
 import json
 import subprocess
 import sys
@@ -19,7 +21,10 @@ from ros_harness import REPO, ros_environment
 pytestmark = pytest.mark.slow
 
 COHORT = Path(sys.prefix) / 'bin' / 'cohort'
-PAPER_SCENARIOS = ('wrist_articulation_1', 'sea_spikes_1', 'roller_coaster_1')
+PAPER_SCENARIOS = ('wrist_articulation_1', 'clutch_1', 'camera_0', 'sea_spikes_1',
+                   'roller_coaster_1')
+#: The paper's study asks for a rise on this many of its five exercises at least.
+RISING_AT_LEAST = 4
 
 
 def cohort(out, scenarios, runs, *extra, trainees=4):
@@ -28,7 +33,7 @@ def cohort(out, scenarios, runs, *extra, trainees=4):
     result = subprocess.run(
         [str(COHORT), '--trainees', str(trainees), '--runs', str(runs), '--scenarios',
          ','.join(scenarios), '--skill', 'novice', '--seed', '1', '--out', str(out), *extra],
-        cwd=REPO, env=ros_environment(0), capture_output=True, text=True, timeout=3500)
+        cwd=REPO, env=ros_environment(0), capture_output=True, text=True, timeout=7100)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     return json.loads((out / 'cohort.json').read_text())
 
@@ -46,25 +51,30 @@ def averages(sessions, scenario, trainees=(1, 2, 3, 4)):
             for run in (1, 2, 3)}
 
 
-def four_novices_three_runs(tmp_path, scenarios):
-    """Run the cohort as a user would; assert the average rises on each scenario and
-    that the later runs had what the earlier ones taught."""
+def four_novices_three_runs(tmp_path, scenarios, rising_at_least=None):
+    """Run the cohort as a user would; assert the average rises from run 1 to run 3 on
+    each scenario (on ``rising_at_least`` of them, when given) and that the later runs had
+    what the earlier ones taught."""
     out = tmp_path / 'cohort'
     document = cohort(out, scenarios, 3)
     sessions = document['sessions']
     assert document['study']['engine'] == 'lockstep' and len(sessions) == 4 * 3 * len(scenarios)
     assert document['study']['learning'] == 'feedback'
     print()
+    rising = []
     for scenario in scenarios:
         average = averages(sessions, scenario)
         print(f'{scenario}: average by run ' +
               ', '.join(f'{run}: {value:.1f}' for run, value in average.items()))
-        assert average[3] > average[1], scenario
+        if average[3] > average[1]:
+            rising.append(scenario)
         assert imread(out / f'{scenario}.png').shape[:2] == (500, 800)
         for s in sessions:
             if s['scenario'] == scenario:   # run 1 as drawn; later runs at learnt levels
                 assert bool(s['trait_levels']) == (s['run'] > 1), s['session']
     print((out / 'cohort.md').read_text())
+    needed = len(scenarios) if rising_at_least is None else rising_at_least
+    assert len(rising) >= needed, f'the average rose on {rising} only'
     return sessions
 
 
@@ -93,6 +103,6 @@ def test_four_novices_improve_over_three_runs_from_feedback_and_not_without(tmp_
 
 
 @pytest.mark.study
-@pytest.mark.timeout(3600)
-def test_four_novices_improve_over_three_runs_on_each_scenario_of_the_paper(tmp_path):
-    four_novices_three_runs(tmp_path, PAPER_SCENARIOS)
+@pytest.mark.timeout(7200)
+def test_four_novices_improve_over_three_runs_on_the_papers_five_exercises(tmp_path):
+    four_novices_three_runs(tmp_path, PAPER_SCENARIOS, RISING_AT_LEAST)
