@@ -55,8 +55,8 @@ def touch_path(tip: np.ndarray, goal: np.ndarray, approach: np.ndarray | None,
                going_in: bool) -> list[np.ndarray]:
     """Via points to a touch target at ``goal``: the scenario's approach point when
     ``going_in`` (the repetition's first step that moves the tip takes the way into the
-    fixture; steps of the camera alone come before it), else up from where the tip is and across above the
-    goal."""
+    fixture; steps of the camera alone come before it), else up from where the tip is
+    and across above the goal."""
     if going_in and approach is not None:
         return [np.asarray(approach, float)]
     up = np.array(tip[:3, 3], float)

@@ -55,8 +55,9 @@ class Prop:
     a fixed constraint (to the world, or to the prop ``attach_to``) that breaks above
     this force (a tower); ``detach_speed_m_s``: the same weld also breaks when an
     instrument strikes the body faster than this (m/s, the speed of the striking link at
-    the contact's first step: a tower knocked, not pushed); ``contact_stiffness_n_m``: a compliant contact (N/m, with
-    critical-ish damping) instead of a rigid one; ``rgba``: its colour."""
+    the contact's first step: a tower knocked, not pushed); ``contact_stiffness_n_m``: a
+    compliant contact (N/m, with critical-ish damping) instead of a rigid one; ``rgba``:
+    its colour."""
     name: str
     role: str
     shape: str

@@ -125,12 +125,15 @@ class WorldContacts:
     def _knocked_loose(self, body: _Body, arm: str, link: int, force: float) -> list[SimEvent]:
         """A welded body that an instrument's link strikes faster than its
         ``detach_speed_m_s`` comes loose: the weld is removed, and the ``tower_detached``
-        event says ``reason`` struck (a weld pulled too hard says pulled)."""
+        event says ``reason`` speed and the link's ``speed_m_s`` (a weld that carried too
+        much force says force)."""
         limit = body.prop.detach_speed_m_s if body.prop is not None else None
         if not limit or body.attach_cid is None:
             return []
-        state = self.client.getLinkState(self.arms[arm].uid, link, computeLinkVelocity=1)
-        speed = float(np.linalg.norm(state[6]))
+        uid = self.arms[arm].uid
+        velocity = self.client.getBaseVelocity(uid)[0] if link < 0 else \
+            self.client.getLinkState(uid, link, computeLinkVelocity=1)[6]
+        speed = float(np.linalg.norm(velocity))
         if speed <= limit:
             return []
         self.client.removeConstraint(body.attach_cid)

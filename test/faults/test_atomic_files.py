@@ -110,3 +110,24 @@ def test_the_portal_key_is_made_once_whole_and_kept_by_a_second_portal(tmp_path,
     monkeypatch.setattr(portal_cli, 'write_atomically', another_portal_first)
     assert portal_cli.load_secret(other) == 'the other portal key'
     assert other.read_text() == 'the other portal key\n'
+
+
+def test_two_writers_at_once_each_write_their_own_partial_file(tmp_path, monkeypatch):
+    # a second portal writes its key while the first is about to link its own: each has
+    # its own partial file, so the second's key is whole on disk, the first is told the
+    # file is there, and no partial file is left (with one <name>.partial for both, the
+    # second truncated and took the first's)
+    target = tmp_path / 'portal_secret'
+    real_link = os.link
+    second = []
+
+    def the_other_writes_first(source, destination):
+        if not second:
+            second.append(True)
+            write_atomically(target, 'second key\n', mode=0o600, exclusive=True)
+        real_link(source, destination)
+    monkeypatch.setattr(files.os, 'link', the_other_writes_first)
+    with pytest.raises(FileExistsError):
+        write_atomically(target, 'first key\n', mode=0o600, exclusive=True)
+    assert target.read_text() == 'second key\n'
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['portal_secret']
