@@ -65,6 +65,11 @@ class ConsoleGraph:
         found = [json.loads(m.data) for _, m in list(self.refusals)]
         return [r for r in found if r['topic'] == topic and fragment in r['reason']]
 
+    def logs(self) -> str:
+        """The last lines of every node's log, to print when a test fails."""
+        return '\n'.join(f'----- {process.name} (last lines) -----\n{process.log_tail()}'
+                          for process in self.launcher.processes)
+
     def close(self) -> list:
         self.observer.close()
         results = self.launcher.stop_all()

@@ -16,7 +16,7 @@ from types import SimpleNamespace
 import pytest
 
 from browser import Browser, browser_available
-from console_graph import open_page
+from console_graph import WAIT_S, open_page
 from isle_academy_ros.config import ConfigError
 from ros_harness import wait_until
 
@@ -113,7 +113,7 @@ def test_https_mode_makes_its_certificate_once_and_serves_the_page_and_wss_behin
         assert browser.evaluate('location.protocol') == 'https:'
         assert browser.evaluate('consoleApp.connection.url').startswith('wss://')
         # /scenario/list came over wss: the menu lists the exercises
-        browser.wait_for("document.querySelector('[data-scenario=clutch_1]') !== null", 20.0)
+        browser.wait_for("document.querySelector('[data-scenario=clutch_1]') !== null", WAIT_S)
     finally:
         browser.close()
 

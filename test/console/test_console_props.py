@@ -17,7 +17,7 @@ from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
 from browser import Browser, browser_available
-from console_graph import open_page
+from console_graph import WAIT_S, open_page
 from isle_academy_ros.interfaces.codec import to_text
 from isle_academy_ros.scenarios.definition import load_scenario, scene_for_repetition
 from isle_academy_ros.shell.messages import joint_state, pose_to_matrix
@@ -135,7 +135,7 @@ def test_a_mesh_prop_is_drawn_from_its_obj_file_where_pybullet_has_it(launcher, 
     try:
         open_page(page, SimpleNamespace(url=url), drive=False)
         page.wait_for("consoleApp.scene.props.has('spike') && "
-                      "consoleApp.scene.props.get('spike').userData.mesh === 'loaded'", 30.0)
+                      "consoleApp.scene.props.get('spike').userData.mesh === 'loaded'", WAIT_S)
         spike = prop_state(page, 'spike')
         print('page spike:', spike)
         assert spike['in_scene']
@@ -149,7 +149,7 @@ def test_a_mesh_prop_is_drawn_from_its_obj_file_where_pybullet_has_it(launcher, 
         page.evaluate("""consoleApp.scene.setScene({props: [{name: 'lost', role: 'target',
             shape: 'mesh', mesh_path: '/nowhere/meshes/missing.obj', size_m: [0.01, 0.02, 0.03],
             position_m: [0, 0, 0], orientation_xyzw: [0, 0, 0, 1]}]})""")
-        page.wait_for("consoleApp.scene.props.get('lost').userData.mesh === 'failed'", 20.0)
+        page.wait_for("consoleApp.scene.props.get('lost').userData.mesh === 'failed'", WAIT_S)
         lost = prop_state(page, 'lost')
         assert lost['vertices'] == 24
         np.testing.assert_allclose(lost['local_max'], [0.005, 0.01, 0.015], atol=1e-9)
@@ -178,7 +178,7 @@ def test_a_torn_off_tower_follows_its_simulated_pose_on_the_page(launcher, obser
     page = Browser()
     try:
         open_page(page, SimpleNamespace(url=url), drive=False)
-        page.wait_for("consoleApp.latest['/sim/props/start_tower/pose'] !== undefined", 30.0)
+        page.wait_for("consoleApp.latest['/sim/props/start_tower/pose'] !== undefined", WAIT_S)
         upright = prop_state(page, 'start_tower')
         np.testing.assert_allclose(upright['position'], scene.prop('start_tower').position_m,
                                    atol=5e-4)
@@ -198,7 +198,7 @@ def test_a_torn_off_tower_follows_its_simulated_pose_on_the_page(launcher, obser
         assert detached and detached[0]['body'] == 'start_tower', 'the weld held'
         start = np.array(scene.prop('start_tower').position_m)
         assert wait_until(lambda: np.linalg.norm(
-            pose_to_matrix(tower[-1][1].pose)[:3, 3] - start) > 5e-3, 10.0), \
+            pose_to_matrix(tower[-1][1].pose)[:3, 3] - start) > 5e-3, WAIT_S), \
             'the torn-off tower did not move'
 
         def settled():
@@ -206,7 +206,7 @@ def test_a_torn_off_tower_follows_its_simulated_pose_on_the_page(launcher, obser
             recent = [pose_to_matrix(m.pose)[:3, 3] for t, m in list(tower)[-400:]
                       if now - t < 0.5e9]
             return len(recent) > 20 and float(np.ptp(np.array(recent), axis=0).max()) < 1e-4
-        assert wait_until(settled, 15.0), 'the tower did not come to rest'
+        assert wait_until(settled, WAIT_S), 'the tower did not come to rest'
         last = tower[-1][1].pose
         p, o = last.position, last.orientation
         expected_position = np.array([p.x, p.y, p.z])
@@ -216,7 +216,7 @@ def test_a_torn_off_tower_follows_its_simulated_pose_on_the_page(launcher, obser
             state = prop_state(page, 'start_tower')
             return (np.linalg.norm(np.array(state['position']) - expected_position) < 5e-4
                     and abs(float(np.dot(state['quaternion'], expected_quaternion))) > 0.9999)
-        assert wait_until(page_matches, 10.0), (prop_state(page, 'start_tower'), last)
+        assert wait_until(page_matches, WAIT_S), (prop_state(page, 'start_tower'), last)
         fallen = prop_state(page, 'start_tower')
         print('tower on the page: upright', upright['position'], 'fallen', fallen['position'],
               'quaternion', fallen['quaternion'])

@@ -13,7 +13,7 @@ from rclpy.parameter import parameter_value_to_python
 from sensor_msgs.msg import Joy
 
 from browser import Browser, BrowserError, browser_available
-from console_graph import ConsoleGraph, open_page
+from console_graph import WAIT_S, ConsoleGraph, open_page
 from isle_academy_ros.console.policy import INPUT_TOPICS
 from isle_academy_ros.console.tablet import TABLET_COMMAND_TOPIC
 from isle_academy_ros.geometry import transform
@@ -109,7 +109,7 @@ class TrackerRelay:
         self.node.destroy_timer(self.timer)
 
 
-def tablet_says(page, fragment: str, timeout_s: float = 15.0) -> None:
+def tablet_says(page, fragment: str, timeout_s: float = WAIT_S) -> None:
     status = "document.getElementById('tablet-status').textContent"
     try:
         page.wait_for(f"{status}.includes({json.dumps(fragment)})", timeout_s)
@@ -118,7 +118,7 @@ def tablet_says(page, fragment: str, timeout_s: float = 15.0) -> None:
             from err
 
 
-def calibrate_floor(page, timeout_s: float = 20.0) -> None:
+def calibrate_floor(page, timeout_s: float = WAIT_S) -> None:
     """Press "calibrate floor" as a person would: again while the answer is that a foot has
     no current pose (a sample older than foot_timeout_s, 0.2 s: a stutter of a loaded
     machine between page and pedal_detector), until it says ✓; any other answer fails.
@@ -133,7 +133,7 @@ def calibrate_floor(page, timeout_s: float = 20.0) -> None:
         page.click('#calibrate-floor')
         clicks += 1
         try:
-            page.wait_for(f"{status}.textContent.includes('calibrate_floor')", 15.0)
+            page.wait_for(f"{status}.textContent.includes('calibrate_floor')", WAIT_S)
         except BrowserError as err:
             raise AssertionError(f'no answer to click {clicks} on calibrate floor') from err
         said = page.evaluate(f"{status}.textContent")
@@ -157,14 +157,14 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
     try:
         open_page(page, graph)
         page.wait_for("consoleApp.tablet.state.viewer_position_m !== null && "
-                      "consoleApp.tablet.state.pedal_block_m !== null", 20.0)
+                      "consoleApp.tablet.state.pedal_block_m !== null", WAIT_S)
         assert page.evaluate("document.getElementById('head-now').textContent") == '1.20 m'
         assert page.evaluate("document.getElementById('block').hidden") is False
 
         # feet flat on the floor beside the block, their trackers published by the page
         # through the bridge: both shown, nothing pressed; then by a tracker node on DDS
         stream_feet_from_page(page)
-        page.wait_for("consoleApp.minimap.feet.left && consoleApp.minimap.feet.right", 15.0)
+        page.wait_for("consoleApp.minimap.feet.left && consoleApp.minimap.feet.right", WAIT_S)
         relay = TrackerRelay(graph.observer)
         stop_page_feet(page)
         calibrate_floor(page)
@@ -174,24 +174,24 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
         page.evaluate("consoleApp.connection.publish('/footpedals/clutch', "
                       "'sensor_msgs/msg/Joy', {header: {stamp: {sec: 0, nanosec: 0}, "
                       "frame_id: ''}, axes: [], buttons: [1]})")
-        assert wait_until(lambda: graph.refused('/footpedals/clutch', 'tracked feet'), 10.0)
+        assert wait_until(lambda: graph.refused('/footpedals/clutch', 'tracked feet'), WAIT_S)
 
         # the head height is refused while PSM1 follows the master
-        assert wait_until(lambda: teleop_state(graph) == 'ENABLED', 15.0)
-        page.wait_for("consoleApp.tablet.state.following.length === 2", 10.0)
+        assert wait_until(lambda: teleop_state(graph) == 'ENABLED', WAIT_S)
+        page.wait_for("consoleApp.tablet.state.following.length === 2", WAIT_S)
         page.click('[data-head="1"]')
         tablet_says(page, '✗ viewer_height 1.210: MTML_PSM2, MTMR_PSM1 following: hold the clutch')
         assert parameter(graph, 'master_input', 'viewer_position_m')[2] == pytest.approx(1.2)
 
         # the left foot presses the clutch: black on the mini-map, PSM1 clutched
         relay.put('left', (CLUTCH.centre_x_m, CLUTCH.centre_y_m, 0.03))
-        assert wait_until(lambda: graph.pedals and graph.pedals[-1][1].buttons[0] == 1, 10.0)
-        assert wait_until(lambda: teleop_state(graph) == 'CLUTCHED', 10.0)
-        assert wait_until(lambda: clutch_pixel_black(page), 10.0)
+        assert wait_until(lambda: graph.pedals and graph.pedals[-1][1].buttons[0] == 1, WAIT_S)
+        assert wait_until(lambda: teleop_state(graph) == 'CLUTCHED', WAIT_S)
+        assert wait_until(lambda: clutch_pixel_black(page), WAIT_S)
 
         # with the clutch held (as the bridge has it too) the head height goes to
         # master_input and to the page's eyes
-        page.wait_for("consoleApp.tablet.state.following.length === 0", 10.0)
+        page.wait_for("consoleApp.tablet.state.following.length === 0", WAIT_S)
         page.click('[data-head="1"]')
         tablet_says(page, '✓ viewer_height 1.210')
         assert parameter(graph, 'master_input', 'viewer_position_m') == \
@@ -201,8 +201,8 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
 
         # lift the foot: released, following again
         relay.put('left', FLAT['left'])
-        assert wait_until(lambda: graph.pedals[-1][1].buttons[0] == 0, 10.0)
-        assert wait_until(lambda: teleop_state(graph) == 'ENABLED', 10.0)
+        assert wait_until(lambda: graph.pedals[-1][1].buttons[0] == 0, WAIT_S)
+        assert wait_until(lambda: teleop_state(graph) == 'ENABLED', WAIT_S)
 
         # the pedal block 1 cm away from the trainee: pedal_detector and the mini-map
         before = page.evaluate("consoleApp.minimap.centre('clutch')")
@@ -216,7 +216,10 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
         # a tracker that goes silent: its foot leaves the mini-map
         relay.drop('right')
         page.wait_for("(() => { const f = consoleApp.minimap.feet.right;"
-                      " return performance.now() - f.t > 500; })()", 10.0)
+                      " return performance.now() - f.t > 500; })()", WAIT_S)
+    except BaseException:
+        print(graph.logs())
+        raise
     finally:
         if relay is not None:
             relay.close()
