@@ -1,8 +1,11 @@
 # Wrist Articulation 1 — touch the ball inside a glass cube without touching the glass,
-# once for each cube pose. Frames: `world` has its origin at the centre of the training
-# table's top surface, x forward (away from the trainee), y left, z up; lengths in m,
-# angles in rad, times in s. Prop poses are given in the fixture frame, which
-# `repetitions[k].fixture_pose` places in `world`.
+# once for each cube pose, with the jaws turned to point into the cube (within 15° of its
+# way in: straight down in the fixture frame, so the wrist follows the cube's tilt of up
+# to 0.5 rad); a touch at a wrong angle completes once the wrist is turned while it lasts.
+# Frames: `world` has its origin at the centre of the training table's top surface, x
+# forward (away from the trainee), y left, z up; lengths in m, angles in rad, times in s.
+# Prop poses are given in the fixture frame, which `repetitions[k].fixture_pose` places
+# in `world`.
 name: wrist_articulation_1
 title: Wrist Articulation 1
 instrument: PSM1
@@ -11,6 +14,7 @@ time_limit_s: 240.0
 avoid:
   - touching the glass (pushed hard, it breaks and ends the exercise)
   - pressing hard on the ball
+  - touching the ball with the jaws not pointing into the cube (it does not count)
 
 # Glass panes give a little (contact stiffness, N/m) and break when pushed harder than
 # break_force_n (N); pressing on the ball harder than excessive_force_n is reported.
@@ -28,12 +32,12 @@ approach: {name: opening, pose: {xyz: [0.0, 0.0, 0.095]}}
 
 repetitions:
   - fixture_pose: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
-  - fixture_pose: {xyz: [0.01, 0.015, 0.0], rpy: [0.20, 0.0, 0.6]}
-  - fixture_pose: {xyz: [-0.01, -0.01, 0.0], rpy: [0.0, -0.20, -0.5]}
+  - fixture_pose: {xyz: [0.01, 0.015, 0.0], rpy: [0.50, 0.0, 0.6]}
+  - fixture_pose: {xyz: [-0.01, -0.01, 0.0], rpy: [0.0, -0.50, -0.5]}
 
 steps:
-  - instruction: Touch the ball inside the glass cube without touching the glass.
-    success: {touch_role: target}
+  - instruction: Touch the ball inside the glass cube with the jaws pointing into the cube, without touching the glass.
+    success: {touch_role: target, tool_axis_within_deg: 15.0}
 
 penalties:
   glass_contact: {contact_role: glass, points: 5.0}
@@ -42,12 +46,12 @@ penalties:
 # Run-ending events (see /sim/events): breaking a pane fails the exercise at once.
 failure: [glass_broken]
 
-# Thresholds by calibrate: `calibrate --runs 3 --seed 1`, expert (level 1) medians of 3 passed sessions: time 24.103 s × 1.5, economy 3.188 m × 1.25, master workspace 0.389 m × 1.25, each rounded up
+# Thresholds by calibrate: `calibrate --runs 3 --seed 1`, expert (level 1) medians of 3 passed sessions: time 28.505 s × 1.5, economy 3.848 m × 1.25, master workspace 0.425 m × 1.25, each rounded up
 scoring:
-  time: {start_points: 50.0, threshold_s: 37.0, points_per_s: 1.0}
+  time: {start_points: 50.0, threshold_s: 43.0, points_per_s: 1.0}
   economy_of_motion:
     start_points: 50.0
-    threshold: 4.0            # summed link motion, m (+ rotation weighted below)
+    threshold: 4.9            # summed link motion, m (+ rotation weighted below)
     points_per_unit: 2.5
     rotation_weight_m_per_rad: 0.01
   # The da Vinci Skills Simulator penalty metrics: points_per_unit for every unit of the
@@ -56,7 +60,7 @@ scoring:
     instrument_collisions:   {threshold: 0.0, points_per_unit: 3.0}
     excessive_force:         {threshold: 0.0, points_per_unit: 3.0}
     instruments_out_of_view: {threshold: 1.0, points_per_unit: 1.0}
-    master_workspace_range:  {threshold: 0.49, points_per_unit: 40.0}
+    master_workspace_range:  {threshold: 0.54, points_per_unit: 40.0}
     drops:                   {threshold: 0.0, points_per_unit: 6.0}
     missed_targets:          {threshold: 0.0, points_per_unit: 4.0}
     misapplied_energy:       {threshold: 0.0, points_per_unit: 2.0}

@@ -62,22 +62,24 @@ def test_the_expert_outscores_the_novice(expert_and_novice, scenario):
     assert expert['total'] > novice['total']
 
 
-def test_wrist_articulation_2_is_done_with_the_wrist(monkeypatch):
+@pytest.mark.parametrize('scenario', ['wrist_articulation_1', 'wrist_articulation_2'])
+def test_wrist_articulation_is_done_with_the_wrist(monkeypatch, scenario):
     """Each repetition tilts the cube another way and its touches count only with the jaws
     within 15° of the way in: the expert's jaws turn by 45° and more over the run, and a
     trainee whose hand never turns does not finish."""
     joints = []
-    final = run_session(SessionSetup('wrist_articulation_2', level=1.0),
+    final = run_session(SessionSetup(scenario, level=1.0),
                         on_joints=lambda arm, q, t: joints.append(q) if arm == 'PSM1' else None)
     assert final['state'] == 'passed' and final['total'] >= EXPERT_MINIMUM_TOTAL
     turned = jaws_turn_deg(joints)
-    print(f"the expert's jaws turned through {turned:.1f}°")
+    print(f"{scenario}: the expert's jaws turned through {turned:.1f}°")
     assert turned >= 45.0
-    ball = far_ball()
-    assert closest_tip_approach_m(joints, ball.position_m) < ball.radius_m + 0.003
+    if scenario == 'wrist_articulation_2':
+        ball = far_ball()
+        assert closest_tip_approach_m(joints, ball.position_m) < ball.radius_m + 0.003
 
     monkeypatch.setattr(Trainee, '_turn_wrist', lambda self, obs, axis: 0.0)
-    stiff = run_session(SessionSetup('wrist_articulation_2', level=1.0, time_limit_s=30.0))
+    stiff = run_session(SessionSetup(scenario, level=1.0, time_limit_s=30.0))
     assert stiff['state'] == 'failed' and stiff['repetitions_completed'] == 0
     assert stiff['reason'] == 'time limit exceeded'
 

@@ -79,9 +79,9 @@ def test_malformed_yaml_names_the_file_and_line(tmp_path):
     (lambda d: d.pop('avoid'), r"field 'avoid': missing"),
     (lambda d: d.update(avoid=[]), r"field 'avoid': must name at least one thing"),
     # an unquoted 'a: b' in YAML is a mapping, not a line
-    (lambda d: d['avoid'].append({'touching the glass': 'it breaks'}),
-     r"field 'avoid\[2\]': must be a line of text"),
-    (lambda d: d['avoid'].append('x' * 121), r"field 'avoid\[2\]': must be a line of text"),
+    (lambda d: d['avoid'].insert(0, {'touching the glass': 'it breaks'}),
+     r"field 'avoid\[0\]': must be a line of text"),
+    (lambda d: d['avoid'].insert(0, 'x' * 121), r"field 'avoid\[0\]': must be a line of text"),
     # only a welded prop can be knocked loose; a detach speed must be positive
     (lambda d: d['props'][6].update(detach_speed_m_s=0.1),
      r"field 'props\[6\]\.detach_speed_m_s': only an attached prop"),

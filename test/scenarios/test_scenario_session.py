@@ -20,7 +20,11 @@ S = 1_000_000_000
 
 @pytest.fixture
 def session():
-    return ScenarioSession(load_scenario(SCENARIO))
+    """Wrist Articulation 1 with its touch judged on the contact alone (the tool axis has
+    its own tests below)."""
+    definition = load_scenario(SCENARIO)
+    steps = tuple(dataclasses.replace(s, tool_axis_within_deg=None) for s in definition.steps)
+    return ScenarioSession(dataclasses.replace(definition, steps=steps))
 
 
 def touch(role, repetition, instrument='PSM1', kind='contact_begin'):

@@ -4,11 +4,11 @@ The graph and headless lockstep are one composition with two executors (see
 test/bringup/test_one_wiring.py), and every one of the twelve scenarios is played by the
 expert headless with the same assertions (test/bringup/test_lockstep_sessions.py). Here
 every one of them is played through the graph as well, so that every path an exercise's
-work takes through the topics is exercised: touches and the clutch (Wrist Articulation 1,
-Clutch 1), the camera pedal and the scope pedal moving the ECM (Camera 0, Camera Targeting
-1), the energy pedals (Energy Switching 1), grasp, carry and place through the jaw topics
-(Sea Spikes, Ring Tower Transfer), following a wire (Roller Coaster); and the camera
-found, the clutch used and the wrist turned to touch (Wrist Articulation 2, recorded, its
+work takes through the topics is exercised: touches and the clutch (Clutch 1), the camera
+pedal and the scope pedal moving the ECM (Camera 0, Camera Targeting 1), the energy pedals
+(Energy Switching 1), grasp, carry and place through the jaw topics (Sea Spikes, Ring
+Tower Transfer), following a wire (Roller Coaster); and the wrist turned to touch (Wrist
+Articulation 1 and 2, the second with the camera found and the clutch used; recorded, their
 wrist joints read back from the bag). A novice's penalties go through the graph in the
 energy test below.
 
@@ -68,16 +68,16 @@ def run_graph_session(scenario, domain, tmp_path, *extra, time_limit_s=None, rec
     return code, final, output
 
 
-#: Played by the wrist test below, with its recording; every other scenario by the
+#: Played by the wrist test below, with their recordings; every other scenario by the
 #: expert test.
-WRIST_TEST = 'wrist_articulation_2'
-THROUGH_THE_GRAPH = tuple(n for n in list_scenarios(SCENARIOS) if n != WRIST_TEST)
+WRIST_TESTS = ('wrist_articulation_1', 'wrist_articulation_2')
+THROUGH_THE_GRAPH = tuple(n for n in list_scenarios(SCENARIOS) if n not in WRIST_TESTS)
 
 
 def test_there_are_twelve_scenarios_and_the_graph_plays_every_one():
     names = list_scenarios(SCENARIOS)
-    assert len(names) == 12 and WRIST_TEST in names
-    assert sorted((*THROUGH_THE_GRAPH, WRIST_TEST)) == sorted(names)
+    assert len(names) == 12 and set(WRIST_TESTS) <= set(names)
+    assert sorted((*THROUGH_THE_GRAPH, *WRIST_TESTS)) == sorted(names)
 
 
 # One rerun: on a fresh clone the expert on Sea Spikes 1 once completed no step in its 240 s
@@ -97,23 +97,23 @@ def test_the_expert_trainee_passes_the_scenario_through_the_graph(scenario, ros_
 
 
 @pytest.mark.timeout(600)
-def test_through_the_graph_the_expert_turns_the_wrist_on_wrist_articulation_2(ros_domain,
-                                                                              tmp_path):
-    """Wrist Articulation 2 wants the camera pedal, the clutch and a touch with the jaws
-    pointing into the tilted cube: the expert passes it through the graph, and the wrist
-    joints the recorder kept on
+@pytest.mark.parametrize('scenario', WRIST_TESTS)
+def test_through_the_graph_the_expert_turns_the_wrist(scenario, ros_domain, tmp_path):
+    """The wrist articulation exercises want a touch with the jaws pointing into the
+    tilted cube (Wrist Articulation 2 the camera pedal and the clutch as well): the expert
+    passes them through the graph, and the wrist joints the recorder kept on
     /PSM1/measured_js turn the jaws through 45° and more (as headless, in
     test/bringup/test_lockstep_sessions.py)."""
-    code, final, output = run_graph_session(WRIST_TEST, ros_domain, tmp_path, record=True)
+    code, final, output = run_graph_session(scenario, ros_domain, tmp_path, record=True)
     assert code == 0 and final is not None, output[-6000:]
     assert final['state'] == 'passed', output[-6000:]
     assert final['repetitions_completed'] == final['repetitions']
     assert final['total'] >= EXPERT_MINIMUM_TOTAL, json.dumps(final, indent=1)
-    with BagReader(tmp_path / 'bags' / WRIST_TEST) as reader:
+    with BagReader(tmp_path / 'bags' / scenario) as reader:
         joints = [m.message.position
                   for m in decoded_messages(reader, ['/PSM1/measured_js'])]
     turned = jaws_turn_deg(joints)
-    print(f"wrist_articulation_2 through the graph: total {final['total']:.2f}, the jaws "
+    print(f"{scenario} through the graph: total {final['total']:.2f}, the jaws "
           f"turned through {turned:.1f}° ({len(joints)} recorded joint states)")
     assert len(joints) > 1000 and turned >= 45.0
 
