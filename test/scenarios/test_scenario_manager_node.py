@@ -3,14 +3,18 @@ a run goes through its repetitions, is scored live, and the final breakdown reac
 dashboard that joins late."""
 import json
 
+import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from isle_academy_ros.geometry import transform
+from isle_academy_ros.scenarios.definition import load_scenario
+from isle_academy_ros.scenarios.placement import scene_for_repetition
 from isle_academy_ros.shell.messages import joint_state, pose_stamped
 from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED
+from ros_harness import REPO
 
 pytestmark = pytest.mark.graph
 
@@ -19,7 +23,16 @@ def latest(messages):
     return json.loads(messages[-1][1].data) if messages else {}
 
 
+def jaws_along(axis) -> np.ndarray:
+    """A rotation whose z axis (the way the jaws point) is ``axis``."""
+    z = np.asarray(axis, float) / np.linalg.norm(axis)
+    x = np.cross([0.0, 1.0, 0.0], z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
 def test_a_run_is_judged_from_contacts_and_scored_for_late_joiners(launcher, observer):
+    definition = load_scenario(REPO / 'config' / 'scenarios' / 'wrist_articulation_1.yaml')
     launcher.start('scenario_manager', params=['autostart:=false'])
     launcher.start('analytics')
     status = observer.collect(String, '/scenario/status', LATCHED)
@@ -52,6 +65,11 @@ def test_a_run_is_judged_from_contacts_and_scored_for_late_joiners(launcher, obs
     for k in range(repetitions):
         insertion += 0.01
         joints.publish(joint_state(['j'] * 6, now().to_msg(), [0, 0, insertion, 0, 0, 0]))
+        # the touch counts with the jaws pointing into the cube, as this repetition has it
+        axis = scene_for_repetition(definition, k).approach_axis
+        ecm.publish(pose_stamped(transform(None, [0, 0, 0]), 'world', now().to_msg()))
+        tip.publish(pose_stamped(transform(jaws_along(axis), [0, 0, 0.5]), 'ECM_tip',
+                                 now().to_msg()))
         contact('target', k)
         if k + 1 < repetitions:
             assert observer.wait_for(lambda: latest(status).get('state') == 'resetting', 10.0)
