@@ -117,10 +117,14 @@ class WorldContacts:
                 continue
             force = float(np.linalg.norm(c.getConstraintState(body.attach_cid)[:3]))
             if force > limit:
-                c.removeConstraint(body.attach_cid)
-                body.attach_cid = None
-                events.append(self._body_event('tower_detached', body, force, reason='force'))
+                events.append(self._detach(body, force, reason='force'))
         return events
+
+    def _detach(self, body: _Body, force: float, **details) -> SimEvent:
+        """Remove ``body``'s weld; the ``tower_detached`` event that says why."""
+        self.client.removeConstraint(body.attach_cid)
+        body.attach_cid = None
+        return self._body_event('tower_detached', body, force, **details)
 
     def _knocked_loose(self, body: _Body, arm: str, link: int, force: float) -> list[SimEvent]:
         """A welded body that an instrument's link strikes faster than its
@@ -136,10 +140,8 @@ class WorldContacts:
         speed = float(np.linalg.norm(velocity))
         if speed <= limit:
             return []
-        self.client.removeConstraint(body.attach_cid)
-        body.attach_cid = None
-        return [self._body_event('tower_detached', body, force, instrument=arm,
-                                 reason='speed', speed_m_s=round(speed, 4))]
+        return [self._detach(body, force, instrument=arm, reason='speed',
+                             speed_m_s=round(speed, 4))]
 
     def _update_grasps(self) -> list[SimEvent]:
         events = []
