@@ -42,6 +42,18 @@ def processes_on_domain(domain):
     return [p.pid for p in running_processes() if p.domain_id == domain]
 
 
+def left_running(domain, timeout_s: float = 10.0) -> list[str]:
+    """What still runs with our ROS_DOMAIN_ID once nothing has left for ``timeout_s``
+    (a process killed with SIGKILL takes a moment to leave /proc), as ``name (pid,
+    parent)``; empty as soon as nothing does."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        left = [p for p in running_processes() if p.domain_id == domain]
+        if not left or time.monotonic() > deadline:
+            return [f'{p.name} (pid {p.pid}, parent {p.parent})' for p in left]
+        time.sleep(0.1)
+
+
 @dataclass
 class WallDemo:
     """The demo on wall time as an outside user saw it: what the observer received, what

@@ -17,7 +17,7 @@ from jumps import steps_beyond_the_master
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
-from demo_run import SESSION, processes_on_domain, start_bringup
+from demo_run import SESSION, left_running, start_bringup
 from isle_academy_ros.analytics.rescore import score_bag
 from isle_academy_ros.bringup.graph import COMPOSED
 from isle_academy_ros.config import node_parameters
@@ -78,7 +78,7 @@ def kill_mid_session(domain, tmp_path, observer, victims, *extra, expect=0,
     finally:
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGKILL)
-    assert processes_on_domain(domain) == []
+    assert left_running(domain) == [], text
     return text
 
 
