@@ -23,6 +23,19 @@ __all__ = ['ConsoleGraph', 'open_page']
 class ConsoleGraph:
     def __init__(self, tmp: Path, tracked_feet: bool = False) -> None:
         self.lease = DomainLease()
+        # The observer listens before any node starts: the teleop state is an event sent
+        # on change only, and ik_controller sends ENABLED about 2 s after it starts (a
+        # fresh run once lost it to a slow discovery, and waited for PSM1 in vain).
+        self.observer = Observer(self.lease.domain_id, 'console_test_observer')
+        obs = self.observer
+        self.tips = obs.collect(PoseStamped, '/PSM1/measured_cp')
+        self.masters = obs.collect(PoseStamped, '/MTMR/measured_cp')
+        self.status = obs.collect(String, '/scenario/status', LATCHED)
+        self.refusals = obs.collect(String, '/console/bridge/refusals', EVENTS)
+        self.clutch = obs.collect(Joy, '/footpedals/clutch', EVENTS)
+        self.following = obs.collect(Bool, '/MTMR_PSM1/following', EVENTS)
+        self.states = obs.collect(String, '/MTMR_PSM1/current_state', EVENTS)
+        self.jaw = obs.collect(JointState, '/PSM1/jaw/measured_js')
         self.launcher = NodeLauncher(self.lease.domain_id, tmp)
         url_file = tmp / 'console_url.txt'
         self.launcher.start('arm_sim', param_files=[CONFIG / 'arm_sim.yaml', CONFIG / 'cart.yaml'])
@@ -46,16 +59,6 @@ class ConsoleGraph:
             bridge_params.append('pedals_from:=feet')
         self.launcher.start('bridge', param_files=[CONFIG / 'bridge.yaml', CONFIG / 'console.yaml'],
                             params=bridge_params)
-        self.observer = Observer(self.lease.domain_id, 'console_test_observer')
-        obs = self.observer
-        self.tips = obs.collect(PoseStamped, '/PSM1/measured_cp')
-        self.masters = obs.collect(PoseStamped, '/MTMR/measured_cp')
-        self.status = obs.collect(String, '/scenario/status', LATCHED)
-        self.refusals = obs.collect(String, '/console/bridge/refusals', EVENTS)
-        self.clutch = obs.collect(Joy, '/footpedals/clutch', EVENTS)
-        self.following = obs.collect(Bool, '/MTMR_PSM1/following', EVENTS)
-        self.states = obs.collect(String, '/MTMR_PSM1/current_state', EVENTS)
-        self.jaw = obs.collect(JointState, '/PSM1/jaw/measured_js')
         assert wait_until(url_file.is_file, 60.0), 'the bridge did not start'
         self.url = url_file.read_text().strip()
         self.base = self.url.split('/?')[0]
