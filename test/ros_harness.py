@@ -27,13 +27,19 @@ __all__ = ['REPO', 'CONFIG', 'DomainLease', 'ros_environment', 'NodeLauncher', '
 
 
 class DomainLease:
-    """An exclusive ROS_DOMAIN_ID (1..101) for as long as the lease is held."""
+    """An exclusive ROS_DOMAIN_ID (1..101) for as long as the lease is held; never the one
+    the tests themselves run with (a developer's shell often sets ROS_DOMAIN_ID: leased,
+    the test run's own processes would count as the session's, and its nodes would meet
+    whatever else runs there)."""
 
     def __init__(self) -> None:
         LOCK_DIR.mkdir(parents=True, exist_ok=True)
         start = (os.getpid() * 7919 + time.monotonic_ns()) % 101
+        own = os.environ.get('ROS_DOMAIN_ID', '')
         for offset in range(101):
             domain = 1 + (start + offset) % 101
+            if str(domain) == own.strip():
+                continue
             handle = open(LOCK_DIR / f'{domain}.lock', 'w')  # noqa: SIM115
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
