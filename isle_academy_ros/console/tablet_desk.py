@@ -42,7 +42,7 @@ class TabletDesk:
         self.pub = node.create_publisher(String, TABLET_STATE_TOPIC, qos_profiles.LATCHED)
         for pair in (f'{mtm}_{psm}' for mtm in MASTERS for psm in PSM_ARMS):
             node.create_subscription(String, f'/{pair}/current_state',
-                                     partial(self._on_teleop, pair), qos_profiles.EVENTS)
+                                     partial(self._on_teleop, pair), qos_profiles.LATCHED)
         names = (VIEWER_NODE, PEDAL_NODE) if pedals_from_feet else (VIEWER_NODE,)
         self.setters = {n: node.create_client(SetParameters, f'/{n}/set_parameters')
                         for n in names}

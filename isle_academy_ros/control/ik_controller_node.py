@@ -112,11 +112,11 @@ class IKController(GraphNode):
             sample(PoseStamped, f'/{mtm}/measured_cp', self.on_master, mtm)
             sample(JointState, f'/{mtm}/gripper/measured_js', self.on_gripper, mtm)
             self.pubs['workspace_limited', mtm] = self.create_publisher(
-                Bool, f'/{mtm}/workspace_limited', EVENTS)
+                Bool, f'/{mtm}/workspace_limited', LATCHED)
             for psm in PSMS:
                 self.pubs['state', (mtm, psm)] = (
-                    self.create_publisher(String, f'/{mtm}_{psm}/current_state', EVENTS),
-                    self.create_publisher(Bool, f'/{mtm}_{psm}/following', EVENTS))
+                    self.create_publisher(String, f'/{mtm}_{psm}/current_state', LATCHED),
+                    self.create_publisher(Bool, f'/{mtm}_{psm}/following', LATCHED))
         for psm in PSMS:
             # Only needed until the first command: the arm's setpoint, the last command it
             # took (a restarted controller goes on from there, not from a lagging pose).

@@ -23,9 +23,9 @@ __all__ = ['ConsoleGraph', 'open_page']
 class ConsoleGraph:
     def __init__(self, tmp: Path, tracked_feet: bool = False) -> None:
         self.lease = DomainLease()
-        # The observer listens before any node starts: the teleop state is an event sent
-        # on change only, and ik_controller sends ENABLED about 2 s after it starts (a
-        # fresh run once lost it to a slow discovery, and waited for PSM1 in vain).
+        # The observer listens before any node starts, so it hears every teleop state
+        # change; the states are latched too, so the current one arrives however late the
+        # match (a fresh run's observer once missed the ENABLED sent ~2 s after start).
         self.observer = Observer(self.lease.domain_id, 'console_test_observer')
         obs = self.observer
         self.tips = obs.collect(PoseStamped, '/PSM1/measured_cp')
@@ -33,8 +33,8 @@ class ConsoleGraph:
         self.status = obs.collect(String, '/scenario/status', LATCHED)
         self.refusals = obs.collect(String, '/console/bridge/refusals', EVENTS)
         self.clutch = obs.collect(Joy, '/footpedals/clutch', EVENTS)
-        self.following = obs.collect(Bool, '/MTMR_PSM1/following', EVENTS)
-        self.states = obs.collect(String, '/MTMR_PSM1/current_state', EVENTS)
+        self.following = obs.collect(Bool, '/MTMR_PSM1/following', LATCHED)
+        self.states = obs.collect(String, '/MTMR_PSM1/current_state', LATCHED)
         self.jaw = obs.collect(JointState, '/PSM1/jaw/measured_js')
         self.launcher = NodeLauncher(self.lease.domain_id, tmp)
         url_file = tmp / 'console_url.txt'

@@ -62,7 +62,8 @@ def move(page, graph, presses: list[tuple[str, int]], attempts: int = 8) -> np.n
     holds and re-anchors (by design), losing the presses made meanwhile; such an attempt is
     made again."""
     for _ in range(attempts):
-        assert wait_until(lambda: following(graph) is True, WAIT_S), 'PSM1 is not following'
+        assert wait_until(lambda: following(graph) is True, WAIT_S), \
+            f'PSM1 is not following (states heard: {teleop_states(graph)})\n{graph.logs()}'
         start = settle(graph)
         mark = len(graph.following)
         for key, times in presses:
@@ -86,6 +87,10 @@ def move(page, graph, presses: list[tuple[str, int]], attempts: int = 8) -> np.n
 
 def teleop_state(graph) -> str | None:
     return graph.states[-1][1].data if graph.states else None
+
+
+def teleop_states(graph) -> list[str]:
+    return [m.data for _, m in list(graph.states)]
 
 
 def following(graph) -> bool | None:

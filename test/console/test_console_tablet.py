@@ -174,7 +174,8 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
         page.evaluate("consoleApp.connection.publish('/footpedals/clutch', "
                       "'sensor_msgs/msg/Joy', {header: {stamp: {sec: 0, nanosec: 0}, "
                       "frame_id: ''}, axes: [], buttons: [1]})")
-        assert wait_until(lambda: graph.refused('/footpedals/clutch', 'tracked feet'), WAIT_S)
+        assert wait_until(lambda: graph.refused('/footpedals/clutch', 'tracked feet'), WAIT_S), \
+            f'refused on /footpedals/clutch: {graph.refused("/footpedals/clutch")}'
 
         # the head height is refused while PSM1 follows the master
         assert wait_until(lambda: teleop_state(graph) == 'ENABLED', WAIT_S)

@@ -9,7 +9,8 @@ import pytest
 from browser import WEB, Browser
 from console_graph import WAIT_S, open_page
 from ros_harness import wait_until
-from test_console_browser import ALPHA, ensure_running, following, settle, tip_view
+from test_console_browser import ALPHA, ensure_running, following, settle, teleop_states, \
+    tip_view
 
 pytestmark = [pytest.mark.graph, pytest.mark.browser]
 
@@ -24,7 +25,8 @@ def xr_move(page, graph, expression: str, attempts: int = 8) -> np.ndarray:
     """Run ``expression`` (moves an emulated device) and return the tip's motion in the
     camera view, from an attempt in which PSM1 kept following (see test_console_browser)."""
     for attempt in range(attempts):
-        assert wait_until(lambda: following(graph) is True, WAIT_S), 'PSM1 is not following'
+        assert wait_until(lambda: following(graph) is True, WAIT_S), \
+            f'PSM1 is not following (states heard: {teleop_states(graph)})\n{graph.logs()}'
         start = settle(graph)
         mark = len(graph.following)
         page.evaluate(expression)

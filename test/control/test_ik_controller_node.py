@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState, Joy
-from std_msgs.msg import String
+from std_msgs.msg import Bool, String
 
 from isle_academy_ros.geometry import inverse, transform
 from isle_academy_ros.geometry.frames import T_TIP_VIEW
 from isle_academy_ros.shell.processes import StopTimeouts, start_process
 from isle_academy_ros.shell.messages import ns_to_stamp, pose_stamped, pose_to_matrix
-from isle_academy_ros.shell.qos import EVENTS
+from isle_academy_ros.shell.qos import EVENTS, LATCHED
 from ros_harness import CONFIG, REPO, ros_environment
 
 pytestmark = pytest.mark.graph
@@ -125,6 +125,12 @@ def test_master_motion_moves_the_instrument_by_the_scale_and_clutch_holds_it(lau
 
     console.press_clutch(True)
     assert observer.wait_for(lambda: states and states[-1][1].data == 'CLUTCHED', 20.0)
+    # A late joiner (a tablet, a dashboard) is told the current state, sent once on change.
+    late_state = observer.collect(String, '/MTMR_PSM1/current_state', LATCHED)
+    late_following = observer.collect(Bool, '/MTMR_PSM1/following', LATCHED)
+    assert observer.wait_for(lambda: late_state and late_following, 20.0), \
+        'a late subscriber was not told the teleop state'
+    assert (late_state[-1][1].data, late_following[-1][1].data) == ('CLUTCHED', False)
     assert settled(observer, tips)
     held = tip_in_view(tips)
     console.position = MASTER_HOME                      # re-centre the hand while clutched
