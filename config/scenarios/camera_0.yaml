@@ -30,15 +30,15 @@ steps:
 penalties:
   environment_collision: {contact_role: environment, points: 2.0}
 
-# Thresholds by calibrate: `calibrate --runs 3 --seed 1`, expert (level 1) medians of 3 passed sessions: time 29.642 s × 1.5, economy 3.459 m × 1.25, master workspace 0.356 m × 1.25, each rounded up
+# Thresholds by calibrate: `calibrate --runs 3 --seed 1`, expert (level 1) medians of 3 passed sessions: time 29.541 s × 1.5, economy 3.436 m × 1.25, master workspace 0.371 m × 1.25, each rounded up
 scoring:
   time: {start_points: 50.0, threshold_s: 45.0, points_per_s: 1.0}
-  economy_of_motion: {start_points: 50.0, threshold: 4.4, points_per_unit: 2.5, rotation_weight_m_per_rad: 0.01}
+  economy_of_motion: {start_points: 50.0, threshold: 4.3, points_per_unit: 2.5, rotation_weight_m_per_rad: 0.01}
   penalties:
     instrument_collisions:   {threshold: 0.0, points_per_unit: 3.0}
     excessive_force:         {threshold: 0.0, points_per_unit: 3.0}
     instruments_out_of_view: {threshold: 1.0, points_per_unit: 1.0}
-    master_workspace_range:  {threshold: 0.45, points_per_unit: 40.0}
+    master_workspace_range:  {threshold: 0.47, points_per_unit: 40.0}
     drops:                   {threshold: 0.0, points_per_unit: 6.0}
     missed_targets:          {threshold: 0.0, points_per_unit: 4.0}
     misapplied_energy:       {threshold: 1.5, points_per_unit: 2.0}

@@ -49,7 +49,7 @@ penalties:
   glass_contact: {contact_role: glass, points: 5.0}
   environment_collision: {contact_role: environment, points: 2.0}
 
-# Thresholds by calibrate: `calibrate --runs 3 --seed 1`, expert (level 1) medians of 3 passed sessions: time 49.569 s × 1.5, economy 5.971 m × 1.25, master workspace 0.425 m × 1.25, each rounded up
+# Thresholds by calibrate: `calibrate --runs 3 --seed 1`, expert (level 1) medians of 3 passed sessions: time 49.548 s × 1.5, economy 5.964 m × 1.25, master workspace 0.425 m × 1.25, each rounded up
 scoring:
   time: {start_points: 50.0, threshold_s: 75.0, points_per_s: 1.0}
   economy_of_motion: {start_points: 50.0, threshold: 7.5, points_per_unit: 2.5, rotation_weight_m_per_rad: 0.01}

@@ -208,7 +208,7 @@ class _Lockstep:
             state = self.world.arm_state(arm)
             q = state.position
             if arm == 'ECM' or self.console.needs_measured(arm):    # as ik_controller
-                self.console.measured_joints(arm, q if arm == 'ECM' else state.setpoint, now)
+                self.console.measured_joints(arm, state.setpoint, now)
             if arm in PSM_ARMS:
                 self.keeper.on_joints(arm, q, now)
                 if self.on_joints is not None:

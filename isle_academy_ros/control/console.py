@@ -5,12 +5,14 @@ Each period, for each master/instrument pair (MTMR drives ``mtmr_drives``, MTML 
 other PSM; the arm-switch pedal swaps them): the master pose (HRSV, clamped into the
 console workspace) gives the desired instrument pose in the camera view
 (:class:`~isle_academy_ros.control.teleop.TeleopPair`); that pose is taken into the arm's
-base frame through the ECM tip (forward kinematics of the measured ECM joints, with the
-selected scope) and the cart mount, solved by IK from the last command (warm start, step
+base frame through the ECM tip (forward kinematics of the ECM's setpoint joints, with the
+selected scope: the view the endoscope was commanded to, so a camera still settling after
+a move does not drag the instruments along) and the cart mount, solved by IK from the last command (warm start, step
 bounded by ``max_joint_velocity`` × period) and commanded. IK runs only when an input
 changed or the last solve had not arrived yet; an unchanged command is repeated every
 ``1 / hold_publish_rate_hz``. A fresh external ``servo_cp`` takes precedence over the
-master for that arm. Clutch or camera pedal, a stale or invalid input (NaN/inf, non-unit
+master for that arm. Clutch or camera pedal (and after a camera move, until the ECM reports
+the last camera command taken), a stale or invalid input (NaN/inf, non-unit
 quaternion, older than ``input_timeout_s``) make the arm hold, and so does a gap in the
 periods themselves (:meth:`Console.after_gap`: the controller's process stalled);
 following resumes with every anchor re-taken so nothing jumps.
@@ -41,6 +43,11 @@ __all__ = ['MASTERS', 'PSMS', 'PEDALS', 'ConsoleConfig', 'console_config', 'Cons
 MASTERS = ('MTMR', 'MTML')
 PSMS = PSM_ARMS
 PEDALS = ('clutch', 'camera', 'cam_minus', 'arm_switch')
+
+#: After a camera move the instruments hold until the ECM's setpoint is within this of the
+#: last camera command (rad, m), or for this long (s) at most.
+CAMERA_TAKEN_RAD = 1e-6
+CAMERA_SETTLE_S = 0.25
 
 #: Output kinds that command an arm: only the newest of each per arm needs sending.
 COMMANDS = ('servo_jp', 'jaw', 'ecm_servo_jp')
@@ -161,6 +168,7 @@ class Console:
         self.states = {}
         self.pedals = {name: 0 for name in PEDALS}
         self.ecm_tip = None                               # T_world_ECMtip
+        self.ecm_sent = None        # (q, ns): the last camera command, until the ECM took it
         self.view_key, self.world_view = None, None
         self.solves = 0
 
@@ -182,10 +190,12 @@ class Console:
 
     def measured_joints(self, arm: str, q: np.ndarray, now_ns: int, stamp_ns: int = 0,
                         what: str = 'joints') -> list[Output]:
-        """Where an arm stands: for PSM1/PSM2 its setpoint joints (where commanding starts,
-        so a controller started again mid-session goes on from the last command the arm
-        took, as the dVRK's teleop anchors on the PSM setpoint), for the ECM its measured
-        joints (which place the endoscope view). Refused (a warning naming ``what``) when
+        """Where an arm stands: its setpoint joints, the last command it took. For PSM1/PSM2
+        commanding starts there (a controller started again mid-session goes on from the
+        last command the arm took, as the dVRK's teleop anchors on the PSM setpoint); for
+        the ECM they place the view the masters map into and camera control starts there
+        (the measured view lags while the arm settles: mapping into it would move an
+        instrument with the settling camera, a held ring with it). Refused (a warning naming ``what``) when
         stamped more than ``max_stamp_age_s`` before ``now_ns``."""
         refusal = self._too_old(what, stamp_ns, now_ns)
         if refusal:
@@ -277,7 +287,7 @@ class Console:
             self.world_view = self.ecm_tip @ ECM_SCOPE_TIPS[self.scope_deg] @ T_TIP_VIEW
         camera = self.pedals['camera'] == 1
         self._cycle_camera(camera, now_ns, out)
-        hold = camera or self.pedals['clutch'] == 1
+        hold = camera or self.pedals['clutch'] == 1 or self._camera_settling(now_ns)
         for mtm, psm in self.assignment():
             self._cycle_arm(mtm, psm, hold, now_ns, out)
         return out
@@ -303,8 +313,23 @@ class Console:
             R_b_view = (forward_kinematics(ECM_CHAIN, q) @ ECM_SCOPE_TIPS[self.scope_deg]
                         @ T_TIP_VIEW)[:3, :3]
             self.camera.engage((right + left) / 2, right - left, q, R_b_view)
-        out.append(Output('ecm_servo_jp', 'ECM',
-                          self.camera.update((right + left) / 2, right - left)))
+        q = self.camera.update((right + left) / 2, right - left)
+        self.ecm_sent = (q, now_ns)
+        out.append(Output('ecm_servo_jp', 'ECM', q))
+
+    def _camera_settling(self, now_ns: int) -> bool:
+        """After a camera move, until the ECM reports it took the last command (or for
+        ``CAMERA_SETTLE_S`` at most): the view still changes meanwhile, and an instrument
+        engaged in it would be dragged along (a held ring pulled off its wire)."""
+        if self.ecm_sent is None or self.pedals['camera'] == 1:
+            return False
+        q, sent_ns = self.ecm_sent
+        taken = self.measured['ECM'].value
+        if (taken is not None and np.max(np.abs(taken - q)) <= CAMERA_TAKEN_RAD) or \
+                now_ns - sent_ns > CAMERA_SETTLE_S * 1e9:
+            self.ecm_sent = None
+            return False
+        return True
 
     def _instrument_in_view(self, psm: str) -> np.ndarray:
         return inverse(self.world_view) @ self.bases[psm] @ forward_kinematics(

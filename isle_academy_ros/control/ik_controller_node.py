@@ -130,7 +130,7 @@ class IKController(GraphNode):
                 PoseStamped, f'/{psm}/setpoint_cp', STREAM)
             self.pubs['jaw', psm] = self.create_publisher(JointState, f'/{psm}/jaw/servo_jp',
                                                           STREAM)
-        sample(JointState, '/ECM/measured_js', self.on_measured, 'ECM')
+        sample(JointState, '/ECM/setpoint_js', self.on_measured, 'ECM')
         self.pubs['ecm_servo_jp', 'ECM'] = self.create_publisher(JointState, '/ECM/servo_jp',
                                                                  STREAM)
         self.pubs['scope', None] = self.create_publisher(String, '/ECM/scope', LATCHED)
@@ -186,7 +186,7 @@ class IKController(GraphNode):
 
     def on_measured(self, arm, msg):
         chain = ECM_CHAIN if arm == 'ECM' else PSM_CHAIN
-        topic = f"/{arm}/{'measured_js' if arm == 'ECM' else 'setpoint_js'}"
+        topic = f'/{arm}/setpoint_js'
         try:
             q = joint_positions(msg, chain.dof, chain.joint_names)
         except ValueError as err:

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
-from isle_academy_ros.control.console import Console, ConsoleConfig, Output, latest_commands
+from isle_academy_ros.control.console import CAMERA_SETTLE_S, Console, ConsoleConfig, Output, \
+    latest_commands
 from isle_academy_ros.robot.kinematics import ECM_CHAIN, ECM_SCOPE_TIPS, PSM_CHAIN, \
     forward_kinematics
 from isle_academy_ros.geometry import inverse, transform
@@ -41,7 +42,7 @@ def tip_in_view(c, psm='PSM1', scope=0):
             @ forward_kinematics(PSM_CHAIN, c.commanded[psm]))[:3, 3]
 
 
-def test_the_ecm_tip_comes_from_the_measured_ecm_joints():
+def test_the_ecm_tip_comes_from_the_ecm_joints_given():
     c = console()
     np.testing.assert_allclose(c.ecm_tip, CART.bases['ECM'] @ forward_kinematics(
         ECM_CHAIN, np.array(CART.ecm_joint_positions)))
@@ -150,3 +151,47 @@ def test_a_gap_in_the_periods_holds_the_arm_and_following_resumes_without_a_jump
     run(c, 2020 * MS, 5, moved)
     assert c.pairs['PSM1'].state == 'ENABLED'
     assert np.allclose(c.commanded['PSM1'], before, atol=1e-9)
+
+
+def camera_move(c):
+    """Both masters still, then the camera pedal held while the right one moves 2 cm and
+    released: the ECM commands sent, and a feed(now_ns) that runs a period with the
+    masters where they are."""
+    left = transform(None, MASTER[:3, 3] * [1, -1, 1])
+    right = MASTER
+
+    def feed(now_ns):
+        return c.master('MTMR', right, now_ns, now_ns) + \
+            c.master('MTML', left, now_ns, now_ns) + c.cycle(now_ns)
+    out = [o for k in range(5) for o in feed(k * MS)]
+    assert Output('state', ('MTMR', 'PSM1'), 'ENABLED') in out
+    c.pedal('camera', 1)
+    right = transform(None, MASTER[:3, 3] + [0.0, 0.02, 0.0])
+    sent = [o.value for k in range(5, 100) for o in feed(k * MS) if o.kind == 'ecm_servo_jp']
+    assert np.max(np.abs(sent[-1] - np.array(CART.ecm_joint_positions))) > 1e-3
+    c.pedal('camera', 0)
+    return sent, feed
+
+
+def test_after_a_camera_move_the_instruments_hold_until_the_ecm_took_the_last_command():
+    """Released, the camera pedal gives the masters back to the instruments only once the
+    ECM reports the last camera command as its setpoint: until then the view still moves,
+    and an instrument following in it would be dragged along."""
+    c = console()
+    sent, feed = camera_move(c)
+    held = c.commanded['PSM1'].copy()
+    waiting = [o for k in range(100, 150) for o in feed(k * MS)]
+    assert not [o for o in waiting if o.kind == 'state' and o.value == 'ENABLED']
+    np.testing.assert_array_equal(c.commanded['PSM1'], held)
+    c.measured_joints('ECM', np.array(CART.ecm_joint_positions), 150 * MS)   # not yet
+    assert Output('state', ('MTMR', 'PSM1'), 'ENABLED') not in feed(150 * MS)
+    c.measured_joints('ECM', sent[-1], 151 * MS)          # the last one: the view is still
+    assert Output('state', ('MTMR', 'PSM1'), 'ENABLED') in feed(151 * MS)
+
+
+def test_an_ecm_that_never_reports_the_camera_command_holds_the_instruments_briefly():
+    c = console()
+    _, feed = camera_move(c)
+    resumed = next(k for k in range(100, 1000)
+                   if Output('state', ('MTMR', 'PSM1'), 'ENABLED') in feed(k * MS))
+    assert (resumed - 99) * MS / 1e9 == pytest.approx(CAMERA_SETTLE_S, abs=0.003)

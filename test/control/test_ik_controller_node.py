@@ -23,6 +23,7 @@ from ros_harness import CONFIG, REPO, ros_environment
 pytestmark = pytest.mark.graph
 
 MASTER_HOME = np.array([0.35, -0.12, -0.25])
+HOME_JOINTS = np.array([0.0, 0.0, 0.12, 0.0, 0.0, 0.0])   # PSM joints (rad, m)
 
 
 class Console:
@@ -351,7 +352,6 @@ def test_console_features_scale_topic_scope_toggle_arm_switch_and_camera_pedal(l
                                                                                observer):
     from std_msgs.msg import Float64
 
-    from isle_academy_ros.shell.qos import LATCHED
     launcher.start('arm_sim', param_files=[CONFIG / 'cart.yaml', CONFIG / 'arm_sim.yaml'])
     launcher.start('ik_controller', param_files=[CONFIG / 'cart.yaml',
                                                  CONFIG / 'ik_controller.yaml'],
@@ -389,3 +389,47 @@ def test_console_features_scale_topic_scope_toggle_arm_switch_and_camera_pedal(l
                              > 0.01, 10.0)
     pedals['camera'].publish(Joy(axes=[], buttons=[0]))
     assert observer.wait_for(lambda: swapped[-1][1].data == 'ENABLED', 10.0)
+
+
+def test_the_masters_map_into_the_view_the_ecm_was_commanded_to_not_the_settling_one(
+        launcher, observer):
+    """The view comes from /ECM/setpoint_js: with the master still, an ECM whose measured
+    joints still swing (a camera settling after a move) leaves the instrument where it is;
+    a new ECM setpoint (the camera moved) carries the instrument along with the view."""
+    from isle_academy_ros.robot.cart import CART_PARAMETER_DEFAULTS, cart_from_parameters
+    from isle_academy_ros.robot.kinematics import ECM_CHAIN, PSM_CHAIN
+    from isle_academy_ros.shell.messages import joint_state
+
+    launcher.start('ik_controller', param_files=[CONFIG / 'ik_controller.yaml',
+                                                 CONFIG / 'cart.yaml'])
+    commands = observer.collect(JointState, '/PSM1/servo_jp')
+    states = observer.collect(String, '/MTMR_PSM1/current_state', LATCHED)
+    cart = cart_from_parameters(lambda n: CART_PARAMETER_DEFAULTS[n])
+    ecm = {'setpoint': np.array(cart.ecm_joint_positions, dtype=float)}
+    publishers = {topic: observer.publisher(JointState, topic)
+                  for topic in ('/PSM1/setpoint_js', '/ECM/setpoint_js', '/ECM/measured_js')}
+    t0 = time.monotonic()
+
+    def arms():                  # the arms as arm_sim would report them, at 100 Hz
+        stamp = observer.node.get_clock().now().to_msg()
+        swing = np.zeros(ECM_CHAIN.dof)
+        swing[0] = 0.05 * math.sin(2 * math.pi * 2.0 * (time.monotonic() - t0))
+        for topic, names, q in (('/PSM1/setpoint_js', PSM_CHAIN.joint_names, HOME_JOINTS),
+                                ('/ECM/setpoint_js', ECM_CHAIN.joint_names, ecm['setpoint']),
+                                ('/ECM/measured_js', ECM_CHAIN.joint_names,
+                                 ecm['setpoint'] + swing)):
+            publishers[topic].publish(joint_state(names, stamp, q))
+    observer.node.create_timer(0.01, arms)
+    Console(observer)
+    assert observer.wait_for(lambda: states and states[-1][1].data == 'ENABLED'
+                             and len(commands) > 20, 30.0), 'teleop never engaged'
+
+    mark = len(commands)
+    assert observer.wait_for(lambda: len(commands) >= mark + 100, 10.0)   # ≥ 1 s, two swings
+    held = np.array([m.position for _, m in list(commands)[mark:]])
+    assert float(np.max(np.ptp(held, axis=0))) < 1e-9, 'the instrument swung with the camera'
+
+    ecm['setpoint'] = ecm['setpoint'] + [0.05, 0.0, 0.0, 0.0]     # the camera moved: 0.05 rad
+    assert observer.wait_for(lambda: float(np.max(np.abs(
+        np.array(commands[-1][1].position) - held[-1]))) > 1e-3, 10.0), \
+        'the instrument did not stay in the moved view'
