@@ -114,3 +114,26 @@ def test_on_wrist_articulation_2_the_ball_is_found_with_the_camera_and_reached_w
     closest = closest_tip_approach_m(joints, far_ball().position_m)
     print(f'without the clutch the tip came no closer to the ball than {100 * closest:.1f} cm')
     assert closest > 0.04
+
+
+@pytest.mark.parametrize('scenario', ['roller_coaster_2', 'sea_spikes_2'])
+def test_the_ring_goes_on_only_after_the_camera_and_the_clutch(scenario, monkeypatch):
+    """With the ring held, the view is centred on where it goes (the wire's top marker, a
+    spike; off the view axis when the step starts), then the hands re-centred by the
+    clutch: a trainee that never presses the camera pedal, or never clutches, takes the ring
+    and completes no repetition, and the one that never clutches runs its masters out past
+    the range the exercise allows."""
+    def session(**patches):
+        with monkeypatch.context() as patch:
+            for name, fn in patches.items():
+                patch.setattr(Trainee, name, fn)
+            return run_session(SessionSetup(scenario, level=1.0, time_limit_s=40.0))
+
+    def workspace(final):
+        return next(p for p in final['penalties'] if p['name'] == 'master_workspace_range')
+
+    for final in (session(_centre_camera=lambda self, obs: None),
+                  session(_recentre=never_clutches)):
+        assert final['state'] == 'failed' and final['repetitions_completed'] == 0
+        assert final['reason'] == 'time limit exceeded'
+    assert workspace(final)['value'] > workspace(final)['threshold']
