@@ -85,12 +85,13 @@ def move(page, graph, presses: list[tuple[str, int]], attempts: int = 8) -> np.n
     raise AssertionError(f'PSM1 was held in each of {attempts} attempts')
 
 
-def teleop_state(graph) -> str | None:
-    return graph.states[-1][1].data if graph.states else None
-
-
 def teleop_states(graph) -> list[str]:
     return [m.data for _, m in list(graph.states)]
+
+
+def teleop_state(graph) -> str | None:
+    """The last teleop state heard, if any."""
+    return (teleop_states(graph) or [None])[-1]
 
 
 def following(graph) -> bool | None:
