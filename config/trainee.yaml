@@ -1,7 +1,6 @@
 # trainee: the emulated person. Hand homes in HRSV (m); skill in SI units.
 trainee:
   ros__parameters:
-    instrument: PSM1
     rate_hz: 90.0                     # VR device rate
     right_hand_home_m: [0.35, -0.12, -0.25]
     left_hand_home_m: [0.35, 0.12, -0.25]

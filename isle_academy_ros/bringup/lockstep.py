@@ -31,7 +31,7 @@ from isle_academy_ros.input.observation import SceneView
 from isle_academy_ros.input.skill import TRAIT_LEVEL_PREFIX, skill_from_parameters
 from isle_academy_ros.input.trainee import DEVICE_RATE_HZ, Trainee, hand_homes_from_parameters
 from isle_academy_ros.input.vr_mapping import gripper_from_trigger
-from isle_academy_ros.interfaces.events import ScenarioEvent
+from isle_academy_ros.interfaces.events import FOLLOWING, ScenarioEvent
 from isle_academy_ros.pedals.detection import PedalDetector, detector_config
 from isle_academy_ros.pedals.layout import load_pedal_layout
 from isle_academy_ros.robot.arms import PSM_ARMS
@@ -141,6 +141,7 @@ class _Lockstep:
         self.view = SceneView()
         self.camera = camera_from_parameters(sim)
         self.pedals_shown: set[str] = set()
+        self.drives: str | None = None    # the PSM the right master was last seen following
         self.scope_deg = self.console.scope_deg
         self.scene = None
         self.ended_ns = None
@@ -167,6 +168,8 @@ class _Lockstep:
                 self.world.set_jaw_setpoint(out.arm, out.value)
             elif out.kind == 'ecm_servo_jp':
                 self.world.set_joint_setpoint('ECM', out.value)
+            elif out.kind == 'state' and out.arm[0] == 'MTMR' and out.value == FOLLOWING:
+                self.drives = out.arm[1]           # as /MTMR_<PSM>/following shows it
             elif out.kind == 'scope':
                 self.scope_deg = int(out.value)
                 self._scenario_events(self.session.on_scope(self.scope_deg, now))
@@ -191,7 +194,7 @@ class _Lockstep:
         ecm = self.world.arm_state('ECM').tip_world
         tip = self.world.arm_state(self.session.definition.instrument).tip_world
         obs = self.view.observe(self.session.status(now), ecm, inverse(ecm) @ tip,
-                                self.scope_deg, self.pedals_shown)
+                                self.scope_deg, self.pedals_shown, self.drives)
         devices = self.trainee.step(dt, obs)
         for mtm, hand, trigger in (('MTMR', devices.right_hand, devices.right_trigger),
                                    ('MTML', devices.left_hand, devices.left_trigger)):

@@ -5,7 +5,7 @@ sampled from /proc; a JSON report, RSS over time as a PNG and a verdict on growt
 session ended with a final, no node died and no node log holds a traceback; 1
 otherwise, 2 for bad arguments, 130 after Ctrl-C (the sessions so far are reported).
 
-    soak --duration-s 3600 --out soak/        # the twelve scenarios in turn, wall time
+    soak --duration-s 3600 --out soak/        # the scenarios in turn, wall time
     soak --duration-s 180 --scenario wrist_articulation_1 --out /tmp/soak
 """
 from __future__ import annotations

@@ -54,16 +54,17 @@ class SceneView:
             self.props[name]['position_m'] = [float(v) for v in position_m]
 
     def observe(self, status: dict, ecm_tip: np.ndarray | None, tip_in_ecm: np.ndarray | None,
-                scope_deg: int, pedals_down) -> Observation:
+                scope_deg: int, pedals_down, drives: str | None = None) -> Observation:
         """The observation for scenario ``status`` (as on ``/scenario/status``), the
-        camera tip in world, the instrument tip in ``ECM_tip``, the scope in use (deg)
-        and the pedals shown pressed."""
+        camera tip in world, the tip of the status's instrument in ``ECM_tip``, the scope
+        in use (deg), the pedals shown pressed and the PSM the right master follows."""
         state = status.get('state', 'waiting')
         step_id = (status.get('repetition'), status.get('step'))
         pedals = frozenset(pedals_down)
+        instrument = status.get('instrument')
         if ecm_tip is None or tip_in_ecm is None:
             return Observation(state, status.get('current_step'), step_id, pedals=pedals,
-                               scope_deg=scope_deg)
+                               scope_deg=scope_deg, instrument=instrument, drives=drives)
         scope_tip = ECM_SCOPE_TIPS.get(scope_deg, ECM_SCOPE_TIPS[0])
         withdraw = None if self.last_approach is None else \
             self.last_approach + [0.0, 0.0, WITHDRAW_HEIGHT_M]
@@ -73,4 +74,5 @@ class SceneView:
                            ecm_tip @ scope_tip @ T_TIP_VIEW, self.props,
                            None if approach is None else np.asarray(approach, dtype=float),
                            withdraw, pedals, scope_deg,
-                           None if axis is None else np.asarray(axis, dtype=float))
+                           None if axis is None else np.asarray(axis, dtype=float),
+                           instrument, drives)

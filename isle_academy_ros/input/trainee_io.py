@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ['Observation', 'Devices', 'DEVICE_RATE_HZ', 'SCOPE_PEDAL', 'CAMERA_PEDAL',
-           'CLUTCH_PEDAL', 'MAX_TICK_S', 'tick_seconds']
+           'CLUTCH_PEDAL', 'ARM_SWITCH_PEDAL', 'MAX_TICK_S', 'tick_seconds']
 
 #: How often (Hz) the person's devices report (a VR runtime's rate).
 DEVICE_RATE_HZ = 90.0
@@ -27,8 +27,9 @@ def tick_seconds(last_ns: int | None, now_ns: int, nominal_s: float) -> float:
         return nominal_s
     return min((now_ns - last_ns) / 1e9, MAX_TICK_S)
 
-#: The scope pedal (toggles 0°/30°) and the camera pedal.
+#: The scope pedal (toggles 0°/30°), the camera pedal, the clutch and the arm switch.
 SCOPE_PEDAL, CAMERA_PEDAL, CLUTCH_PEDAL = 'cam_minus', 'camera', 'clutch'
+ARM_SWITCH_PEDAL = 'arm_switch'
 
 
 @dataclass(frozen=True)
@@ -39,7 +40,9 @@ class Observation:
     the scope in use), None until seen; ``props``: name → scene prop (live positions);
     ``approach``/``withdraw``: the fixture's way in and the point to withdraw to between
     repetitions, ``approach_axis`` the way in's direction (unit, where the jaws point
-    going in); ``pedals``: the pedals shown pressed."""
+    going in); ``pedals``: the pedals shown pressed; ``instrument``: the PSM the scenario
+    judges (the tip is its tip), ``drives``: the PSM the right hand (MTMR) was last shown
+    following, None until shown."""
     state: str
     step: dict | None = None
     step_id: tuple = ()
@@ -51,6 +54,8 @@ class Observation:
     pedals: frozenset = frozenset()
     scope_deg: int = 0
     approach_axis: np.ndarray | None = None
+    instrument: str | None = None
+    drives: str | None = None
 
 
 @dataclass(frozen=True)

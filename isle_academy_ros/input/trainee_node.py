@@ -1,9 +1,11 @@
 """trainee: the emulated person and their VR devices.
 
-Reads what a trainee would see (``/scenario/status`` with the awaited step,
-``/scenario/scene``, the live poses of movable props ``/sim/props/<name>/pose``, the
-instrument tip ``/<PSM>/measured_cp`` and the camera ``/ECM/measured_cp`` with the scope
-in use ``/ECM/scope``, the pedals the mini-map shows pressed ``/footpedals/<name>``) and
+Reads what a trainee would see (``/scenario/status`` with the awaited step and the
+instrument it judges, ``/scenario/scene``, the live poses of movable props
+``/sim/props/<name>/pose``, that instrument's tip ``/<PSM>/measured_cp`` and the camera
+``/ECM/measured_cp`` with the scope in use ``/ECM/scope``, which instrument the right hand
+drives ``/MTMR_<PSM>/following``, the pedals the mini-map shows pressed
+``/footpedals/<name>``) and
 publishes what their devices report, at ``rate_hz``: ``/vr/<side>_controller/pose``
 (PoseStamped, vr_world), ``/vr/<side>_controller/joy`` (Joy, ``axes[0]`` trigger) and
 ``/vr/trackers/<id>/pose`` (PoseStamped, vr_world) for both feet.
@@ -27,7 +29,7 @@ import sys
 
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import Joy
-from std_msgs.msg import String
+from std_msgs.msg import Bool, String
 
 from isle_academy_ros.config import share_path
 from isle_academy_ros.geometry.frames import ECM_TIP, VR_WORLD, WORLD
@@ -47,7 +49,7 @@ from isle_academy_ros.robot.arms import PSM_ARMS
 from isle_academy_ros.shell.messages import json_object, pedal_value, pose_in_frame, pose_stamped
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, at_least, declare_parameters, \
-    existing_file, length, non_negative, one_of, optional, positive, unit_interval
+    existing_file, length, non_negative, optional, positive, unit_interval
 from isle_academy_ros.shell.polled import Polled, never_called, take_latest
 from isle_academy_ros.shell.corridor_edge import received
 from isle_academy_ros.shell.qos import EVENTS, LATCHED, LATEST, STREAM
@@ -60,10 +62,7 @@ SHARED_PARAMETERS = ('console_pose_xyz_yaw', 'left_tracker_id', 'right_tracker_i
                      'right_sole_offset_rpy')
 
 #: The pedals the trainee watches on the mini-map (the ones its steps use).
-WATCHED_PEDALS = ('clutch', 'camera', 'cam_minus', *ENERGY_PEDALS)
-
-#: The instruments the right hand can drive.
-INSTRUMENTS = PSM_ARMS
+WATCHED_PEDALS = ('clutch', 'camera', 'cam_minus', 'arm_switch', *ENERGY_PEDALS)
 
 _SKILL = Skill()
 #: The body and devices: every field of Skill that the level does not set.
@@ -84,7 +83,6 @@ def _shared_check(name):
 
 
 PARAMETERS = (
-    Parameter('instrument', 'PSM1', one_of(*INSTRUMENTS)),
     Parameter('rate_hz', DEVICE_RATE_HZ, positive),
     Parameter('viewer_position_m', ViewerPlacement.position_m, length(3)),
     Parameter('viewer_yaw_rad', ViewerPlacement.yaw_rad),
@@ -111,11 +109,10 @@ class TraineeNode(GraphNode):
     def __init__(self, **options):
         super().__init__('trainee', **options)
         params = declare_parameters(self, PARAMETERS)
-        self.instrument = params['instrument']
         self.dt = 1.0 / params['rate_hz']
         self.viewer = ViewerPlacement(params['viewer_position_m'], params['viewer_yaw_rad'])
         self._build_person(params)
-        self.status, self.ecm_tip, self.tip = {}, None, None
+        self.status, self.ecm_tip, self.tips, self.drives = {}, None, {}, None
         self.view, self.prop_subs = SceneView(), {}
         self.pedals_down, self.scope_deg = set(), 0
         self._create_endpoints()
@@ -152,10 +149,15 @@ class TraineeNode(GraphNode):
         self.polled = Polled()
         self.seen = [(self.create_subscription(PoseStamped, '/ECM/measured_cp', never_called,
                                                LATEST, callback_group=self.polled),
-                      self.on_ecm, '/ECM/measured_cp', WORLD),
-                     (self.create_subscription(PoseStamped, f'/{self.instrument}/measured_cp',
-                                               never_called, LATEST, callback_group=self.polled),
-                      self.on_tip, f'/{self.instrument}/measured_cp', ECM_TIP)]
+                      self.on_ecm, '/ECM/measured_cp', WORLD)]
+        for psm in PSM_ARMS:       # both: the status says which one the scenario judges
+            self.seen.append((self.create_subscription(
+                PoseStamped, f'/{psm}/measured_cp', never_called, LATEST,
+                callback_group=self.polled),
+                lambda T, psm=psm: self.tips.__setitem__(psm, T), f'/{psm}/measured_cp',
+                ECM_TIP))
+            self.create_subscription(Bool, f'/MTMR_{psm}/following',
+                                     lambda m, psm=psm: self.on_following(psm, m), LATCHED)
         for pedal in WATCHED_PEDALS:
             self.create_subscription(Joy, pedal_topic(pedal),
                                      lambda m, name=pedal: self.on_pedal(name, m), EVENTS)
@@ -195,7 +197,8 @@ class TraineeNode(GraphNode):
             refusal_log(self).refused('/scenario/status', str(err))
             return
         if not isinstance(status.get('state', ''), str) or \
-                not isinstance(status.get('current_step') or {}, dict):
+                not isinstance(status.get('current_step') or {}, dict) or \
+                status.get('instrument', PSM_ARMS[0]) not in PSM_ARMS:
             refusal_log(self).refused('/scenario/status', 'not a status object')
             return
         self.status = status
@@ -228,8 +231,11 @@ class TraineeNode(GraphNode):
     def on_ecm(self, T):
         self.ecm_tip = T
 
-    def on_tip(self, T):
-        self.tip = T
+    def on_following(self, psm, msg):
+        """The right master follows ``psm`` (the HUD shows it); while it follows none
+        (clutched, switching) the last one shown stays."""
+        if msg.data:
+            self.drives = psm
 
     def on_pedal(self, name, msg):
         try:
@@ -263,8 +269,9 @@ class TraineeNode(GraphNode):
             if T is not None:
                 handler(T)
         self.sample_props()
+        tip = self.tips.get(self.status.get('instrument', PSM_ARMS[0]))
         devices = self.person.step(self.tick_s(), self.view.observe(
-            self.status, self.ecm_tip, self.tip, self.scope_deg, self.pedals_down))
+            self.status, self.ecm_tip, tip, self.scope_deg, self.pedals_down, self.drives))
         stamp = self.get_clock().now().to_msg()
         for side, hand, trigger in (('right', devices.right_hand, devices.right_trigger),
                                     ('left', devices.left_hand, devices.left_trigger)):

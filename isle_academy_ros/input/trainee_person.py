@@ -51,6 +51,7 @@ class Trainee(TraineePlans, TraineeHands):
         self.trigger = 1.0
         self.step_id: tuple = ()
         self.approached = None       # the repetition whose fixture the tip has gone into
+        self.switch_pressed_s = None  # when the arm switch was last shown pressed
         self.task: dict = {}
         self.phase = 'idle'
 
@@ -61,8 +62,15 @@ class Trainee(TraineePlans, TraineeHands):
         left_wanted = right_wanted = None
         if obs.state != 'running':
             self.approached = None
+        switching = obs.state == 'running' and None not in (obs.instrument, obs.drives) \
+            and obs.drives != obs.instrument
+        if not switching:
+            self.switch_pressed_s = None
         if self.recentring is not None:
             left_wanted = self._recentre(obs)
+        elif switching:            # the right hand drives the other instrument: swap them
+            left_wanted = self._switch_arms(obs)
+            self.phase = 'arm_switch'
         elif obs.state == 'running' and obs.step and obs.tip is not None:
             if obs.step_id != self.step_id:
                 self._new_task(obs)

@@ -7,7 +7,8 @@ from __future__ import annotations
 import numpy as np
 
 from isle_academy_ros.geometry import so3_exp
-from isle_academy_ros.input.trainee_io import CAMERA_PEDAL, SCOPE_PEDAL, Observation
+from isle_academy_ros.input.trainee_io import ARM_SWITCH_PEDAL, CAMERA_PEDAL, SCOPE_PEDAL, \
+    Observation
 from isle_academy_ros.input.trainee_tasks import carry_path, grasp_points, touch_path
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS
 
@@ -181,6 +182,16 @@ class TraineePlans:
         if pressed is None:
             return pedal
         return pedal if self.t_s - pressed > 2.0 * RETRY_AFTER_S else None
+
+    def _switch_arms(self, obs: Observation) -> str | None:
+        """The right hand drives another instrument than the scenario's: press the arm
+        switch until it shows pressed and let go; press again if the right hand is still
+        not shown following the scenario's instrument a while later."""
+        if ARM_SWITCH_PEDAL in obs.pedals:
+            self.switch_pressed_s = self.t_s
+        pressed = self.switch_pressed_s
+        return ARM_SWITCH_PEDAL if pressed is None or \
+            self.t_s - pressed > 2.0 * RETRY_AFTER_S else None
 
     def _centre_camera(self, obs: Observation) -> str | None:
         """Hold the camera pedal and move both hands to bring the prop to the centre."""

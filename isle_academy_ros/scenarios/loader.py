@@ -219,7 +219,10 @@ def _step(raw: Any, index: int, source: str, props: tuple[Prop, ...]) -> Step:
         raise ConfigError(f"{source}: field '{prefix}.energy_pedal': only a touch step takes "
                           f'one of {ENERGY_PEDALS}, got {pedal!r}')
     clutch = field(raw, 'clutch_required', bool, source=source, prefix=prefix, default=False)
-    return Step(instruction, kind, energy_pedal=pedal, clutch_required=clutch, **extra)
+    switch = field(raw, 'arm_switch_required', bool, source=source, prefix=prefix,
+                   default=False)
+    return Step(instruction, kind, energy_pedal=pedal, clutch_required=clutch,
+                arm_switch_required=switch, **extra)
 
 
 def _metric_rules(raw: dict, source: str) -> tuple[MetricRule, ...]:

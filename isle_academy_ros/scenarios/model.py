@@ -96,7 +96,8 @@ class Step:
     jaws (its tip frame's z axis) point within this angle of the fixture's way in
     (``approach.axis``), so the wrist must be turned to the fixture's pose; a touch begun
     at a wrong angle completes once the wrist is turned while it lasts.
-    ``clutch_required``: the step counts only once the clutch was pressed during it."""
+    ``clutch_required`` / ``arm_switch_required``: the step counts only once the clutch /
+    the arm-switch pedal was pressed during it (:attr:`required_pedals`)."""
     instruction: str
     kind: str = 'touch'
     role: str | None = None
@@ -107,6 +108,14 @@ class Step:
     energy_pedal: str | None = None
     clutch_required: bool = False
     tool_axis_within_deg: float | None = None
+    arm_switch_required: bool = False
+
+    @property
+    def required_pedals(self) -> tuple[str, ...]:
+        """The pedals that must be pressed during the step before it counts."""
+        return tuple(pedal for pedal, required in (('clutch', self.clutch_required),
+                                                   ('arm_switch', self.arm_switch_required))
+                     if required)
 
 
 @dataclass(frozen=True)

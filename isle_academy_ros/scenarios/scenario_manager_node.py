@@ -7,7 +7,8 @@ in ``world`` for arm_sim), ``/scenario/status`` (JSON, also at ``status_rate_hz`
 ``/scenario/instruction`` (text), ``/scenario/events`` (JSON, the run's event log: kept
 for late subscribers).
 Subscribes ``/scenario/command`` (``start [name]`` | ``abort [reason]``), ``/sim/events``, the
-clutch and energy pedals (``/footpedals/<name>``), the scope in use (``/ECM/scope``) and,
+pedals it judges (``/footpedals/<name>`` for the clutch, the arm switch and the energy
+pedals), the scope in use (``/ECM/scope``) and,
 only while the run needs it (between repetitions, when the next one waits for the tip to
 clear it; during a step that judges which way the jaws point), the
 instrument's tip pose (``/<PSM>/measured_cp`` in ECM_tip with ``/ECM/measured_cp``): two
@@ -25,12 +26,12 @@ from std_msgs.msg import String
 
 from isle_academy_ros.config import ConfigError, ParameterError, share_path
 from isle_academy_ros.geometry.frames import ECM_TIP, WORLD
-from isle_academy_ros.pedals.layout import ENERGY_PEDALS, pedal_topic
+from isle_academy_ros.pedals.layout import pedal_topic
 from isle_academy_ros.interfaces.codec import to_text
 from isle_academy_ros.interfaces.events import SimEvent
 from isle_academy_ros.scenarios.definition import definition_to_json, list_scenarios, \
     load_scenario, scenario_menu, scenario_path
-from isle_academy_ros.scenarios.session import CAMERA_CHECK_RATE_HZ, \
+from isle_academy_ros.scenarios.session import CAMERA_CHECK_RATE_HZ, JUDGED_PEDALS, \
     STATUS_RATE_HZ, TERMINAL_STATES, WAITING, ScenarioSession
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.messages import pedal_value, pose_in_frame
@@ -92,7 +93,7 @@ class ScenarioManager(GraphNode):
         self.events_pub = self.create_publisher(String, '/scenario/events', EVENT_LOG)
         self.create_subscription(String, '/scenario/command', self.on_command, EVENTS)
         self.create_subscription(String, '/sim/events', self.on_sim_event, EVENTS)
-        for pedal in ('clutch', *ENERGY_PEDALS):
+        for pedal in JUDGED_PEDALS:
             self.create_subscription(Joy, pedal_topic(pedal),
                                      lambda m, name=pedal: self.on_pedal(name, m), EVENTS)
         self.create_subscription(String, '/ECM/scope', self.on_scope, LATCHED)

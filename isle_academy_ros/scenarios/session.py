@@ -25,11 +25,15 @@ from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
 from isle_academy_ros.scenarios.model import ScenarioDefinition, Step
 from isle_academy_ros.scenarios.placement import empty_scene, scene_for_repetition
 
-__all__ = ['ScenarioSession', 'STATUS_RATE_HZ', 'CAMERA_CHECK_RATE_HZ', 'WAITING', 'RUNNING', 'RESETTING', 'PASSED', 'FAILED', 'ABORTED',
-           'TERMINAL_STATES']
+__all__ = ['ScenarioSession', 'JUDGED_PEDALS', 'STATUS_RATE_HZ', 'CAMERA_CHECK_RATE_HZ',
+           'WAITING', 'RUNNING', 'RESETTING', 'PASSED', 'FAILED', 'ABORTED', 'TERMINAL_STATES']
 
 WAITING, RUNNING, RESETTING = RunState.WAITING, RunState.RUNNING, RunState.RESETTING
 PASSED, FAILED, ABORTED = RunState.PASSED, RunState.FAILED, RunState.ABORTED
+
+#: The pedals a run is judged on (:meth:`ScenarioSession.on_pedal`): the ones steps may
+#: require pressed, and the energy pedals.
+JUDGED_PEDALS = ('clutch', 'arm_switch', *ENERGY_PEDALS)
 
 #: How often (Hz) the run is judged against its time limit and its status published.
 STATUS_RATE_HZ = 2.0
@@ -50,7 +54,7 @@ CLEARANCE_MARGIN_M = 0.0
 class _Progress:
     repetition: int = 0
     step: int = 0
-    clutched: bool = False     # the clutch was pressed during this step
+    pressed: frozenset = frozenset()   # the pedals pressed during this step
 
 
 class ScenarioSession:
@@ -156,21 +160,21 @@ class ScenarioSession:
         steps = self.definition.steps
         for k in range(self._progress.step - 1, -1, -1):
             if steps[k].kind == 'grasp' and steps[k].body == step.body:
-                self._progress.step, self._progress.clutched = k, False
+                self._progress.step, self._progress.pressed = k, frozenset()
                 return [self._event(E.STEP_REVERTED, now_ns, body=step.body,
                                     reason='dropped')]
         return []
 
     def _complete(self, now_ns: int, **extra) -> list[ScenarioEvent]:
-        """The awaited step is done (once its clutch requirement is met)."""
-        if self.step.clutch_required and not self._progress.clutched:
+        """The awaited step is done (once the pedals it requires were pressed)."""
+        if not set(self.step.required_pedals) <= self._progress.pressed:
             return []
         if extra.get('body') is not None:
             self._quiet_until[extra['body']] = now_ns + TOUCH_QUIET_NS
         self._touch = None
         events = [self._event(E.STEP_COMPLETED, now_ns, **extra)]
         self._progress.step += 1
-        self._progress.clutched = False
+        self._progress.pressed = frozenset()
         if self._progress.step < len(self.definition.steps):
             return events + self._check_state_steps(now_ns)
         events.append(self._event(E.REPETITION_COMPLETED, now_ns))
@@ -186,10 +190,10 @@ class ScenarioSession:
             self.pedals_down.add(name)
         else:
             self.pedals_down.discard(name)
-        if name == 'clutch' and pressed and self.state == RUNNING:
-            self._progress.clutched = True
+        if pressed and self.state == RUNNING:
+            self._progress.pressed |= {name}
             step = self.step
-            if step.clutch_required and step.kind in ('scope', 'centre'):
+            if name in step.required_pedals and step.kind in ('scope', 'centre'):
                 return self._check_state_steps(now_ns)
         return []
 
@@ -323,6 +327,7 @@ class ScenarioSession:
                 'repetitions': self.definition.repetitions, 'step': self._progress.step + 1,
                 'steps': len(self.definition.steps), 'instruction': self.instruction(),
                 'avoid': list(self.definition.avoid),
+                'instrument': self.definition.instrument,
                 'current_step': None if step is None else dict(vars(step)),
                 'active_targets': active, 'scope_deg': self.definition.scope_deg,
                 'elapsed_s': round(self.elapsed_s(now_ns), 3)}

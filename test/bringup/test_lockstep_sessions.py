@@ -11,7 +11,7 @@ from isle_academy_ros.bringup.lockstep import SessionSetup, run_session
 from isle_academy_ros.input.trainee import Trainee
 from isle_academy_ros.study.session_pool import run_all
 from ros_harness import REPO
-from wrist import closest_tip_approach_m, jaws_turn_deg
+from wrist import closest_tip_approach_m, farthest_tip_m, jaws_turn_deg
 
 pytestmark = pytest.mark.slow
 
@@ -137,3 +137,26 @@ def test_the_ring_goes_on_only_after_the_camera_and_the_clutch(scenario, monkeyp
         assert final['state'] == 'failed' and final['repetitions_completed'] == 0
         assert final['reason'] == 'time limit exceeded'
     assert workspace(final)['value'] > workspace(final)['threshold']
+
+
+def test_arm_switch_is_done_with_psm2_taken_by_the_right_hand(monkeypatch):
+    """Arm Switch is judged on PSM2, its first touch only after an arm-switch press: the
+    expert presses it, and its right hand then drives PSM2 to the targets while PSM1 (the
+    still left hand's now) stays; a trainee that never presses it drives PSM1 and
+    completes nothing."""
+    joints = {'PSM1': [], 'PSM2': []}
+    final = run_session(SessionSetup('arm_switch_1', level=1.0),
+                        on_joints=lambda arm, q, t: joints[arm].append(q))
+    assert final['state'] == 'passed' and final['total'] >= EXPERT_MINIMUM_TOTAL
+    reach = {arm: farthest_tip_m(qs) for arm, qs in joints.items()}
+    print(f"arm switch: the tips went at most {reach['PSM1'] * 1e3:.1f} mm (PSM1) and "
+          f"{reach['PSM2'] * 1e3:.1f} mm (PSM2) from where they stood")
+    assert reach['PSM2'] > 0.02 and reach['PSM1'] < 0.005
+
+    monkeypatch.setattr(Trainee, '_switch_arms', lambda self, obs: None)
+    joints = {'PSM1': [], 'PSM2': []}
+    stuck = run_session(SessionSetup('arm_switch_1', level=1.0, time_limit_s=30.0),
+                        on_joints=lambda arm, q, t: joints[arm].append(q))
+    assert stuck['state'] == 'failed' and stuck['repetitions_completed'] == 0
+    assert stuck['reason'] == 'time limit exceeded'
+    assert farthest_tip_m(joints['PSM2']) < 0.005

@@ -155,6 +155,23 @@ def test_a_clutch_step_needs_the_clutch_pressed_during_it():
         'the clutch press of the previous step does not count for this one'
 
 
+def test_arm_switch_is_judged_on_psm2_and_its_first_touch_needs_the_arm_switch():
+    session = load('arm_switch_1')
+    session.start(0)
+    assert session.status(0)['instrument'] == 'PSM2'
+    assert session.on_contact(sim('contact_begin', 'target_1', instrument='PSM1'), S) == []
+    assert session.on_contact(sim('contact_begin', 'target_1', instrument='PSM2'), S) == [], \
+        'touched before the arm switch was pressed'
+    session.on_pedal('clutch', True, 2 * S)
+    assert session.on_contact(sim('contact_begin', 'target_1', instrument='PSM2'), 3 * S) == []
+    session.on_pedal('arm_switch', True, 4 * S)
+    session.on_pedal('arm_switch', False, 4 * S)
+    assert types(session.on_contact(sim('contact_begin', 'target_1', instrument='PSM2'),
+                                    5 * S)) == ['step_completed']
+    assert types(session.on_contact(sim('contact_begin', 'target_2', instrument='PSM2'),
+                                    6 * S)) == ['step_completed'], 'only the first needs it'
+
+
 def test_grasp_then_place_onto_the_named_prop_and_a_drop_goes_back_to_the_grasp():
     session = load('sea_spikes_1')
     session.start(0)

@@ -1,7 +1,7 @@
 """The shipped scenarios, performed by the expert trainee through the full graph.
 
 The graph and headless lockstep are one composition with two executors (see
-test/bringup/test_one_wiring.py), and every one of the twelve scenarios is played by the
+test/bringup/test_one_wiring.py), and every one of the thirteen scenarios is played by the
 expert headless with the same assertions (test/bringup/test_lockstep_sessions.py). Here
 every one of them is played through the graph as well, so that every path an exercise's
 work takes through the topics is exercised: touches and the clutch (Clutch 1), the camera
@@ -9,8 +9,9 @@ pedal and the scope pedal moving the ECM (Camera 0, Camera Targeting 1), the ene
 (Energy Switching 1), grasp, carry and place through the jaw topics (Sea Spikes, Ring
 Tower Transfer), following a wire (Roller Coaster); and the wrist turned to touch (Wrist
 Articulation 1 and 2, the second with the camera found and the clutch used; recorded, their
-wrist joints read back from the bag). A novice's penalties go through the graph in the
-energy test below.
+wrist joints read back from the bag); the arm-switch pedal handing the right master to
+PSM2 (Arm Switch, recorded). A novice's penalties go through the graph in the energy test
+below.
 
 Each test runs bringup on simulated time (every node a process, the trainee driving the
 arms through its devices only) and reads the final breakdown bringup received on
@@ -28,7 +29,7 @@ from isle_academy_ros.recording.decoding import decoded_messages
 from isle_academy_ros.scenarios.definition import list_scenarios, load_scenario
 from isle_academy_ros.study.calibration import CalibrationRule
 from ros_harness import REPO, logs_tail, ros_environment
-from wrist import jaws_turn_deg
+from wrist import farthest_tip_m, jaws_turn_deg
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
@@ -68,16 +69,18 @@ def run_graph_session(scenario, domain, tmp_path, *extra, time_limit_s=None, rec
     return code, final, output
 
 
-#: Played by the wrist test below, with their recordings; every other scenario by the
-#: expert test.
+#: Played by the wrist test and the arm-switch test below, with their recordings; every
+#: other scenario by the expert test.
 WRIST_TESTS = ('wrist_articulation_1', 'wrist_articulation_2')
-THROUGH_THE_GRAPH = tuple(n for n in list_scenarios(SCENARIOS) if n not in WRIST_TESTS)
+ARM_SWITCH_TEST = 'arm_switch_1'
+RECORDED_TESTS = (*WRIST_TESTS, ARM_SWITCH_TEST)
+THROUGH_THE_GRAPH = tuple(n for n in list_scenarios(SCENARIOS) if n not in RECORDED_TESTS)
 
 
-def test_there_are_twelve_scenarios_and_the_graph_plays_every_one():
+def test_there_are_thirteen_scenarios_and_the_graph_plays_every_one():
     names = list_scenarios(SCENARIOS)
-    assert len(names) == 12 and set(WRIST_TESTS) <= set(names)
-    assert sorted((*THROUGH_THE_GRAPH, *WRIST_TESTS)) == sorted(names)
+    assert len(names) == 13 and set(RECORDED_TESTS) <= set(names)
+    assert sorted((*THROUGH_THE_GRAPH, *RECORDED_TESTS)) == sorted(names)
 
 
 # One rerun: on a fresh clone the expert on Sea Spikes 1 once completed no step in its 240 s
@@ -116,6 +119,31 @@ def test_through_the_graph_the_expert_turns_the_wrist(scenario, ros_domain, tmp_
     print(f"{scenario} through the graph: total {final['total']:.2f}, the jaws "
           f"turned through {turned:.1f}° ({len(joints)} recorded joint states)")
     assert len(joints) > 1000 and turned >= 45.0
+
+
+@pytest.mark.timeout(600)
+def test_through_the_graph_the_expert_takes_psm2_with_the_arm_switch(ros_domain, tmp_path):
+    """Arm Switch is judged on PSM2, and its first touch counts only after an arm-switch
+    press: the expert passes it through the graph, the recorder kept its press on
+    /footpedals/arm_switch, and PSM2 (/PSM2/measured_js) travels while the right hand
+    drives it."""
+    code, final, output = run_graph_session(ARM_SWITCH_TEST, ros_domain, tmp_path,
+                                            record=True)
+    assert code == 0 and final is not None, output[-6000:]
+    assert final['state'] == 'passed', output[-6000:]
+    assert final['repetitions_completed'] == final['repetitions']
+    assert final['total'] >= EXPERT_MINIMUM_TOTAL, json.dumps(final, indent=1)
+    with BagReader(tmp_path / 'bags' / ARM_SWITCH_TEST) as reader:
+        presses = [m.message.buttons[0] for m in
+                   decoded_messages(reader, ['/footpedals/arm_switch'])]
+    with BagReader(tmp_path / 'bags' / ARM_SWITCH_TEST) as reader:
+        joints = [m.message.position for m in decoded_messages(reader, ['/PSM2/measured_js'])]
+    reach = farthest_tip_m(joints)
+    print(f'{ARM_SWITCH_TEST} through the graph: total {final["total"]:.2f}, the arm switch '
+          f'shown pressed in {presses.count(1)} of {len(presses)} states, the PSM2 tip went '
+          f'{reach * 1e3:.1f} mm from where it stood at most')
+    assert 1 in presses, 'the arm-switch pedal was never pressed'
+    assert reach > 0.02, 'PSM2 did not move'
 
 
 #: Simulated seconds the novice gets (see the test).
