@@ -30,7 +30,7 @@ CAMERA_HAND_SPEED_M_S = 0.06
 
 
 #: The steps that move the tip (the others move only the camera).
-_TIP_STEPS = ('touch', 'grasp', 'place')
+_TIP_STEPS = ('touch', 'grasp', 'place', 'reach')
 #: The props a step of each kind needs to be planned (the keys of the step naming them).
 _OBJECTS_OF = {'grasp': ('body',), 'place': ('body', 'onto')}
 
@@ -58,16 +58,20 @@ class TraineePlans:
         first = self.approached != obs.step_id[0] and task['retries'] == 0
         if step.get('tool_axis_within_deg') is not None and obs.approach_axis is not None:
             task['axis'] = self._aimed_axis(obs.approach_axis)
-        if kind == 'touch':
+        if kind in ('touch', 'reach'):
             goal, radius = self._touch_goal(obs, step)
             task['unseen'] = goal is None
+            # From a marker just reached (the instrument placed) the tip goes straight on.
+            placed = not same_step and self.task.get('kind') == 'reach' and \
+                self.step_id[:1] == obs.step_id[:1]
             if goal is not None:
-                task['moves'] = touch_path(obs.tip, goal, obs.approach, first)
+                task['moves'] = [] if placed else touch_path(obs.tip, goal, obs.approach, first)
                 direction = goal - (task['moves'][-1] if task['moves'] else tip)
                 direction /= max(np.linalg.norm(direction), 1e-9)
-                # Aim just under the surface (a touch, not a push), plus the skill's push.
+                # Aim just under the surface (a touch, not a push), plus the skill's push;
+                # a marker is reached at its centre.
                 depth = min(radius, TOUCH_DEPTH_M) - radius + self.skill.push_m
-                task['aim'] = goal + depth * direction
+                task['aim'] = goal + (0.0 if kind == 'reach' else depth) * direction
                 task['goal'] = goal
             if step.get('energy_pedal') and goal is not None:
                 wrong = [p for p in ENERGY_PEDALS if p != step['energy_pedal']]

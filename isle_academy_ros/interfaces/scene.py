@@ -13,13 +13,15 @@ __all__ = ['PropRole', 'PropShape', 'PlacedProp', 'Scene']
 
 
 class PropRole(enum.StrEnum):
-    """What a prop is for: judged, penalised or carried."""
+    """What a prop is for: judged, penalised or carried; a ``marker`` is only shown (it
+    has no collision: a spot the instrument is placed at, or passes through)."""
     GLASS = 'glass'
     TARGET = 'target'
     ENVIRONMENT = 'environment'
     MOVABLE = 'movable'
     RING = 'ring'
     TOWER = 'tower'
+    MARKER = 'marker'
 
 
 class PropShape(enum.StrEnum):

@@ -170,17 +170,18 @@ def _scope(raw: Any, source: str, prefix: str) -> int | None:
 def _step(raw: Any, index: int, source: str, props: tuple[Prop, ...]) -> Step:
     """One step: its ``success`` mapping names exactly one way to complete it
     (``touch_role``, ``touch``, ``grasp``, ``place`` + ``onto``, ``scope_deg``, ``centre`` +
-    ``within_deg``), a touch optionally with ``tool_axis_within_deg``; see :class:`Step`."""
+    ``within_deg``, ``reach`` + ``within_m``), a touch optionally with
+    ``tool_axis_within_deg``; see :class:`Step`."""
     prefix = f'steps[{index}]'
     instruction = field(raw, 'instruction', str, source=source, prefix=prefix)
     success = field(raw, 'success', dict, source=source, prefix=prefix)
     where = f'{prefix}.success'
-    keys = [k for k in ('touch_role', 'touch', 'grasp', 'place', 'scope_deg', 'centre')
+    keys = [k for k in ('touch_role', 'touch', 'grasp', 'place', 'scope_deg', 'centre', 'reach')
             if k in success]
     if len(keys) != 1:
         got = sorted(success, key=str) or 'none'  # YAML keys may be any scalar
         raise ConfigError(f"{source}: field '{where}': needs exactly one of touch_role, touch, "
-                          f'grasp, place, scope_deg, centre; got {got}')
+                          f'grasp, place, scope_deg, centre, reach; got {got}')
     names = {p.name: p for p in props}
 
     def prop_named(key):
@@ -207,6 +208,9 @@ def _step(raw: Any, index: int, source: str, props: tuple[Prop, ...]) -> Step:
     if key == 'centre':
         extra['within_deg'] = number(success, 'within_deg', source=source, prefix=where,
                                      minimum=0.1, maximum=90.0)
+    if key == 'reach':
+        extra['within_m'] = number(success, 'within_m', source=source, prefix=where,
+                                   minimum=0.0005, maximum=0.05)
     if success.get('tool_axis_within_deg') is not None:
         if key not in ('touch_role', 'touch'):
             raise ConfigError(f"{source}: field '{where}.tool_axis_within_deg': only a touch "

@@ -18,7 +18,7 @@ __all__ = ['Prop', 'Step', 'Penalty', 'MetricRule', 'TimeScoring', 'EconomyScori
 SHAPES = tuple(s.value for s in PropShape)
 ROLES = tuple(r.value for r in PropRole)
 #: What completes a step (see :class:`Step`).
-STEP_KINDS = ('touch', 'grasp', 'place', 'scope', 'centre')
+STEP_KINDS = ('touch', 'grasp', 'place', 'scope', 'centre', 'reach')
 #: Simulation events (``/sim/events`` types) a scenario may declare as failing at once.
 FAILURE_EVENTS = ('tower_detached', 'glass_broken', 'object_fell')
 #: The penalty metrics of the da Vinci Skills Simulator, each scored per scenario file
@@ -90,7 +90,9 @@ class Step:
     - ``place``: ``body`` is released onto the prop ``onto`` (a ring with ``onto`` through
       its hole: :mod:`isle_academy_ros.simulation.placing`);
     - ``scope``: the camera uses the ``scope_deg`` scope;
-    - ``centre``: the camera's view axis points within ``within_deg`` of ``body``.
+    - ``centre``: the camera's view axis points within ``within_deg`` of ``body``;
+    - ``reach``: the instrument tip comes within ``within_m`` of ``body``'s centre (a
+      ``marker``: the instrument placed at a spot, judged from the tip pose).
 
     ``tool_axis_within_deg`` (touch): the step counts only while the instrument's
     jaws (its tip frame's z axis) point within this angle of the fixture's way in
@@ -109,6 +111,7 @@ class Step:
     clutch_required: bool = False
     tool_axis_within_deg: float | None = None
     arm_switch_required: bool = False
+    within_m: float | None = None
 
     @property
     def required_pedals(self) -> tuple[str, ...]:

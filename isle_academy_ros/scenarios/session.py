@@ -231,10 +231,11 @@ class ScenarioSession:
     @property
     def needs_tip(self) -> bool:
         """Whether the run needs the instrument tip's pose now (:meth:`on_tip_pose`):
-        between repetitions, and during a step that judges which way the jaws point."""
+        between repetitions, during a step that judges which way the jaws point and during
+        a reach."""
         step = self.step
-        return self.state == RESETTING or (step is not None and
-                                           step.tool_axis_within_deg is not None)
+        return self.state == RESETTING or (step is not None and (
+            step.tool_axis_within_deg is not None or step.kind == 'reach'))
 
     def tool_axis_deg(self) -> float | None:
         """The angle (deg) between the jaws (the tip's z axis) and the repetition's way in,
@@ -246,13 +247,18 @@ class ScenarioSession:
 
     def on_tip_pose(self, T_world_tip, now_ns: int) -> list[ScenarioEvent]:
         """The instrument tip's pose (4×4, ``world``): a touch begun at a wrong tool
-        angle completes when the wrist has turned while it lasts; while resetting, the
-        next repetition begins once the tip is clear of it."""
+        angle completes when the wrist has turned while it lasts, a reach when the tip is
+        near enough; while resetting, the next repetition begins once the tip is clear of
+        it."""
         self._tip = np.asarray(T_world_tip, float)
         if self.state == RUNNING:
             step = self.step
             if step.kind == 'touch' and self._touch is not None:
                 return self._on_touch(step, self._touch, now_ns)
+            if step.kind == 'reach':
+                spot = np.asarray(self.scene().prop(step.body).position_m, float)
+                if np.linalg.norm(self._tip[:3, 3] - spot) <= step.within_m:
+                    return self._complete(now_ns, body=step.body)
             return []
         if self.state != RESETTING:
             return []

@@ -109,6 +109,8 @@ class WorldScene:
         uid = build(prop, mass, rgba, dict(basePosition=list(prop.position_m),
                                            baseOrientation=list(prop.orientation_xyzw)))
         c = self.client
+        if prop.role == PropRole.MARKER:      # shown only: nothing collides with it
+            c.setCollisionFilterGroupMask(uid, -1, 0, 0)
         stiffness = prop.contact_stiffness_n_m
         if stiffness:
             c.changeDynamics(uid, -1, contactStiffness=float(stiffness),

@@ -71,8 +71,8 @@ def test_malformed_yaml_names_the_file_and_line(tmp_path):
     (lambda d: d['props'][0].update(shape='cone'), r"field 'props\[0\]\.shape': must be one of"),
     (lambda d: d['props'][1].update(size=[0.1, 0.1]), r"field 'props\[1\]\.size': expected 3"),
     (lambda d: d['props'][6].update(radius=float('nan')), r"props\[6\]\.radius': must be finite"),
-    (lambda d: d['steps'][0]['success'].update(touch_role='movable'),
-     r"steps\[0\]\.success\.touch_role': no prop has role"),
+    (lambda d: d['steps'][1]['success'].update(touch_role='movable'),
+     r"steps\[1\]\.success\.touch_role': no prop has role"),
     (lambda d: d['scoring']['time'].update(threshold_s=-1), r"scoring\.time\.threshold_s': must be >="),
     (lambda d: d.update(repetitions=[]), r"field 'repetitions': needs at least one"),
     (lambda d: d['props'].append(dict(d['props'][0])), r"duplicate prop names \['glass_bottom'\]"),
@@ -113,7 +113,9 @@ def test_unknown_scenario_lists_the_known_ones():
 
 
 SPIKE = SCENARIOS / 'meshes' / 'sea_spike.obj'
-MESH, WIRE = 7, 8  # indices of the props added to Wrist Articulation 1 below
+# indices of the props added to Wrist Articulation 1 below
+MESH = len(wrist_yaml()['props'])
+WIRE = MESH + 1
 
 
 def with_mesh_and_wire(tmp_path):
@@ -167,22 +169,23 @@ def test_a_mesh_scale_defaults_to_one(tmp_path):
 
 
 @pytest.mark.parametrize('mutate, message', [
-    (lambda p: p[MESH].update(mesh='no_such.obj'), r"props\[7\]\.mesh': no such file"),
-    (lambda p: p[MESH].pop('mesh'), r"props\[7\]\.mesh': missing"),
-    (lambda p: p[MESH].update(mesh='spike.stl'), r"props\[7\]\.mesh': expected a Wavefront"),
-    (lambda p: p[MESH].update(scale=[1.0, 0.0, 1.0]), r"props\[7\]\.scale': must be positive"),
+    (lambda p: p[MESH].update(mesh='no_such.obj'), rf"props\[{MESH}\]\.mesh': no such file"),
+    (lambda p: p[MESH].pop('mesh'), rf"props\[{MESH}\]\.mesh': missing"),
+    (lambda p: p[MESH].update(mesh='spike.stl'), rf"props\[{MESH}\]\.mesh': expected a Wavefront"),
+    (lambda p: p[MESH].update(scale=[1.0, 0.0, 1.0]),
+     rf"props\[{MESH}\]\.scale': must be positive"),
     (lambda p: p[WIRE].update(points=[[0.0, 0.0, 0.0]]),
-     r"props\[8\]\.points': needs at least 2 points, got 1"),
+     rf"props\[{WIRE}\]\.points': needs at least 2 points, got 1"),
     (lambda p: p[WIRE].update(points=[[0.0, 0.0, 0.0], [0.01, float('nan'), 0.0]]),
-     r"props\[8\]\.points\[1\]': expected 3 finite numbers"),
+     rf"props\[{WIRE}\]\.points\[1\]': expected 3 finite numbers"),
     (lambda p: p[WIRE].update(points=[[0.0, 0.0, 0.0], [0.01, 0.0]]),
-     r"props\[8\]\.points\[1\]': expected 3 finite numbers"),
+     rf"props\[{WIRE}\]\.points\[1\]': expected 3 finite numbers"),
     (lambda p: p[WIRE].update(points=[[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.01, 0.0, 0.0]]),
-     r"props\[8\]\.points\[2\]': must differ from points\[1\]"),
-    (lambda p: p[WIRE].update(radius=0.0), r"props\[8\]\.radius': must be >="),
-    (lambda p: p[WIRE].update(radius=-0.001), r"props\[8\]\.radius': must be >="),
-    (lambda p: p[WIRE].pop('radius'), r"props\[8\]\.radius': missing"),
-    (lambda p: p[WIRE].update(mass=0.01), r"props\[8\]\.mass': a wire is static"),
+     rf"props\[{WIRE}\]\.points\[2\]': must differ from points\[1\]"),
+    (lambda p: p[WIRE].update(radius=0.0), rf"props\[{WIRE}\]\.radius': must be >="),
+    (lambda p: p[WIRE].update(radius=-0.001), rf"props\[{WIRE}\]\.radius': must be >="),
+    (lambda p: p[WIRE].pop('radius'), rf"props\[{WIRE}\]\.radius': missing"),
+    (lambda p: p[WIRE].update(mass=0.01), rf"props\[{WIRE}\]\.mass': a wire is static"),
 ])
 def test_malformed_meshes_and_wires_are_reported_by_dotted_name(tmp_path, mutate, message):
     data = with_mesh_and_wire(tmp_path)
@@ -202,6 +205,12 @@ def scenario_yaml(name):
      r"field 'steps\[0\]\.success\.touch': no prop named 'nothing'"),
     ('wrist_articulation_1', lambda d: d['steps'][0].update(success={'grasp': 'ball'}),
      r"field 'steps\[0\]\.success\.grasp': prop 'ball' is static"),
+    ('wrist_articulation_1', lambda d: d['steps'][0]['success'].pop('within_m'),
+     r"field 'steps\[0\]\.success\.within_m': missing"),
+    ('wrist_articulation_1', lambda d: d['steps'][0]['success'].update(within_m=0.2),
+     r"field 'steps\[0\]\.success\.within_m': must be <= 0\.05"),
+    ('arm_switch_1', lambda d: d['steps'][0].update(arm_switch_required='yes'),
+     r"field 'steps\[0\]\.arm_switch_required': expected bool"),
     ('sea_spikes_1', lambda d: d['steps'][1]['success'].pop('onto'),
      r"field 'steps\[1\]\.success\.onto': missing"),
     ('energy_switching_1', lambda d: d['steps'][0].update(energy_pedal='clutch'),

@@ -20,10 +20,11 @@ S = 1_000_000_000
 
 @pytest.fixture
 def session():
-    """Wrist Articulation 1 with its touch judged on the contact alone (the tool axis has
-    its own tests below)."""
+    """Wrist Articulation 1's touch alone, judged on the contact alone (the placing step
+    before it and the tool axis have their own tests below)."""
     definition = load_scenario(SCENARIO)
-    steps = tuple(dataclasses.replace(s, tool_axis_within_deg=None) for s in definition.steps)
+    steps = tuple(dataclasses.replace(s, tool_axis_within_deg=None) for s in definition.steps
+                  if s.kind == 'touch')
     return ScenarioSession(dataclasses.replace(definition, steps=steps))
 
 
@@ -170,6 +171,18 @@ def test_arm_switch_is_judged_on_psm2_and_its_first_touch_needs_the_arm_switch()
                                     5 * S)) == ['step_completed']
     assert types(session.on_contact(sim('contact_begin', 'target_2', instrument='PSM2'),
                                     6 * S)) == ['step_completed'], 'only the first needs it'
+
+
+def test_a_reach_step_completes_once_the_tip_is_near_the_marker_and_needs_the_tip():
+    session = load('wrist_articulation_1')
+    session.start(0)
+    assert session.step.kind == 'reach' and session.needs_tip
+    spot = np.asarray(session.scene().prop('start_spot').position_m, float)
+    assert session.status(0)['active_targets'] == ['start_spot']
+    assert session.on_tip_pose(transform(None, spot + [0.0, 0.0, 0.0065]), S) == []
+    assert types(session.on_tip_pose(transform(None, spot + [0.004, 0.0, 0.004]), 2 * S)) \
+        == ['step_completed']
+    assert session.step.kind == 'touch' and session.step.role == 'target'
 
 
 def test_grasp_then_place_onto_the_named_prop_and_a_drop_goes_back_to_the_grasp():

@@ -65,6 +65,8 @@ def test_touching_the_ball_gently_is_a_touch_without_excessive_force(wrist_world
     mover.move_joints((0.0, 0.0, BALL_SURFACE_INSERTION_M + 0.001, 0, 0, 0), 1.0)  # 2 cm/s
     mover.run(500)
     touches = [e for e in mover.events if e.type == 'contact_begin']
+    # on its way in the tip passed through the marker over the opening: shown only
+    assert 'start_spot' in wrist_world.props
     assert touches and {e.body for e in touches} == {'ball'}
     assert 'excessive_force' not in types(mover.events)
     assert any(m['name'] == 'ball' and m['rgba'][1] > 0.9 for m in wrist_world.scene_markers()), \
@@ -253,7 +255,7 @@ def test_scene_data_carries_the_optional_physics_fields_and_survives_json(tmp_pa
     assert props['hoop']['thickness_m'] == 0.002 and props['hoop']['attach_to'] == 'ball'
     raw['props'][-1]['attach_to'] = 'nowhere'
     path.write_text(yaml.safe_dump(raw))
-    with pytest.raises(ConfigError, match=r"props\[7\]\.attach_to"):
+    with pytest.raises(ConfigError, match=rf"props\[{len(raw['props']) - 1}\]\.attach_to"):
         load_scenario(path)
 
 
