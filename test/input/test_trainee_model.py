@@ -23,12 +23,15 @@ def make(skill=QUIET):
 class PerfectConsole:
     """A perfect teleop loop with the camera view axes equal to world's: the tip moves by
     scale × the hand's motion unless clutched; a pedal is down while a sole is below its
-    press height over it; a touch step completes when the tip is within ``reach_m`` of
-    its target with the energy pedal it names (if any) down."""
+    press height over it; a touch (or reach) step completes when the tip is within
+    ``reach_m`` of its target with the energy pedal it names (if any) down. With an
+    ``instrument``, the right hand drives ``drives`` (the other instrument until the arm
+    switch is pressed: that tip does not move then)."""
 
     def __init__(self, trainee, props, steps, scale=0.2, reach_m=0.007, floor_z=None,
-                 approach=(0.0, 0.0, 0.03)):
+                 approach=(0.0, 0.0, 0.03), instrument=None, drives=None):
         self.trainee, self.props, self.steps = trainee, props, steps
+        self.instrument, self.drives = instrument, drives
         self.approach = np.array(approach, float)
         self.floor_z = floor_z           # the tip cannot go below it (a table)
         self.scale, self.reach = scale, reach_m
@@ -41,13 +44,14 @@ class PerfectConsole:
             return Observation('passed', pedals=self.pressed)
         return Observation('running', self.steps[self.index], (1, self.index + 1),
                            transform(None, self.tip), np.eye(4), self.props,
-                           self.approach, pedals=self.pressed)
+                           self.approach, pedals=self.pressed, instrument=self.instrument,
+                           drives=self.drives)
 
     def run(self, seconds):
         for _ in range(int(seconds / DT)):
             devices = self.trainee.step(DT, self.observation())
             new_hand = devices.right_hand[:3, 3]
-            if 'clutch' not in self.pressed:
+            if 'clutch' not in self.pressed and self.drives == self.instrument:
                 self.tip = self.tip + self.scale * (new_hand - self.hand)
                 if self.floor_z is not None:
                     self.tip[2] = max(self.tip[2], self.floor_z)
@@ -58,6 +62,8 @@ class PerfectConsole:
                 pedal = LAYOUT.pedal_containing(x, y)
                 if pedal is not None and z < pedal.press_height_m:
                     down.add(pedal.name)
+            if 'arm_switch' in down - self.pressed:      # swaps the masters' arms
+                self.drives = 'PSM1' if self.drives == 'PSM2' else 'PSM2'
             self.pressed = frozenset(down)
             self.history.append((self.index, self.tip.copy(), self.pressed))
             if self.index < len(self.steps):
@@ -133,6 +139,29 @@ def test_a_trainee_who_mistakes_the_pedal_corrects_it_on_the_retry():
     pressed = [p for _, _, p in console.history if p]
     assert pressed[0] and 'coag' not in pressed[0], 'the wrong energy pedal first'
     assert console.index == 1, 'then the right one, and the touch counts'
+
+
+def test_a_trainee_driving_the_other_instrument_presses_the_arm_switch_first():
+    console = PerfectConsole(make(), {'a': ball(0.02, 0.0, 0.0)}, [touch('a')],
+                             instrument='PSM2', drives='PSM1').run(20.0)
+    assert console.index == 1 and console.drives == 'PSM2'
+    presses = [k for k, (_, _, pressed) in enumerate(console.history) if 'arm_switch' in pressed]
+    assert presses and presses[-1] - presses[0] < len(presses) + 1, 'pressed once'
+    before = [tip for _, tip, _ in console.history[:presses[0]]]
+    assert before and max(np.linalg.norm(tip) for tip in before) == 0.0, \
+        'the hands hold still while it drives the other instrument'
+
+
+def test_after_a_reach_the_next_touch_goes_straight_on_from_the_marker():
+    marker = {'role': 'marker', 'shape': 'sphere', 'radius_m': 0.005,
+              'position_m': [0.02, 0.0, 0.02]}
+    reach = {'kind': 'reach', 'body': 'spot', 'role': None, 'within_m': 0.006}
+    console = PerfectConsole(make(), {'spot': marker, 'a': ball(0.02, 0.0, 0.0)},
+                             [reach, touch('a')]).run(20.0)
+    assert console.index == 2
+    second = [tip for index, tip, _ in console.history if index == 1]
+    assert second and max(tip[2] for tip in second) < second[0][2] + 0.001, \
+        'not up and across: on down from where the marker was reached'
 
 
 def test_the_trainee_keeps_still_while_nothing_runs():
