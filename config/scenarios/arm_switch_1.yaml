@@ -1,7 +1,9 @@
 # Arm Switch — take the left instrument with the right hand: press the arm-switch pedal
 # (left foot, back row, outer) so the right master drives PSM2 and the left one PSM1, then
-# touch three targets on the left with PSM2. Only PSM2's touches count, and the first only
-# once the arm switch was pressed. Frames and units as in wrist_articulation_1.yaml.
+# touch three targets on the left with PSM2, the last with the left instrument's monopolar
+# energy (`coag_left`, right foot, back row inner). Only PSM2's touches count, and the
+# first only once the arm switch was pressed. Frames and units as in
+# wrist_articulation_1.yaml.
 name: arm_switch_1
 title: Arm Switch
 instrument: PSM2
@@ -10,6 +12,7 @@ time_limit_s: 180.0
 avoid:
   - touching the table or the target stands
   - stretching your hand far from its home (clutch instead)
+  - pressing an energy pedal other than the one asked for, or with nothing touched
 
 props:
   - {name: post_1, role: environment, shape: cylinder, radius: 0.004, length: 0.020, pose: {xyz: [0.0, 0.015, 0.010]}}
@@ -30,16 +33,17 @@ steps:
     arm_switch_required: true
   - instruction: Touch the target at the front with the left instrument.
     success: {touch: target_2}
-  - instruction: Touch the last target, at the back, with the left instrument.
+  - instruction: Touch the last target, at the back, with the left instrument's monopolar energy (coag_left).
     success: {touch: target_3}
+    energy_pedal: coag_left
 
 penalties:
   environment_collision: {contact_role: environment, points: 2.0}
 
-# Thresholds by calibrate: `calibrate --runs 3 --seed 1`, expert (level 1) medians of 3 passed sessions: time 13.13 s × 1.5, economy 1.665 m × 1.25, master workspace 0.304 m × 1.25, each rounded up
+# Thresholds by calibrate: `calibrate --runs 3 --seed 1`, expert (level 1) medians of 3 passed sessions: time 13.982 s × 1.5, economy 1.731 m × 1.25, master workspace 0.303 m × 1.25, each rounded up
 scoring:
-  time: {start_points: 50.0, threshold_s: 20.0, points_per_s: 1.0}
-  economy_of_motion: {start_points: 50.0, threshold: 2.1, points_per_unit: 2.5, rotation_weight_m_per_rad: 0.01}
+  time: {start_points: 50.0, threshold_s: 21.0, points_per_s: 1.0}
+  economy_of_motion: {start_points: 50.0, threshold: 2.2, points_per_unit: 2.5, rotation_weight_m_per_rad: 0.01}
   penalties:
     instrument_collisions:   {threshold: 0.0, points_per_unit: 3.0}
     excessive_force:         {threshold: 0.0, points_per_unit: 3.0}

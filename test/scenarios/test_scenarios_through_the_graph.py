@@ -123,9 +123,10 @@ def test_through_the_graph_the_expert_turns_the_wrist(scenario, ros_domain, tmp_
 
 @pytest.mark.timeout(600)
 def test_through_the_graph_the_expert_takes_psm2_with_the_arm_switch(ros_domain, tmp_path):
-    """Arm Switch is judged on PSM2, and its first touch counts only after an arm-switch
-    press: the expert passes it through the graph, the recorder kept its press on
-    /footpedals/arm_switch, and PSM2 (/PSM2/measured_js) travels while the right hand
+    """Arm Switch is judged on PSM2, its first touch counts only after an arm-switch
+    press and its last only with the left instrument's energy pedal: the expert passes it
+    through the graph, the recorder kept its presses on /footpedals/arm_switch and
+    /footpedals/coag_left, and PSM2 (/PSM2/measured_js) travels while the right hand
     drives it."""
     code, final, output = run_graph_session(ARM_SWITCH_TEST, ros_domain, tmp_path,
                                             record=True)
@@ -137,12 +138,16 @@ def test_through_the_graph_the_expert_takes_psm2_with_the_arm_switch(ros_domain,
         presses = [m.message.buttons[0] for m in
                    decoded_messages(reader, ['/footpedals/arm_switch'])]
     with BagReader(tmp_path / 'bags' / ARM_SWITCH_TEST) as reader:
+        energy = [m.message.buttons[0] for m in
+                  decoded_messages(reader, ['/footpedals/coag_left'])]
+    with BagReader(tmp_path / 'bags' / ARM_SWITCH_TEST) as reader:
         joints = [m.message.position for m in decoded_messages(reader, ['/PSM2/measured_js'])]
     reach = farthest_tip_m(joints)
     print(f'{ARM_SWITCH_TEST} through the graph: total {final["total"]:.2f}, the arm switch '
           f'shown pressed in {presses.count(1)} of {len(presses)} states, the PSM2 tip went '
           f'{reach * 1e3:.1f} mm from where it stood at most')
     assert 1 in presses, 'the arm-switch pedal was never pressed'
+    assert 1 in energy, "the left instrument's energy pedal was never pressed"
     assert reach > 0.02, 'PSM2 did not move'
 
 
