@@ -7,7 +7,8 @@ console workspace) gives the desired instrument pose in the camera view
 (:class:`~isle_academy_ros.control.teleop.TeleopPair`); that pose is taken into the arm's
 base frame through the ECM tip (forward kinematics of the ECM's setpoint joints, with the
 selected scope: the view the endoscope was commanded to, so a camera still settling after
-a move does not drag the instruments along) and the cart mount, solved by IK from the last command (warm start, step
+a move does not drag the instruments along) and the cart mount, solved by IK from the
+last command (warm start, step
 bounded by ``max_joint_velocity`` × period) and commanded. IK runs only when an input
 changed or the last solve had not arrived yet; an unchanged command is repeated every
 ``1 / hold_publish_rate_hz``. A fresh external ``servo_cp`` takes precedence over the
@@ -195,7 +196,8 @@ class Console:
         last command the arm took, as the dVRK's teleop anchors on the PSM setpoint); for
         the ECM they place the view the masters map into and camera control starts there
         (the measured view lags while the arm settles: mapping into it would move an
-        instrument with the settling camera, a held ring with it). Refused (a warning naming ``what``) when
+        instrument with the settling camera, a held ring with it). Refused (a warning
+        naming ``what``) when
         stamped more than ``max_stamp_age_s`` before ``now_ns``."""
         refusal = self._too_old(what, stamp_ns, now_ns)
         if refusal:

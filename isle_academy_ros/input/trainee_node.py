@@ -40,7 +40,8 @@ from isle_academy_ros.input.skill import FROM_LEVEL, PRACTICE_DEFAULTS, TRAIT_LE
 from isle_academy_ros.input.tracker_faults import FaultyTracker, parse_fault_episodes
 from isle_academy_ros.input.trainee import DEVICE_RATE_HZ, HAND_HOMES_M, Trainee, \
     hand_homes_from_parameters, parse_pedal_script
-from isle_academy_ros.input.trainee_io import tick_seconds
+from isle_academy_ros.input.trainee_io import ARM_SWITCH_PEDAL, CAMERA_PEDAL, CLUTCH_PEDAL, \
+    SCOPE_PEDAL, tick_seconds
 from isle_academy_ros.input.vr_mapping import ViewerPlacement, controller_from_master
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS, load_pedal_layout, pedal_topic
 from isle_academy_ros.pedals.trackers import PARAMETER_DEFAULTS, feet_trackers_config
@@ -62,7 +63,7 @@ SHARED_PARAMETERS = ('console_pose_xyz_yaw', 'left_tracker_id', 'right_tracker_i
                      'right_sole_offset_rpy')
 
 #: The pedals the trainee watches on the mini-map (the ones its steps use).
-WATCHED_PEDALS = ('clutch', 'camera', 'cam_minus', 'arm_switch', *ENERGY_PEDALS)
+WATCHED_PEDALS = (CLUTCH_PEDAL, CAMERA_PEDAL, SCOPE_PEDAL, ARM_SWITCH_PEDAL, *ENERGY_PEDALS)
 
 _SKILL = Skill()
 #: The body and devices: every field of Skill that the level does not set.
@@ -154,8 +155,7 @@ class TraineeNode(GraphNode):
             self.seen.append((self.create_subscription(
                 PoseStamped, f'/{psm}/measured_cp', never_called, LATEST,
                 callback_group=self.polled),
-                lambda T, psm=psm: self.tips.__setitem__(psm, T), f'/{psm}/measured_cp',
-                ECM_TIP))
+                lambda T, psm=psm: self.on_tip(psm, T), f'/{psm}/measured_cp', ECM_TIP))
             self.create_subscription(Bool, f'/MTMR_{psm}/following',
                                      lambda m, psm=psm: self.on_following(psm, m), LATCHED)
         for pedal in WATCHED_PEDALS:
@@ -230,6 +230,9 @@ class TraineeNode(GraphNode):
 
     def on_ecm(self, T):
         self.ecm_tip = T
+
+    def on_tip(self, psm, T):
+        self.tips[psm] = T
 
     def on_following(self, psm, msg):
         """The right master follows ``psm`` (the HUD shows it); while it follows none

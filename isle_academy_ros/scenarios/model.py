@@ -12,13 +12,15 @@ from dataclasses import dataclass
 from isle_academy_ros.interfaces.scene import PropRole, PropShape
 
 __all__ = ['Prop', 'Step', 'Penalty', 'MetricRule', 'TimeScoring', 'EconomyScoring',
-           'ScenarioDefinition', 'SHAPES', 'ROLES', 'STEP_KINDS', 'FAILURE_EVENTS',
-           'PENALTY_METRICS']
+           'ScenarioDefinition', 'SHAPES', 'ROLES', 'STEP_KINDS', 'REQUIRABLE_PEDALS',
+           'FAILURE_EVENTS', 'PENALTY_METRICS']
 
 SHAPES = tuple(s.value for s in PropShape)
 ROLES = tuple(r.value for r in PropRole)
 #: What completes a step (see :class:`Step`).
 STEP_KINDS = ('touch', 'grasp', 'place', 'scope', 'centre', 'reach')
+#: The pedals a step may require pressed during it, each with the Step field that asks.
+REQUIRABLE_PEDALS = {'clutch': 'clutch_required', 'arm_switch': 'arm_switch_required'}
 #: Simulation events (``/sim/events`` types) a scenario may declare as failing at once.
 FAILURE_EVENTS = ('tower_detached', 'glass_broken', 'object_fell')
 #: The penalty metrics of the da Vinci Skills Simulator, each scored per scenario file
@@ -116,9 +118,7 @@ class Step:
     @property
     def required_pedals(self) -> tuple[str, ...]:
         """The pedals that must be pressed during the step before it counts."""
-        return tuple(pedal for pedal, required in (('clutch', self.clutch_required),
-                                                   ('arm_switch', self.arm_switch_required))
-                     if required)
+        return tuple(pedal for pedal, flag in REQUIRABLE_PEDALS.items() if getattr(self, flag))
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from isle_academy_ros.interfaces.events import TERMINAL_STATES, RunState, Scenar
 from isle_academy_ros.interfaces.scene import PropRole, Scene
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS
 from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
-from isle_academy_ros.scenarios.model import ScenarioDefinition, Step
+from isle_academy_ros.scenarios.model import REQUIRABLE_PEDALS, ScenarioDefinition, Step
 from isle_academy_ros.scenarios.placement import empty_scene, scene_for_repetition
 
 __all__ = ['ScenarioSession', 'JUDGED_PEDALS', 'STATUS_RATE_HZ', 'CAMERA_CHECK_RATE_HZ',
@@ -33,7 +33,7 @@ PASSED, FAILED, ABORTED = RunState.PASSED, RunState.FAILED, RunState.ABORTED
 
 #: The pedals a run is judged on (:meth:`ScenarioSession.on_pedal`): the ones steps may
 #: require pressed, and the energy pedals.
-JUDGED_PEDALS = ('clutch', 'arm_switch', *ENERGY_PEDALS)
+JUDGED_PEDALS = (*REQUIRABLE_PEDALS, *ENERGY_PEDALS)
 
 #: How often (Hz) the run is judged against its time limit and its status published.
 STATUS_RATE_HZ = 2.0
