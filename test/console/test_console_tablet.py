@@ -169,12 +169,18 @@ def test_tracked_feet_press_the_pedals_and_the_tablet_sets_floor_block_and_head_
         stop_page_feet(page)
         calibrate_floor(page)
 
-        # the pedal keys send nothing, and a pedal message from the page is refused
+        # the pedal keys send nothing, and a pedal message from the page is refused. Each
+        # refusal is an event (volatile): the message is sent again every 0.5 s until the
+        # observer hears one (a fresh run's observer, matched late, once missed the only one
+        # while the bridge's log showed it refused)
         assert page.evaluate("consoleApp.masters.pedalsFromPage") is False
-        page.evaluate("consoleApp.connection.publish('/footpedals/clutch', "
-                      "'sensor_msgs/msg/Joy', {header: {stamp: {sec: 0, nanosec: 0}, "
-                      "frame_id: ''}, axes: [], buttons: [1]})")
-        assert wait_until(lambda: graph.refused('/footpedals/clutch', 'tracked feet'), WAIT_S), \
+
+        def refused_once_more():
+            page.evaluate("consoleApp.connection.publish('/footpedals/clutch', "
+                          "'sensor_msgs/msg/Joy', {header: {stamp: {sec: 0, nanosec: 0}, "
+                          "frame_id: ''}, axes: [], buttons: [1]})")
+            return bool(graph.refused('/footpedals/clutch', 'tracked feet'))
+        assert wait_until(refused_once_more, WAIT_S, interval_s=0.5), \
             f'refused on /footpedals/clutch: {graph.refused("/footpedals/clutch")}'
 
         # the head height is refused while PSM1 follows the master

@@ -14,7 +14,7 @@ from isle_academy_ros.scenarios.definition import load_scenario
 from isle_academy_ros.scenarios.placement import scene_for_repetition
 from isle_academy_ros.shell.messages import joint_state, pose_stamped
 from isle_academy_ros.shell.qos import EVENTS, EVENT_LOG, LATCHED
-from ros_harness import REPO
+from ros_harness import REPO, wait_until
 
 pytestmark = pytest.mark.graph
 
@@ -65,11 +65,17 @@ def test_a_run_is_judged_from_contacts_and_scored_for_late_joiners(launcher, obs
     for k in range(repetitions):
         insertion += 0.01
         joints.publish(joint_state(['j'] * 6, now().to_msg(), [0, 0, insertion, 0, 0, 0]))
+        # first the instrument placed at the start spot (judged from the tip pose), then
         # the touch counts with the jaws pointing into the cube, as this repetition has it
-        axis = scene_for_repetition(definition, k).approach_axis
-        ecm.publish(pose_stamped(transform(None, [0, 0, 0]), 'world', now().to_msg()))
-        tip.publish(pose_stamped(transform(jaws_along(axis), [0, 0, 0.5]), 'ECM_tip',
-                                 now().to_msg()))
+        scene = scene_for_repetition(definition, k)
+        axis, spot = scene.approach_axis, scene.prop('start_spot').position_m
+
+        def placed():
+            ecm.publish(pose_stamped(transform(None, [0, 0, 0]), 'world', now().to_msg()))
+            tip.publish(pose_stamped(transform(jaws_along(axis), spot), 'ECM_tip',
+                                     now().to_msg()))
+            return latest(status).get('step') == 2
+        assert wait_until(placed, 10.0, interval_s=0.1), 'the reach of the start spot'
         contact('target', k)
         if k + 1 < repetitions:
             assert observer.wait_for(lambda: latest(status).get('state') == 'resetting', 10.0)
