@@ -152,7 +152,10 @@ def test_choosing_clutch_1_in_the_menu_starts_it_and_the_hud_shows_instruction_a
     avoid = 'Avoid: ' + ' · '.join(status['avoid'])
     assert status['avoid'] and tooltip == avoid
     assert page.evaluate("document.getElementById('avoid').textContent") == avoid
-    page.wait_for("document.getElementById('score-total').textContent !== '–'", WAIT_S)
+    # the run's own total first (it starts near 100: no time over, no penalty yet), not the
+    # 0.0 shown before it began (a fresh run once read that, then took the run's first
+    # total for the energy penalty)
+    page.wait_for("parseFloat(document.getElementById('score-total').textContent) > 0", WAIT_S)
     first = page.evaluate("document.getElementById('score-total').textContent")
     # The coag pedal (key 1) held away from any target is Misapplied Energy: the live
     # score drops once it passes the scenario's 1.5 s threshold.
