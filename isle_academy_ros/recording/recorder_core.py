@@ -6,7 +6,8 @@ exact names. Times are int nanoseconds since the Unix epoch.
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Mapping
+import time
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -14,7 +15,7 @@ from pathlib import Path
 from isle_academy_ros import __version__
 
 __all__ = ['DEFAULT_EXCLUDE', 'TopicSelection', 'default_session_name', 'session_facts',
-           'status_json', 'parse_status']
+           'status_json', 'parse_status', 'drain_in_turn']
 
 #: Topics a recorder leaves out unless asked for.
 DEFAULT_EXCLUDE = ('/rosout', '/parameter_events')
@@ -81,3 +82,30 @@ def parse_status(text: str) -> dict:
     if not isinstance(status, dict) or not {'bag', 'messages', 'topics'} <= set(status):
         raise ValueError(f'not a recorder status: {text[:80]!r}')
     return status
+
+
+def drain_in_turn(takers: Sequence[tuple[str, Callable[[int], list]]], batch: int,
+                  within_s: float, clock: Callable[[], float] = time.monotonic
+                  ) -> Iterator[tuple[str, object]]:
+    """(topic, item) for what waits on each topic, taken in turn: each round asks every
+    ``take(n)`` for at most ``batch`` items, and a new round begins only while some topic
+    gave a full batch and less than ``within_s`` has passed since the first. A topic with
+    one message waiting (the final score) is thus written within one round, however far
+    behind the busy streams are; and a recorder that cannot keep up still returns to its
+    executor (its status timer) at least once a round."""
+    if batch < 1:
+        raise ValueError(f'batch must be at least 1, not {batch}')
+    start = clock()
+    pending = list(takers)
+    while pending:
+        fuller = []
+        for topic, take in pending:
+            items = take(batch)
+            for item in items:
+                yield topic, item
+            if len(items) >= batch:
+                fuller.append((topic, take))
+        if clock() - start >= within_s:
+            return
+        pending = fuller
+

@@ -9,7 +9,9 @@ log_time, the publisher's source time → publish_time (int ns, system clock).
 The subscriptions are polled every ``drain_period_s`` (``shell.polled``) rather than
 dispatched by the executor: a session streams ~5,000 messages/s into the recorder.
 Messages wait in each subscription's keep-last queue (``subscription_depth``) between
-polls and keep their receive time.
+polls and keep their receive time. A poll takes a few messages of each topic in turn
+(``drain_in_turn``), so a message on a quiet topic, such as the final score, is written
+promptly even when a starved recorder is far behind on the busy streams.
 
 Publishes ``~/status`` (``/recorder/status``, std_msgs/String, LATCHED, 2 Hz) with JSON
 ``{"bag", "messages", "flushed", "topics": {name: count}}``; its own status topic is never
@@ -33,8 +35,8 @@ from isle_academy_ros.recording.errors import (BagExistsError, BagReadError, Bag
 from isle_academy_ros.recording.rclpy_bridge import (message_class, offered_from_rclpy,
                                                      rclpy_from_offered)
 from isle_academy_ros.recording.recorder_core import (DEFAULT_EXCLUDE, TopicSelection,
-                                                      default_session_name, session_facts,
-                                                      status_json)
+                                                      default_session_name, drain_in_turn,
+                                                      session_facts, status_json)
 from isle_academy_ros.shell.graph_node import GraphNode
 from isle_academy_ros.shell.node_main import run_node
 from isle_academy_ros.shell.parameters import Parameter, declare_parameters, non_negative, \
@@ -45,8 +47,10 @@ from isle_academy_ros.shell.qos import LATCHED
 __all__ = ['RecorderNode', 'PARAMETERS', 'main']
 
 STATUS_PERIOD_S = 0.5
-#: Most messages taken from one subscription per poll.
-DRAIN_LIMIT = 1000
+#: Most messages taken from one subscription in one round of a poll (``drain_in_turn``).
+DRAIN_BATCH = 20
+#: A poll begins no new round after this long (the status timer runs between polls).
+DRAIN_BUDGET_S = 0.1
 
 PARAMETERS = (
     Parameter('bag_root', 'bags'),
@@ -173,12 +177,13 @@ class RecorderNode(GraphNode):
 
     # ------------------------------------------------------------------ data
     def _drain(self) -> None:
-        """Write every message waiting on every recorded topic."""
-        for topic, subscription in list(self._recording_subs.items()):
-            for data, info in take_all(subscription, DRAIN_LIMIT):
-                if self._failed:
-                    return
-                self._write(topic, data, info)
+        """Write the messages waiting on the recorded topics, a few of each topic in turn."""
+        takers = [(topic, lambda n, sub=subscription: take_all(sub, n))
+                  for topic, subscription in self._recording_subs.items()]
+        for topic, (data, info) in drain_in_turn(takers, DRAIN_BATCH, DRAIN_BUDGET_S):
+            if self._failed:
+                return
+            self._write(topic, data, info)
 
     def _write(self, topic: str, data: bytes, info: dict) -> None:
         if self._failed:
