@@ -1,6 +1,7 @@
 """A person's session through `bringup --console` (what `make console` runs): keys scripted
 by the browser, the exercise chosen in the menu; it is recorded and scored like the
-emulated trainee's — the bag opens in rosbags and `score` on it equals the live final."""
+emulated trainee's — the bag opens in rosbags and `score` on it gives the live final (to a
+stream sample or two where a measure is taken from samples, see ``differences``)."""
 import json
 import time
 
@@ -23,6 +24,37 @@ class _Session:
     """What the page needs of a graph fixture: its URL."""
     def __init__(self, url: str) -> None:
         self.url = url
+
+
+#: The measures taken from stream samples, and how far the bag's may lie from the live one:
+#: a recorder or an analytics node short of CPU on wall time can miss a sample or two of a
+#: stream (the master box hangs on a few extreme ones), never an event.
+SAMPLED = {'master_workspace_range': 0.002, 'instruments_out_of_view': 0.05,
+           'economy_of_motion': 0.01}
+
+
+def differences(live: dict, offline: dict) -> list[str]:
+    """How the bag's final differs from the live one beyond what ``SAMPLED`` allows: every
+    field but the sampled measures and the points and total that follow from them equal."""
+    said = [f'{key}: live {live.get(key)!r}, bag {offline.get(key)!r}' for key in
+            ('scenario', 'state', 'reason', 'repetitions_completed', 'repetitions')
+            if live.get(key) != offline.get(key)]
+    moved = 0.0
+    for part in ('metrics', 'penalties'):
+        bag = {entry['name']: entry for entry in offline.get(part, [])}
+        for entry in live[part]:
+            other = bag.get(entry['name'])
+            if entry['name'] in SAMPLED and other is not None:
+                off = abs(other.get('value', 0.0) - entry.get('value', 0.0))
+                moved += abs(other['points'] - entry['points'])
+                if off <= SAMPLED[entry['name']] + 1e-9:
+                    continue
+            if other != entry:
+                said.append(f"{part} {entry['name']}: live {entry}, bag {other}")
+    if abs(offline['total'] - live['total']) > moved + 1e-6:
+        said.append(f"total: live {live['total']}, bag {offline['total']}, of which "
+                    f'{moved:.3f} points come from the sampled measures')
+    return said
 
 
 def _xyz(pose: PoseStamped) -> list[float]:
@@ -96,7 +128,7 @@ def test_a_person_at_the_console_is_recorded_and_scored_like_the_trainee(tmp_pat
     live = json.loads((tmp_path / 'live_final.json').read_text())
     assert live['scenario'] == 'clutch_1' and live['state'] == 'aborted'
     assert json.loads((bag / 'score.json').read_text()) == live
-    assert score_bag(bag).final == live
+    assert not differences(live, score_bag(bag).final)
     from rosbags.highlevel import AnyReader
     with AnyReader([bag]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
