@@ -7,10 +7,12 @@ value in its unit and costs ``max(0, value − threshold) × points_per_unit``:
 - ``instrument_collisions``, ``excessive_force``, ``drops`` (count): ``/sim/events`` of
   type ``instrument_collision``, ``excessive_force``, ``drop`` (any instrument);
 - ``missed_targets`` (count): ``/scenario/events`` of type ``missed_target``;
-- ``instruments_out_of_view`` (s): time the scenario's instrument is not in the
-  endoscope view (``/<PSM>/in_view``; in view until the first message says otherwise);
-- ``misapplied_energy`` (s): time an energy pedal is down while the instrument touches
-  no prop of role ``target`` (``contact_begin`` / ``contact_end`` pairs);
+- ``instruments_out_of_view`` (s): time one of the scenario's instruments (the
+  scenario's and any a step names) is not in the endoscope view (``/<PSM>/in_view``; in
+  view until the first message says otherwise);
+- ``misapplied_energy`` (s): time an energy pedal is down while none of those
+  instruments touches a prop of role ``target`` (``contact_begin`` / ``contact_end``
+  pairs);
 - ``master_workspace_range`` (m, to the mm): the larger, over the masters, of the
   diagonal of the axis-aligned box of the master's positions (HRSV).
 
@@ -85,23 +87,24 @@ class ConditionTime:
 
 
 class TimedMetrics:
-    """``instruments_out_of_view`` and ``misapplied_energy`` of one run of
-    ``instrument``: the state they depend on, fed in time order (see
+    """``instruments_out_of_view`` and ``misapplied_energy`` of one run judged on
+    ``instruments``: the state they depend on, fed in time order (see
     :class:`ConditionTime`), and the time each condition held since ``start_ns``."""
 
-    def __init__(self, instrument: str, start_ns: int) -> None:
-        self.instrument = instrument
-        self.in_view = True                       # unknown before the first message
+    def __init__(self, instruments: tuple[str, ...], start_ns: int) -> None:
+        self.instruments = tuple(instruments)
+        self.in_view = dict.fromkeys(self.instruments, True)   # until a message says not
         self.pedals_down: set[str] = set()
-        self.touching: set[tuple] = set()         # (part, body) of open target contacts
+        self.touching: set[tuple] = set()   # (instrument, part, body) of target contacts
         self.out_of_view = ConditionTime(start_ns)
         self.misapplied = ConditionTime(start_ns)
 
     def feed(self, kind: str, payload, stamp_ns: int) -> None:
-        """One input: ``('view', seen)``, ``('pedal', (name, pressed))``, ``('sim', event)``
-        (a target contact of the instrument) or ``('scenario', event)``."""
+        """One input: ``('view', (arm, seen))``, ``('pedal', (name, pressed))``, ``('sim',
+        event)`` (a target contact of an instrument) or ``('scenario', event)``."""
         if kind == 'view':
-            self.in_view = bool(payload)
+            arm, seen = payload
+            self.in_view[arm] = bool(seen)
         elif kind == 'pedal':
             name, pressed = payload
             if pressed:
@@ -109,27 +112,27 @@ class TimedMetrics:
             else:
                 self.pedals_down.discard(name)
         elif kind == 'sim':
-            key = (payload.part, payload.body)
+            key = (payload.instrument, payload.part, payload.body)
             if payload.type == 'contact_begin':
                 self.touching.add(key)
             else:
                 self.touching.discard(key)
         elif kind == 'scenario' and payload.type in _SCENE_CHANGES:
             self.touching.clear()
-        self.out_of_view.set(stamp_ns, not self.in_view)
+        self.out_of_view.set(stamp_ns, not all(self.in_view.values()))
         self.misapplied.set(stamp_ns, bool(self.pedals_down) and not self.touching)
 
     @staticmethod
-    def relevant(kind: str, payload, instrument: str) -> bool:
+    def relevant(kind: str, payload, instruments: tuple[str, ...]) -> bool:
         """Whether an input changes these metrics (the rest need not be kept)."""
         if kind == 'sim':
             return payload.type in ('contact_begin', 'contact_end') and \
-                payload.role == 'target' and payload.instrument == instrument
+                payload.role == 'target' and payload.instrument in instruments
         if kind == 'scenario':
             return payload.type in _SCENE_CHANGES
         if kind == 'pedal':
             return payload[0] in ENERGY_PEDALS
-        return kind == 'view'
+        return kind == 'view' and payload[0] in instruments
 
 
 class WorkspaceBox:

@@ -249,11 +249,10 @@ class SessionScorer:
     def on_in_view(self, arm: str, seen: bool, stamp_ns: int) -> None:
         """Feed whether ``arm``'s tool tip is in the endoscope view, as of ``stamp_ns``
         (the message has no stamp: the time it was sent)."""
-        if arm == self.definition.instrument:
-            self._keep_timed('view', bool(seen), stamp_ns)
+        self._keep_timed('view', (arm, bool(seen)), stamp_ns)
 
     def _keep_timed(self, kind: str, payload, stamp_ns: int) -> None:
-        if not TimedMetrics.relevant(kind, payload, self.definition.instrument):
+        if not TimedMetrics.relevant(kind, payload, self.definition.instruments):
             return
         self._timed_inputs.append((int(stamp_ns), kind, payload))
         if self._timed is not None and self.running:
@@ -284,7 +283,7 @@ class SessionScorer:
     def _replay_timed(self, until_ns: int | None) -> TimedMetrics:
         """The timed metrics from the kept inputs stamped up to ``until_ns`` (None: all),
         in stamp order."""
-        timed = TimedMetrics(self.definition.instrument, self.start_ns)
+        timed = TimedMetrics(self.definition.instruments, self.start_ns)
         for stamp, kind, payload in sorted(self._timed_inputs, key=lambda r: (r[0], r[1])):
             if until_ns is None or stamp <= until_ns:
                 timed.feed(kind, payload, stamp)

@@ -192,7 +192,7 @@ class _Lockstep:
         for name, T in self.world.prop_poses().items():
             self.view.move_prop(name, T[:3, 3])
         ecm = self.world.arm_state('ECM').tip_world
-        tip = self.world.arm_state(self.session.definition.instrument).tip_world
+        tip = self.world.arm_state(self.session.instrument).tip_world
         obs = self.view.observe(self.session.status(now), ecm, inverse(ecm) @ tip,
                                 self.scope_deg, self.pedals_shown, self.drives)
         devices = self.trainee.step(dt, obs)
@@ -217,7 +217,7 @@ class _Lockstep:
                 if self.on_joints is not None:
                     self.on_joints(arm, q, now)
         if self.session.needs_tip:
-            tip = self.world.arm_state(self.session.definition.instrument).tip_world
+            tip = self.world.arm_state(self.session.instrument).tip_world
             self._scenario_events(self.session.on_tip_pose(tip, now))
 
     def _scene_tick(self) -> None:

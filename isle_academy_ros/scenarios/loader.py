@@ -18,6 +18,7 @@ import math
 from isle_academy_ros.config import ConfigError, field, finite_number, load_yaml, number, \
     vector
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS
+from isle_academy_ros.robot.arms import PSM_ARMS
 from isle_academy_ros.scenarios.model import FAILURE_EVENTS, PENALTY_METRICS, ROLES, SHAPES, \
     EconomyScoring, MetricRule, Penalty, Prop, ScenarioDefinition, Step, TimeScoring
 
@@ -225,8 +226,20 @@ def _step(raw: Any, index: int, source: str, props: tuple[Prop, ...]) -> Step:
     clutch = field(raw, 'clutch_required', bool, source=source, prefix=prefix, default=False)
     switch = field(raw, 'arm_switch_required', bool, source=source, prefix=prefix,
                    default=False)
+    if raw.get('instrument') is not None:
+        extra['instrument'] = _instrument(raw, source, prefix)
     return Step(instruction, kind, energy_pedal=pedal, clutch_required=clutch,
                 arm_switch_required=switch, **extra)
+
+
+def _instrument(raw: dict, source: str, prefix: str = '') -> str:
+    """The ``instrument`` field: one of the patient-side arms (PSM_ARMS)."""
+    name = field(raw, 'instrument', str, source=source, prefix=prefix)
+    if name not in PSM_ARMS:
+        where = f'{prefix}.instrument' if prefix else 'instrument'
+        raise ConfigError(f"{source}: field '{where}': must be one of {PSM_ARMS}, "
+                          f'got {name!r}')
+    return name
 
 
 def _metric_rules(raw: dict, source: str) -> tuple[MetricRule, ...]:
@@ -301,7 +314,7 @@ def _parse(raw: Any, source: str) -> ScenarioDefinition:
     return ScenarioDefinition(
         name=field(raw, 'name', str, source=source),
         title=field(raw, 'title', str, source=source),
-        instrument=field(raw, 'instrument', str, source=source),
+        instrument=_instrument(raw, source),
         time_limit_s=number(raw, 'time_limit_s', source=source, minimum=1.0),
         avoid=_avoid(raw, source),
         props=props,

@@ -101,7 +101,9 @@ class Step:
     (``approach.axis``), so the wrist must be turned to the fixture's pose; a touch begun
     at a wrong angle completes once the wrist is turned while it lasts.
     ``clutch_required`` / ``arm_switch_required``: the step counts only once the clutch /
-    the arm-switch pedal was pressed during it (:attr:`required_pedals`)."""
+    the arm-switch pedal was pressed during it (:attr:`required_pedals`).
+    ``instrument``: the PSM this step is judged on, when not the scenario's (its
+    touches, grasps, placements and tip pose; e.g. the other instrument takes the ring)."""
     instruction: str
     kind: str = 'touch'
     role: str | None = None
@@ -114,6 +116,7 @@ class Step:
     tool_axis_within_deg: float | None = None
     arm_switch_required: bool = False
     within_m: float | None = None
+    instrument: str | None = None
 
     @property
     def required_pedals(self) -> tuple[str, ...]:
@@ -179,3 +182,9 @@ class ScenarioDefinition:
     @property
     def repetitions(self) -> int:
         return len(self.fixture_poses)
+
+    @property
+    def instruments(self) -> tuple[str, ...]:
+        """The PSMs the run is judged on: the scenario's, then any other a step names."""
+        named = [self.instrument] + [s.instrument for s in self.steps if s.instrument]
+        return tuple(dict.fromkeys(named))

@@ -69,7 +69,7 @@ class ScenarioManager(GraphNode):
         self.session = self._first_session(params['scenario'])
         self._create_endpoints()
         self.create_timer(1.0 / params['camera_check_rate_hz'], self.check_camera)
-        self.ecm_tip, self.tip_subs = None, []
+        self.ecm_tip, self.tip_subs, self.tip_of = None, [], None
         self.published = {}
         self.definition_text = (None, '')
         self.pubs['list'].publish(String(data=json.dumps(scenario_menu(self.directory))))
@@ -119,17 +119,19 @@ class ScenarioManager(GraphNode):
         self.follow_tip(self.session.needs_tip)
 
     def follow_tip(self, wanted):
-        """Subscribe to the tip pose while it matters, and only then."""
-        if wanted and not self.tip_subs:
-            self.tip_subs = [
-                self.create_subscription(PoseStamped, '/ECM/measured_cp', self.on_ecm, LATEST),
-                self.create_subscription(
-                    PoseStamped, f'/{self.session.definition.instrument}/measured_cp',
-                    self.on_tip, LATEST)]
-        elif not wanted and self.tip_subs:
+        """Subscribe to the tip pose of the instrument judged now while it matters, and
+        only then."""
+        instrument = self.session.instrument
+        if self.tip_subs and (not wanted or instrument != self.tip_of):
             for sub in self.tip_subs:
                 self.destroy_subscription(sub)
-            self.tip_subs, self.ecm_tip = [], None
+            self.tip_subs, self.ecm_tip, self.tip_of = [], None, None
+        if wanted and not self.tip_subs:
+            self.tip_of = instrument
+            self.tip_subs = [
+                self.create_subscription(PoseStamped, '/ECM/measured_cp', self.on_ecm, LATEST),
+                self.create_subscription(PoseStamped, f'/{instrument}/measured_cp',
+                                         self.on_tip, LATEST)]
 
     def publish_all(self):
         """The latched topics, each only when it changed: arm_sim rebuilds the props on
@@ -219,8 +221,7 @@ class ScenarioManager(GraphNode):
         self.ecm_tip = self.pose(msg, '/ECM/measured_cp', WORLD)
 
     def on_tip(self, msg):
-        instrument = self.session.definition.instrument
-        tip = self.pose(msg, f'/{instrument}/measured_cp', ECM_TIP)
+        tip = self.pose(msg, f'/{self.tip_of}/measured_cp', ECM_TIP)
         if self.ecm_tip is None or tip is None:
             return
         tip_world = self.ecm_tip @ tip

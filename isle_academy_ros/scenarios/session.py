@@ -97,11 +97,19 @@ class ScenarioSession:
             return None
         return self.definition.steps[self._progress.step]
 
+    @property
+    def instrument(self) -> str:
+        """The PSM judged now: the awaited step's, else the scenario's."""
+        step = self.step
+        return step.instrument if step is not None and step.instrument else \
+            self.definition.instrument
+
     def on_contact(self, event: SimEvent, now_ns: int) -> list[ScenarioEvent]:
         """A simulator event: a failure event the scenario names ends the run; a
-        ``contact_begin`` / ``grasp`` / ``placed`` of the scenario's instrument with the
-        awaited prop completes the current step (a touch of another target is a missed
-        target); a ``drop`` of the object a ``place`` step carries goes back to its grasp."""
+        ``contact_begin`` / ``grasp`` / ``placed`` of the instrument judged now
+        (:attr:`instrument`) with the awaited prop completes the current step (a touch of
+        another target is a missed target); a ``drop`` of the object a ``place`` step
+        carries, by either instrument, goes back to its grasp."""
         if self.state not in (RUNNING, RESETTING):
             return []
         if event.repetition not in (None, self._progress.repetition):
@@ -110,11 +118,11 @@ class ScenarioSession:
         if kind in self.definition.failure_events:
             return self._finish(FAILED, now_ns, f'{kind}: {event.body}')
         step = self.step
-        if step is None or event.instrument not in (None, self.definition.instrument):
+        if step is None:
             return []
         if kind == SimEventType.DROP and step.kind == 'place' and event.body == step.body:
             return self._back_to_grasp(step, now_ns)
-        if event.instrument is None:
+        if event.instrument != self.instrument:
             return []
         if kind in (SimEventType.CONTACT_BEGIN, SimEventType.CONTACT_END):
             parts = self._contacts.setdefault(event.body, set())
@@ -333,7 +341,7 @@ class ScenarioSession:
                 'repetitions': self.definition.repetitions, 'step': self._progress.step + 1,
                 'steps': len(self.definition.steps), 'instruction': self.instruction(),
                 'avoid': list(self.definition.avoid),
-                'instrument': self.definition.instrument,
+                'instrument': self.instrument,
                 'current_step': None if step is None else dict(vars(step)),
                 'active_targets': active, 'scope_deg': self.definition.scope_deg,
                 'elapsed_s': round(self.elapsed_s(now_ns), 3)}

@@ -210,6 +210,9 @@ class WorldContacts:
         if body is None:
             return []
         events = [self._body_event('release', body, pull, instrument=name, reason=reason)]
+        if any(other.grasp is not None and other.grasp.uid == grasp.uid
+               for other in self.arms.values()):
+            return events       # handed over: the other instrument holds it on
         goal = self._goal_under(body)
         if goal is None:
             events.append(self._body_event('drop', body, pull, instrument=name, reason=reason))

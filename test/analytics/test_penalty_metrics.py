@@ -182,6 +182,25 @@ def test_time_out_of_view_is_that_of_the_scenario_instrument_inside_the_run(defi
     assert entry['points'] == pytest.approx((4.0 - 1.0) * 1.0)
 
 
+def test_with_a_step_on_psm2_both_instruments_count_for_the_view_and_the_energy(definition):
+    """A step naming PSM2 (a handover): the time out of view counts while either
+    instrument is out, and the energy is applied to a target by either."""
+    grasp = dataclasses.replace(definition.steps[-1], kind='grasp', instrument='PSM2')
+    both = dataclasses.replace(definition, steps=(*definition.steps, grasp))
+    view = [('view', 'PSM1', False, 2.0), ('view', 'PSM1', True, 3.0),
+            ('view', 'PSM2', False, 2.5), ('view', 'PSM2', True, 4.0)]
+    assert penalty(run(both, view), 'instruments_out_of_view')['value'] == \
+        pytest.approx(2.0)                                  # out from 2.0 until 4.0
+    assert penalty(run(definition, view), 'instruments_out_of_view')['value'] == \
+        pytest.approx(1.0), 'PSM2 does not count where no step names it'
+    energy = [('sim', sim_event('contact_begin', 2.0, instrument='PSM2')),
+              ('pedal', 'coag', True, 3.0), ('pedal', 'coag', False, 4.0),
+              ('sim', sim_event('contact_end', 5.0, instrument='PSM2'))]
+    assert penalty(run(both, energy), 'misapplied_energy')['value'] == 0.0
+    assert penalty(run(definition, energy), 'misapplied_energy')['value'] == \
+        pytest.approx(1.0)
+
+
 def test_an_instrument_never_reported_is_taken_as_in_view(definition):
     assert penalty(run(definition, [('view', 'PSM2', False, 2.0)]),
                    'instruments_out_of_view')['value'] == 0.0

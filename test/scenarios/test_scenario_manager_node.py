@@ -129,5 +129,5 @@ def test_the_menu_lists_every_scenario_and_a_broken_file_with_its_error(launcher
         'instruction': 'Touch the first target.', 'kind': 'touch', 'role': None,
         'body': 'target_1', 'onto': None, 'scope_deg': None, 'within_deg': None,
         'energy_pedal': None, 'clutch_required': False, 'tool_axis_within_deg': None,
-        'arm_switch_required': False, 'within_m': None}
+        'arm_switch_required': False, 'within_m': None, 'instrument': None}
     assert latest(status)['active_targets'] == ['target_1']

@@ -173,6 +173,41 @@ def test_arm_switch_is_judged_on_psm2_and_its_first_touch_needs_the_arm_switch()
                                     6 * S)) == ['step_completed'], 'only the first needs it'
 
 
+def handover():
+    """Sea Spikes 1 as a handover: PSM1 takes the ring, PSM2 takes it from PSM1 and
+    places it (each step names its instrument, the scenario's is PSM1)."""
+    definition = load_scenario(SCENARIOS / 'sea_spikes_1.yaml')
+    grasp, place = definition.steps
+    steps = (grasp, dataclasses.replace(grasp, instrument='PSM2'),
+             dataclasses.replace(place, instrument='PSM2'))
+    return ScenarioSession(dataclasses.replace(definition, steps=steps))
+
+
+def test_a_step_naming_another_instrument_is_judged_on_it_and_the_status_names_it():
+    session = handover()
+    assert session.definition.instruments == ('PSM1', 'PSM2')
+    session.start(0)
+    assert session.instrument == 'PSM1' and session.status(0)['instrument'] == 'PSM1'
+    assert session.on_contact(sim('grasp', 'ring', role='ring', instrument='PSM2'), S) == []
+    assert types(session.on_contact(sim('grasp', 'ring', role='ring'), S)) == \
+        ['step_completed']
+    assert session.status(S)['instrument'] == 'PSM2'
+    assert session.on_contact(sim('grasp', 'ring', role='ring'), 2 * S) == [], \
+        "PSM1's grasp does not count for PSM2's step"
+    assert types(session.on_contact(sim('grasp', 'ring', role='ring', instrument='PSM2'),
+                                    3 * S)) == ['step_completed']
+    assert session.on_contact(sim('placed', 'ring', role='ring', onto='spike'), 4 * S) == []
+    # a drop of the carried ring goes back to the grasp whichever instrument let it go
+    assert types(session.on_contact(sim('drop', 'ring', role='ring'), 5 * S)) == \
+        ['step_reverted']
+    assert session.step.instrument == 'PSM2' and session.step.kind == 'grasp'
+    session.on_contact(sim('grasp', 'ring', role='ring', instrument='PSM2'), 6 * S)
+    events = session.on_contact(sim('placed', 'ring', role='ring', onto='spike',
+                                    instrument='PSM2'), 7 * S)
+    assert types(events) == ['step_completed', 'repetition_completed']
+    assert session.instrument == 'PSM1', 'between repetitions: the scenario\'s again'
+
+
 def test_a_reach_step_completes_once_the_tip_is_near_the_marker_and_needs_the_tip():
     session = load('wrist_articulation_1')
     session.start(0)

@@ -13,7 +13,8 @@ from isle_academy_ros.scenarios.definition import load_scenario, scene_for_repet
 from isle_academy_ros.simulation.camera import CameraModel
 from isle_academy_ros.simulation.world import ring_segments
 from ros_harness import CONFIG
-from sim_scenes import JAW_OPEN_RAD, ArmMover, make_world, ring_on_peg_scene, wrist_pose
+from sim_scenes import GRASP_DEPTH_M, JAW_OPEN_RAD, RING_RADIUS_M, ArmMover, make_world, \
+    ring_on_peg_scene, wrist_pose
 
 WRIST = CONFIG / 'scenarios' / 'wrist_articulation_1.yaml'
 #: PSM1 joints whose shaft runs straight through the cube's opening onto the ball, at the
@@ -284,3 +285,55 @@ def test_a_ring_pulled_out_of_shut_jaws_is_not_taken_again_at_once(grasp_world):
     mover.run(300)
     assert types(mover.events).count('grasp') == 1
     assert world.arm_state('PSM1').grasping == 'ring'
+
+
+def test_a_ring_handed_from_psm1_to_psm2_is_held_by_both_then_by_psm2_and_never_dropped(
+        grasp_world):
+    """PSM1 takes the ring off its peg; PSM2's open jaws come onto its rim a quarter turn
+    away (along PSM1's wrist z) and close: both hold it; PSM1 opens: a release, no drop
+    (a handover); it withdraws, and PSM2 carries the ring away."""
+    world, mover = grasp_world
+    world.set_scene(ring_on_peg_scene(world))
+    mover.run(200)
+    world.set_jaw_setpoint('PSM1', 0.0)
+    mover.run(200)
+    mover.move_by([0.0, 0.0, 0.01])
+    mover.move_by(0.05 * wrist_pose(world)[:3, 0])      # along the peg, off its end
+    assert world.arm_state('PSM1').grasping == 'ring'
+    T1, ring = wrist_pose(world), world.prop_poses()['ring']
+    # PSM2's wrist for the rim at -z1: jaws along +z1 (towards the ring's centre), closing
+    # across the ring's plane; its tip frame from its wrist as it stands
+    left = ArmMover(world, 'PSM2')
+    wrist_to_tip = inverse(wrist_pose(world, 'PSM2')) @ world.arm_state('PSM2').tip_world
+    rim = -T1[:3, 2]
+
+    def tip_target(back_m):
+        T = np.eye(4)
+        T[:3, :3] = np.column_stack([T1[:3, 0], -rim, np.cross(T1[:3, 0], -rim)])
+        T[:3, 3] = ring[:3, 3] + (RING_RADIUS_M + GRASP_DEPTH_M + back_m) * rim
+        return inverse(left.base) @ T @ wrist_to_tip
+    world.set_jaw_setpoint('PSM2', JAW_OPEN_RAD)
+    for back_m, seconds in ((0.03, 2.0), (0.0, 1.5)):
+        solved = left.solver.solve(tip_target(back_m), left.q)
+        assert solved.success, f'PSM2 cannot reach the ring {back_m * 1e3:.0f} mm out'
+        left.move_joints(solved.q, seconds)
+    assert world.arm_state('PSM2').grasping is None
+    left.events.clear()
+    world.set_jaw_setpoint('PSM2', 0.0)
+    left.run(300)
+    assert world.arm_state('PSM2').grasping == 'ring', types(left.events)
+    assert world.arm_state('PSM1').grasping == 'ring', 'both hold it'
+    left.events.clear()
+    world.set_jaw_setpoint('PSM1', JAW_OPEN_RAD)
+    left.run(300)
+    released = [e for e in left.events if e.type == 'release']
+    assert [(e.instrument, e.reason) for e in released] == [('PSM1', 'jaw_opened')]
+    assert not [e for e in left.events if e.type in ('drop', 'placed')], 'a handover'
+    assert world.arm_state('PSM2').grasping == 'ring'
+    mover.move_by(-0.02 * wrist_pose(world)[:3, 1])
+    assert world.arm_state('PSM2').grasping == 'ring', 'PSM1 withdrew its open jaws'
+    start = world.prop_poses()['ring'][:3, 3]
+    left.move_by([0.0, 0.03, 0.01])
+    assert np.linalg.norm(world.prop_poses()['ring'][:3, 3] - start) > 0.025
+    assert world.arm_state('PSM2').grasping == 'ring'
+    assert mover.violations == [] and left.violations == []
