@@ -190,7 +190,7 @@ class _Lockstep:
     def _trainee_tick(self, dt: float) -> None:
         now, t_s = self.world.time_ns, self.world.time_ns / 1e9
         for name, T in self.world.prop_poses().items():
-            self.view.move_prop(name, T[:3, 3])
+            self.view.move_prop(name, T[:3, 3], T[:3, :3])
         ecm = self.world.arm_state('ECM').tip_world
         tip = self.world.arm_state(self.session.instrument).tip_world
         obs = self.view.observe(self.session.status(now), ecm, inverse(ecm) @ tip,

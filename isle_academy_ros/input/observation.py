@@ -11,7 +11,7 @@ import numpy as np
 from isle_academy_ros.interfaces.codec import encode
 from isle_academy_ros.interfaces.scene import Scene
 from isle_academy_ros.robot.kinematics import ECM_SCOPE_TIPS
-from isle_academy_ros.geometry import quaternion_to_rotation, transform
+from isle_academy_ros.geometry import quaternion_to_rotation, rotation_to_quaternion, transform
 from isle_academy_ros.geometry.frames import T_TIP_VIEW
 from isle_academy_ros.input.trainee_io import Observation
 
@@ -48,10 +48,14 @@ class SceneView:
             self.last_approach = np.array(scene.approach_position_m, dtype=float)
         return [p.name for p in scene.props if p.movable]
 
-    def move_prop(self, name: str, position_m) -> None:
-        """Where a movable prop is seen now (world, m)."""
+    def move_prop(self, name: str, position_m, rotation=None) -> None:
+        """Where a movable prop is seen now (world, m), and how it is turned (3×3, if
+        seen: a ring held in the air tilts with the jaws that hold it)."""
         if name in self.props:
             self.props[name]['position_m'] = [float(v) for v in position_m]
+            if rotation is not None:
+                self.props[name]['orientation_xyzw'] = [
+                    float(v) for v in rotation_to_quaternion(np.asarray(rotation))]
 
     def observe(self, status: dict, ecm_tip: np.ndarray | None, tip_in_ecm: np.ndarray | None,
                 scope_deg: int, pedals_down, drives: str | None = None) -> Observation:

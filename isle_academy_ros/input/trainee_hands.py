@@ -67,18 +67,21 @@ class TraineeHands:
             return
         speed = min(self.skill.tip_speed_m_s, self.skill.approach_gain_per_s * distance)
         velocity_view = obs.view[:3, :3].T @ (error / distance * speed)
-        self.right[:3, 3] += velocity_view / self.skill.perceived_scale * self._dt
-        strayed = np.linalg.norm(self.right[:3, 3] - self.right_home[:3, 3])
+        hand = self.hands[self.hand]
+        hand[:3, 3] += velocity_view / self.skill.perceived_scale * self._dt
+        home = self.right_home if self.hand == 'right' else self.left_home
+        strayed = np.linalg.norm(hand[:3, 3] - home[:3, 3])
         if strayed > self.skill.hand_radius_m and distance > 0.005 and \
                 self.recentring is None:
             self.recentring = 'press'
 
     def _turn_wrist(self, obs: Observation, axis: np.ndarray) -> float:
-        """Turn the right hand so that the jaws (the tip's z axis) come to point along
-        ``axis`` (world, unit): the master's rotation in ``HRSV`` turns the instrument by
-        the same rotation in the view (docs/interfaces.md, the teleop mapping), so the
-        turn seen in the view is made with the hand, by the shortest way (the roll about
-        the jaws is left as it is). Returns the angle (rad) still to turn."""
+        """Turn the hand driving the instrument so that the jaws (the tip's z axis) come to
+        point along ``axis`` (world, unit): the master's rotation in ``HRSV`` turns the
+        instrument by the same rotation in the view (docs/interfaces.md, the teleop
+        mapping), so the turn seen in the view is made with the hand, by the shortest way
+        (the roll about the jaws is left as it is). Returns the angle (rad) still to
+        turn."""
         jaws = obs.tip[:3, 2]
         across = np.cross(jaws, axis)
         angle = float(np.arctan2(np.linalg.norm(across), float(jaws @ axis)))
@@ -88,7 +91,8 @@ class TraineeHands:
             across = np.cross(jaws, obs.tip[:3, 0])
         rate = min(self.skill.wrist_speed_rad_s, WRIST_GAIN_PER_S * angle)
         turn = across / np.linalg.norm(across) * rate * self._dt
-        self.right[:3, :3] = so3_exp(obs.view[:3, :3].T @ turn) @ self.right[:3, :3]
+        hand = self.hands[self.hand]
+        hand[:3, :3] = so3_exp(obs.view[:3, :3].T @ turn) @ hand[:3, :3]
         return angle
 
     def _recentre(self, obs: Observation) -> str | None:

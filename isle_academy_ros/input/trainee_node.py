@@ -258,7 +258,7 @@ class TraineeNode(GraphNode):
             T = None if msg is None else \
                 self.seen_pose(msg, f'/sim/props/{name}/pose', WORLD)
             if T is not None:
-                self.view.move_prop(name, tuple(T[:3, 3]))
+                self.view.move_prop(name, tuple(T[:3, 3]), T[:3, :3])
 
     def tick_s(self):
         now_ns = self.get_clock().now().nanoseconds

@@ -33,6 +33,12 @@ class Trainee(TraineePlans, TraineeHands):
         self.left_home = np.asarray(left_home, dtype=float)
         self.right = self.right_home.copy()
         self.left = self.left_home.copy()
+        self.hands = {'right': self.right, 'left': self.left}     # the same arrays
+        #: the hand that drives the instrument judged now (its master drives that PSM)
+        self.hand = 'right'
+        #: each hand's grip: 0 released (jaws open) .. 1 squeezed (closed)
+        self.triggers = {'right': 1.0, 'left': 1.0}
+        self.holding = {'right': None, 'left': None}   # what each hand's jaws took
         clutch = layout.pedal(CLUTCH_PEDAL)
         self.left_rest = np.array([-0.08, clutch.centre_y_m, 0.0])
         self.right_rest = np.array([-0.08, -0.10, 0.0])
@@ -48,12 +54,20 @@ class Trainee(TraineePlans, TraineeHands):
         self.t_s = 0.0
         self.clutch_presses = 0
         self.recentring = None       # None | 'press' | 'moving' | 'release'
-        self.trigger = 1.0
         self.step_id: tuple = ()
         self.approached = None       # the repetition whose fixture the tip has gone into
         self.switch_pressed_s = None  # when the arm switch was last shown pressed
         self.task: dict = {}
         self.phase = 'idle'
+
+    @property
+    def trigger(self) -> float:
+        """The grip of the hand that drives the instrument judged now."""
+        return self.triggers[self.hand]
+
+    @trigger.setter
+    def trigger(self, value: float) -> None:
+        self.triggers[self.hand] = value
 
     def step(self, dt: float, obs: Observation) -> Devices:
         """Advance the person by ``dt`` seconds given what they see now."""
@@ -62,8 +76,14 @@ class Trainee(TraineePlans, TraineeHands):
         left_wanted = right_wanted = None
         if obs.state != 'running':
             self.approached = None
-        switching = obs.state == 'running' and None not in (obs.instrument, obs.drives) \
-            and obs.drives != obs.instrument
+        # The instrument judged now is driven by the master of one hand: the right hand's
+        # (MTMR) follows ``drives``, the left hand's the other PSM. Where the step asks for
+        # the arm switch, the right hand takes the instrument by it.
+        other = None not in (obs.instrument, obs.drives) and obs.drives != obs.instrument
+        switching = obs.state == 'running' and other and bool(
+            obs.step and obs.step.get('arm_switch_required'))
+        if obs.state == 'running' and not switching:
+            self.hand = 'left' if other else 'right'
         if not switching:
             self.switch_pressed_s = None
         if self.recentring is not None:
@@ -96,7 +116,7 @@ class Trainee(TraineePlans, TraineeHands):
         left[:3, 3] += self.rng.normal(0.0, self.skill.tremor_m, 3)
         noise = self.skill.tracker_noise_m
         phase = self.phase if self.recentring is None else f'clutch/{self.recentring}'
-        return Devices(right, left, self.trigger, 1.0,
+        return Devices(right, left, self.triggers['right'], self.triggers['left'],
                        transform(None, self.left_foot.position + self.rng.normal(0, noise, 3)),
                        transform(None, self.right_foot.position + self.rng.normal(0, noise, 3)),
                        phase)

@@ -13,7 +13,7 @@ from isle_academy_ros.input.trainee_tasks import carry_path, grasp_points, touch
 from isle_academy_ros.pedals.layout import ENERGY_PEDALS
 
 __all__ = ['TraineePlans', 'RETRY_AFTER_S', 'TOUCH_DEPTH_M', 'WIRE_TOLERANCE_M',
-           'CAMERA_HAND_GAIN', 'CAMERA_HAND_SPEED_M_S']
+           'LET_GO_LIFT_M', 'LET_GO_SPEED_M_S', 'CAMERA_HAND_GAIN', 'CAMERA_HAND_SPEED_M_S']
 
 #: A step that has not completed this long (s) after the trainee's last move is retried.
 RETRY_AFTER_S = 1.5
@@ -23,6 +23,11 @@ TOUCH_DEPTH_M = 0.002
 
 #: How close (m) a carried ring must pass each via point along a wire it is threaded on.
 WIRE_TOLERANCE_M = 0.0012
+
+#: A handover: how far (m, in world, straight up) the instrument that let go of the object
+#: draws back before the other carries it off, and how fast (m/s at the tip).
+LET_GO_LIFT_M = 0.03
+LET_GO_SPEED_M_S = 0.03
 
 #: Camera centring: hand speed (m/s) per unit of tan(angle off the view axis), and cap.
 CAMERA_HAND_GAIN = 0.3
@@ -82,12 +87,16 @@ class TraineePlans:
         elif any(step[key] not in obs.props for key in _OBJECTS_OF.get(kind, ())):
             task['unseen'] = True
         elif kind == 'grasp':
-            pre, at = grasp_points(obs.props[step['body']], obs.tip)
+            # the other hand's instrument holds it (a handover): taken as it is turned now
+            other = 'left' if self.hand == 'right' else 'right'
+            pre, at = grasp_points(obs.props[step['body']], obs.tip,
+                                   tilted=self.holding[other] == step['body'])
             up = tip.copy()
             up[2] = max(up[2], pre[2])
             task['moves'] = [up, pre]
             task['aim'] = at
             self.trigger = 0.0
+            self.holding[self.hand] = None
         elif kind == 'place':
             offset = np.asarray(obs.props[step['body']]['position_m'], float) - tip
             task['moves'], threaded = carry_path(obs.props, step['body'], step['onto'], offset)
@@ -134,6 +143,8 @@ class TraineePlans:
             return self._press_once(SCOPE_PEDAL, obs), None
         if kind == 'centre':
             return self._centre_camera(obs), None
+        if kind == 'place' and not self._let_go(obs):
+            return None, None
         tip = obs.tip[:3, 3]
         if task['axis'] is not None:
             self._turn_wrist(obs, task['axis'])
@@ -157,13 +168,35 @@ class TraineePlans:
         if kind == 'grasp' and settled and self.trigger < 1.0:
             task['budget_s'] = self.t_s - task['final_s'] + RETRY_AFTER_S
             self.trigger = 1.0
+            self.holding[self.hand] = obs.step['body']
         if kind == 'place' and settled:
             self.trigger = 0.0
+            self.holding[self.hand] = None
         if self.t_s - task['final_s'] > task['budget_s']:
             if kind == 'grasp':
                 self.trigger = 0.0
+                self.holding[self.hand] = None
             self._new_task(obs)                  # it did not take: again from a via point
         return None, energy
+
+    def _let_go(self, obs: Observation) -> bool:
+        """A handover: before the instrument judged now carries the object off, the other
+        hand, whose instrument still holds it, opens its grip and draws its instrument
+        straight up (through the view, as the person sees it) by :data:`LET_GO_LIFT_M`;
+        True once it has (at once when the other hand holds nothing of the step's)."""
+        other = 'left' if self.hand == 'right' else 'right'
+        task = self.task
+        if self.holding[other] == obs.step['body']:
+            self.triggers[other], self.holding[other] = 0.0, None
+            task['let_go'] = LET_GO_LIFT_M
+        remaining = task.get('let_go', 0.0)
+        if remaining <= 0.0 or obs.view is None:
+            return remaining <= 0.0
+        rise = min(remaining, LET_GO_SPEED_M_S * self._dt)
+        up_view = obs.view[:3, :3].T @ np.array([0.0, 0.0, rise])
+        self.hands[other][:3, 3] += up_view / self.skill.perceived_scale
+        task['let_go'] = remaining - rise
+        return False
 
     def _stalled(self, tip: np.ndarray) -> bool:
         """The tip has moved less than 0.3 mm over the last 0.3 s of working (it is held

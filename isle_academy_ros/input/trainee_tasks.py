@@ -12,6 +12,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from isle_academy_ros.geometry import quaternion_to_rotation
+
 __all__ = ['ABOVE_M', 'LIFT_CLEARANCE_M', 'GRASP_DEPTH_M', 'prop_top_z', 'touch_path',
            'grasp_points', 'carry_path']
 
@@ -66,13 +68,18 @@ def touch_path(tip: np.ndarray, goal: np.ndarray, approach: np.ndarray | None,
     return [up, above]
 
 
-def grasp_points(ring: dict, tip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(pre-grasp, grasp) tip positions for a ring lying flat: the jaws take its rim on
-    the side they point away from (so the shaft stays outside the ring), where the rim
-    runs across the closing axis; the pre-grasp point is 2.5 cm back along the jaws."""
+def grasp_points(ring: dict, tip: np.ndarray, tilted: bool = False
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """(pre-grasp, grasp) tip positions for a ring: the jaws take its rim on the side
+    they point away from (so the shaft stays outside the ring), where the rim runs across
+    the closing axis; the pre-grasp point is 2.5 cm back along the jaws. The ring lies
+    flat, or with ``tilted`` as it is turned now (``orientation_xyzw``: a ring held in
+    the other instrument's jaws), the rim then in the ring's own plane."""
     centre = np.asarray(ring['position_m'], float)
     jaws = tip[:3, 2]
-    across = np.array([jaws[0], jaws[1], 0.0])
+    normal = quaternion_to_rotation(ring['orientation_xyzw'])[:, 2] if tilted else \
+        np.array([0.0, 0.0, 1.0])
+    across = jaws - float(jaws @ normal) * normal
     across /= max(np.linalg.norm(across), 1e-9)
     rim = centre - ring['radius_m'] * across
     at = rim + GRASP_DEPTH_M * jaws

@@ -96,6 +96,8 @@ class WorldContacts:
             if arm.grasp is not None and arm.grasp.uid == uid:
                 c.removeConstraint(arm.grasp.cid)
                 arm.grasp = None
+            if arm.handed is not None and arm.handed[0] == uid:
+                arm.handed = None
         body = self.bodies[uid]
         if body.attach_cid is not None:
             c.removeConstraint(body.attach_cid)
@@ -155,12 +157,26 @@ class WorldContacts:
             both = touching[0] & touching[1]
             jaw = self._jaw_position(arm)
             if arm.grasp is None:
+                if arm.handed is not None and \
+                        arm.jaw_setpoint > arm.handed[1] + self.config.jaw_open_margin_rad:
+                    arm.handed = None   # opened since it handed its object over
+                    self._apply_drives(arm)
                 if self.time_ns < arm.regrasp_from_ns:
                     continue            # it just slipped from these jaws
                 closing = arm.jaw_setpoint < jaw - self.config.jaw_closing_margin_rad
-                candidates = [uid for uid in both if self.bodies[uid].movable]
-                if closing and candidates:
-                    events.append(self._grasp(name, arm, candidates[0], jaw))
+                # A body the other instrument holds cannot give way to the jaws as a free
+                # one does: pushed by the first jaw to reach it, it loads the other's weld
+                # until that lets go (a handover would drop what both hands had). Held,
+                # it is taken by a closing jaw as soon as one touches it.
+                held = {o.grasp.uid for o in self.arms.values()
+                        if o is not arm and o.grasp is not None}
+                handover = held & (touching[0] | touching[1]) \
+                    if arm.jaw_setpoint < jaw else set()
+                candidates = [uid for uid in (both if closing else set()) | handover
+                              if self.bodies[uid].movable and
+                              (arm.handed is None or uid != arm.handed[0])]
+                if candidates:
+                    events += self._grasp(name, arm, candidates[0], jaw)
                 continue
             grasp = arm.grasp
             if grasp.uid in touching[0] | touching[1]:
@@ -181,8 +197,21 @@ class WorldContacts:
         a, b = self.client.getJointStates(arm.uid, arm.jaw_joints)
         return a[0] + b[0]
 
-    def _grasp(self, name: str, arm: _Arm, uid: int, jaw: float) -> SimEvent:
+    def _grasp(self, name: str, arm: _Arm, uid: int, jaw: float) -> list[SimEvent]:
+        """``name``'s jaws take body ``uid``. A body the other instrument holds is
+        handed over: one fixed constraint holds a body (two would fight, the arms being
+        driven each to its own setpoint), so the other's grasp ends, a ``release``
+        (``handed_over``, no drop), and its jaws take the body again only after they open."""
         c = self.client
+        events = []
+        for other_name, other in self.arms.items():
+            if other is not arm and other.grasp is not None and other.grasp.uid == uid:
+                given, other.grasp = other.grasp, None
+                other.handed = (uid, given.jaw_rad)
+                c.removeConstraint(given.cid)
+                self._apply_drives(other)
+                events.append(self._body_event('release', self.bodies[uid], 0.0,
+                                               instrument=other_name, reason='handed_over'))
         link = c.getLinkState(arm.uid, arm.wrist_link, computeForwardKinematics=True)
         T_link = transform(quaternion_to_rotation(link[1]), link[0])  # its inertial frame
         T_rel = inverse(T_link) @ self._base_pose(uid)
@@ -194,7 +223,7 @@ class WorldContacts:
         c.changeConstraint(cid, maxForce=4.0 * self.config.grasp_release_force_n)
         arm.grasp = _Grasp(uid, cid, jaw, self.time_ns)
         self._apply_drives(arm)
-        return self._body_event('grasp', self.bodies[uid], 0.0, instrument=name)
+        return events + [self._body_event('grasp', self.bodies[uid], 0.0, instrument=name)]
 
     def _release(self, name: str, arm: _Arm, reason: str, pull: float) -> list[SimEvent]:
         c = self.client
@@ -210,9 +239,6 @@ class WorldContacts:
         if body is None:
             return []
         events = [self._body_event('release', body, pull, instrument=name, reason=reason)]
-        if any(other.grasp is not None and other.grasp.uid == grasp.uid
-               for other in self.arms.values()):
-            return events       # handed over: the other instrument holds it on
         goal = self._goal_under(body)
         if goal is None:
             events.append(self._body_event('drop', body, pull, instrument=name, reason=reason))

@@ -77,3 +77,6 @@ class _Arm:
     grasp: _Grasp | None = None
     #: after an object slipped from the jaws: no new grasp before this (ns, world time)
     regrasp_from_ns: int = 0
+    #: (body uid, jaw angle) of an object these jaws handed to the other instrument: not
+    #: taken again until they open past that angle
+    handed: tuple[int, float] | None = None

@@ -82,6 +82,7 @@ class WorldScene:
             if arm.grasp is not None:
                 c.removeConstraint(arm.grasp.cid)
                 arm.grasp = None
+            arm.handed = None
         for uid in self.props.values():
             body = self.bodies.pop(uid, None)
             if body is not None and body.attach_cid is not None:

@@ -126,14 +126,18 @@ class World(WorldScene, WorldContacts):
                                     positionGain=self.config.position_gain,
                                     velocityGain=self.config.velocity_gain)
         jaw = arm.jaw_setpoint
-        if arm.grasp is not None:
+        # the angle the jaws closed on what they hold, or on what they handed over (still
+        # between them until they open: the other instrument's weld holds it)
+        gripping = arm.grasp.jaw_rad if arm.grasp is not None else \
+            arm.handed[1] if arm.handed is not None else None
+        if gripping is not None:
             # A held object stops the jaws where they closed on it: the weld holds it, so
             # squeezing further would only load the weld (and count as pulling it out).
-            jaw = max(jaw, arm.grasp.jaw_rad + self.config.jaw_hold_ease_rad)
+            jaw = max(jaw, gripping + self.config.jaw_hold_ease_rad)
         for j in arm.jaw_joints:  # the URDF mirrors jaw_2's axis: each opens by half
             info = c.getJointInfo(arm.uid, j)
             torque = float(info[10])
-            if arm.grasp is not None:
+            if gripping is not None:
                 # ...and grip it with a bounded torque: when the contact of one jaw flickers
                 # out for a solver step, the other's squeeze goes into the weld alone, and
                 # at the full motor torque that alone read as the object pulled out.

@@ -160,3 +160,20 @@ def test_arm_switch_is_done_with_psm2_taken_by_the_right_hand(monkeypatch):
     assert stuck['state'] == 'failed' and stuck['repetitions_completed'] == 0
     assert stuck['reason'] == 'time limit exceeded'
     assert farthest_tip_m(joints['PSM2']) < 0.005
+
+
+def test_the_ring_is_handed_from_psm1_to_psm2_with_both_hands():
+    """Ring Handover: the right hand's PSM1 takes the ring and brings it between the
+    instruments, the left hand's PSM2 takes it and places it; both tips travel, nothing
+    is dropped, and the run passes."""
+    joints = {'PSM1': [], 'PSM2': []}
+    final = run_session(SessionSetup('ring_handover_1', level=1.0),
+                        on_joints=lambda arm, q, t: joints[arm].append(q))
+    assert final['state'] == 'passed' and final['total'] >= EXPERT_MINIMUM_TOTAL
+    reach = {arm: farthest_tip_m(qs) for arm, qs in joints.items()}
+    drops = next(p for p in final['penalties'] if p['name'] == 'drops')
+    print(f"ring handover: {final['total']:.2f} in {final['session_s']:.1f} s, the tips went "
+          f"at most {reach['PSM1'] * 1e3:.1f} mm (PSM1) and {reach['PSM2'] * 1e3:.1f} mm "
+          f"(PSM2), {drops['count']} drops")
+    assert reach['PSM1'] > 0.02 and reach['PSM2'] > 0.02
+    assert drops['count'] == 0

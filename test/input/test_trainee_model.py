@@ -25,8 +25,8 @@ class PerfectConsole:
     scale × the hand's motion unless clutched; a pedal is down while a sole is below its
     press height over it; a touch (or reach) step completes when the tip is within
     ``reach_m`` of its target with the energy pedal it names (if any) down. With an
-    ``instrument``, the right hand drives ``drives`` (the other instrument until the arm
-    switch is pressed: that tip does not move then)."""
+    ``instrument``, the right hand drives ``drives`` and the left hand the other one (the
+    arm switch swaps them); the tip is the instrument's."""
 
     def __init__(self, trainee, props, steps, scale=0.2, reach_m=0.007, floor_z=None,
                  approach=(0.0, 0.0, 0.03), instrument=None, drives=None):
@@ -37,6 +37,7 @@ class PerfectConsole:
         self.scale, self.reach = scale, reach_m
         self.tip = np.zeros(3)
         self.hand = trainee.right[:3, 3].copy()
+        self.left = trainee.left[:3, 3].copy()
         self.pressed, self.history, self.index = frozenset(), [], 0
 
     def observation(self):
@@ -50,12 +51,14 @@ class PerfectConsole:
     def run(self, seconds):
         for _ in range(int(seconds / DT)):
             devices = self.trainee.step(DT, self.observation())
-            new_hand = devices.right_hand[:3, 3]
-            if 'clutch' not in self.pressed and self.drives == self.instrument:
-                self.tip = self.tip + self.scale * (new_hand - self.hand)
+            new_hand, new_left = devices.right_hand[:3, 3], devices.left_hand[:3, 3]
+            moved = new_hand - self.hand if self.drives == self.instrument else \
+                new_left - self.left
+            if 'clutch' not in self.pressed:
+                self.tip = self.tip + self.scale * moved
                 if self.floor_z is not None:
                     self.tip[2] = max(self.tip[2], self.floor_z)
-            self.hand = new_hand.copy()
+            self.hand, self.left = new_hand.copy(), new_left.copy()
             down = set()
             for sole in (devices.left_sole, devices.right_sole):
                 x, y, z = sole[:3, 3]
@@ -141,8 +144,9 @@ def test_a_trainee_who_mistakes_the_pedal_corrects_it_on_the_retry():
     assert console.index == 1, 'then the right one, and the touch counts'
 
 
-def test_a_trainee_driving_the_other_instrument_presses_the_arm_switch_first():
-    console = PerfectConsole(make(), {'a': ball(0.02, 0.0, 0.0)}, [touch('a')],
+def test_a_step_asking_for_the_arm_switch_has_it_pressed_first_and_the_right_hand_drives():
+    console = PerfectConsole(make(), {'a': ball(0.02, 0.0, 0.0)},
+                             [touch('a', arm_switch_required=True)],
                              instrument='PSM2', drives='PSM1').run(20.0)
     assert console.index == 1 and console.drives == 'PSM2'
     presses = [k for k, (_, _, pressed) in enumerate(console.history) if 'arm_switch' in pressed]
@@ -150,6 +154,19 @@ def test_a_trainee_driving_the_other_instrument_presses_the_arm_switch_first():
     before = [tip for _, tip, _ in console.history[:presses[0]]]
     assert before and max(np.linalg.norm(tip) for tip in before) == 0.0, \
         'the hands hold still while it drives the other instrument'
+
+
+def test_a_step_on_the_other_instrument_is_done_by_the_left_hand_without_the_arm_switch():
+    """The right master drives PSM1, the step is judged on PSM2: the left hand, whose
+    master drives PSM2, does it; the right hand stays and no arm switch is pressed."""
+    trainee = make()
+    right = trainee.right[:3, 3].copy()
+    console = PerfectConsole(trainee, {'a': ball(0.02, 0.0, 0.0)}, [touch('a')],
+                             instrument='PSM2', drives='PSM1').run(20.0)
+    assert console.index == 1 and console.drives == 'PSM1'
+    assert not [p for _, _, p in console.history if 'arm_switch' in p]
+    np.testing.assert_allclose(trainee.right[:3, 3], right)
+    assert np.linalg.norm(trainee.left[:3, 3] - trainee.left_home[:3, 3]) > 0.05
 
 
 def test_after_a_reach_the_next_touch_goes_straight_on_from_the_marker():
@@ -306,3 +323,25 @@ def test_a_clutched_trainee_turns_its_hands_back_upright_with_them_home():
     assert trainee.recentring == 'release'
     assert rotation_angle(trainee.right[:3, :3] @ home[:3, :3].T) < 1e-9
     assert np.allclose(trainee.right[:3, 3], home[:3, 3])
+
+
+def test_a_ring_held_tilted_is_taken_at_its_rim_in_its_own_plane():
+    """The rim the jaws aim at lies in the ring's plane: flat, at the centre's height on
+    the side the jaws point away from; taken as it is turned (a ring held tilted in the
+    other instrument's jaws), on the tilted circle, not at the centre's height."""
+    from isle_academy_ros.geometry import rot_x, rotation_to_quaternion
+    from isle_academy_ros.input.trainee_tasks import GRASP_DEPTH_M, grasp_points
+    tip = transform(None, (0.0, -0.05, 0.05))
+    tip[:3, :3] = rot_x(np.radians(135.0))       # the jaws point down and towards -y
+    jaws = tip[:3, 2]
+    tilt = rot_x(np.radians(30.0))               # its +y side (the one taken) 30° up
+    ring = {'position_m': [0.0, 0.0, 0.0], 'radius_m': 0.015,
+            'orientation_xyzw': list(rotation_to_quaternion(tilt))}
+    _, flat = grasp_points(ring, tip)
+    np.testing.assert_allclose(flat - GRASP_DEPTH_M * jaws, [0.0, 0.015, 0.0], atol=1e-12)
+    pre, held = grasp_points(ring, tip, tilted=True)
+    rim = held - GRASP_DEPTH_M * jaws
+    assert abs(float(rim @ tilt[:, 2])) < 1e-12, 'in the ring plane'
+    assert np.linalg.norm(rim) == pytest.approx(0.015)
+    assert rim[2] == pytest.approx(0.015 * np.sin(np.radians(30.0)))
+    np.testing.assert_allclose(held - pre, 0.025 * jaws, atol=1e-12)

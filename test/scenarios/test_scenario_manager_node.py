@@ -115,7 +115,7 @@ def test_the_menu_lists_every_scenario_and_a_broken_file_with_its_error(launcher
     command = observer.publisher(String, '/scenario/command', EVENTS)
     assert observer.wait_for(lambda: menu and command.get_subscription_count() > 0, 20.0)
     entries = {e['name']: e for e in latest(menu)}
-    assert len(entries) == len(list(shipped.glob('*.yaml'))) + 1 == 14
+    assert len(entries) == len(list(shipped.glob('*.yaml'))) + 1 == 15
     assert entries['camera_targeting_1']['title'] == 'Camera Targeting 1'
     assert entries['camera_targeting_1']['scope_deg'] == 30
     assert "broken_one.yaml: field 'time_limit_s': expected float" in \

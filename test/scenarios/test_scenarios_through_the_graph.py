@@ -1,7 +1,7 @@
 """The shipped scenarios, performed by the expert trainee through the full graph.
 
 The graph and headless lockstep are one composition with two executors (see
-test/bringup/test_one_wiring.py), and every one of the thirteen scenarios is played by the
+test/bringup/test_one_wiring.py), and every one of the fourteen scenarios is played by the
 expert headless with the same assertions (test/bringup/test_lockstep_sessions.py). Here
 every one of them is played through the graph as well, so that every path an exercise's
 work takes through the topics is exercised: touches and the clutch (Clutch 1), the camera
@@ -10,8 +10,8 @@ pedal and the scope pedal moving the ECM (Camera 0, Camera Targeting 1), the ene
 Tower Transfer), following a wire (Roller Coaster); and the wrist turned to touch (Wrist
 Articulation 1 and 2, the second with the camera found and the clutch used; recorded, their
 wrist joints read back from the bag); the arm-switch pedal handing the right master to
-PSM2 (Arm Switch, recorded). A novice's penalties go through the graph in the energy test
-below.
+PSM2 (Arm Switch, recorded); both hands, the ring handed from PSM1 to PSM2 (Ring Handover,
+recorded). A novice's penalties go through the graph in the energy test below.
 
 Each test runs bringup on simulated time (every node a process, the trainee driving the
 arms through its devices only) and reads the final breakdown bringup received on
@@ -22,6 +22,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from isle_academy_ros.recording.bag_reader import BagReader
@@ -69,17 +70,18 @@ def run_graph_session(scenario, domain, tmp_path, *extra, time_limit_s=None, rec
     return code, final, output
 
 
-#: Played by the wrist test and the arm-switch test below, with their recordings; every
+#: Played by the wrist, arm-switch and handover tests below, with their recordings; every
 #: other scenario by the expert test.
 WRIST_TESTS = ('wrist_articulation_1', 'wrist_articulation_2')
 ARM_SWITCH_TEST = 'arm_switch_1'
-RECORDED_TESTS = (*WRIST_TESTS, ARM_SWITCH_TEST)
+HANDOVER_TEST = 'ring_handover_1'
+RECORDED_TESTS = (*WRIST_TESTS, ARM_SWITCH_TEST, HANDOVER_TEST)
 THROUGH_THE_GRAPH = tuple(n for n in list_scenarios(SCENARIOS) if n not in RECORDED_TESTS)
 
 
-def test_there_are_thirteen_scenarios_and_the_graph_plays_every_one():
+def test_there_are_fourteen_scenarios_and_the_graph_plays_every_one():
     names = list_scenarios(SCENARIOS)
-    assert len(names) == 13 and set(RECORDED_TESTS) <= set(names)
+    assert len(names) == 14 and set(RECORDED_TESTS) <= set(names)
     assert sorted((*THROUGH_THE_GRAPH, *RECORDED_TESTS)) == sorted(names)
 
 
@@ -149,6 +151,39 @@ def test_through_the_graph_the_expert_takes_psm2_with_the_arm_switch(ros_domain,
     assert 1 in presses, 'the arm-switch pedal was never pressed'
     assert 1 in energy, "the left instrument's energy pedal was never pressed"
     assert reach > 0.02, 'PSM2 did not move'
+
+
+@pytest.mark.timeout(600)
+def test_through_the_graph_the_expert_hands_the_ring_from_psm1_to_psm2(ros_domain, tmp_path):
+    """Ring Handover, the bimanual exercise: the right hand's PSM1 takes the ring and
+    brings it to the spot between the instruments, the left hand's PSM2 takes it there
+    and drops it over the spike. The expert passes it through the graph; in the bag, the
+    ring passes from PSM1 to PSM2 (a release ``handed_over``, and no drop), and PSM2
+    (/PSM2/measured_js) travels, driven by the left master (/MTML/measured_cp moves)."""
+    code, final, output = run_graph_session(HANDOVER_TEST, ros_domain, tmp_path, record=True)
+    assert code == 0 and final is not None, output[-6000:]
+    assert final['state'] == 'passed', output[-6000:]
+    assert final['repetitions_completed'] == final['repetitions']
+    assert final['total'] >= EXPERT_MINIMUM_TOTAL, json.dumps(final, indent=1)
+    with BagReader(tmp_path / 'bags' / HANDOVER_TEST) as reader:
+        events = [json.loads(m.message.data)
+                  for m in decoded_messages(reader, ['/sim/events'])]
+    with BagReader(tmp_path / 'bags' / HANDOVER_TEST) as reader:
+        joints = [m.message.position for m in decoded_messages(reader, ['/PSM2/measured_js'])]
+    with BagReader(tmp_path / 'bags' / HANDOVER_TEST) as reader:
+        left = [(m.message.pose.position.x, m.message.pose.position.y,
+                 m.message.pose.position.z)
+                for m in decoded_messages(reader, ['/MTML/measured_cp'])]
+    handed = [e for e in events if e['type'] == 'release' and e.get('reason') == 'handed_over']
+    reach = farthest_tip_m(joints)
+    span = max(np.linalg.norm(np.asarray(p) - left[0]) for p in left)
+    print(f'{HANDOVER_TEST} through the graph: total {final["total"]:.2f}, {len(handed)} '
+          f'handovers, the PSM2 tip went {reach * 1e3:.1f} mm from where it stood at most, '
+          f'the left master {span * 1e3:.1f} mm')
+    assert [e['instrument'] for e in handed] == ['PSM1'] * final['repetitions']
+    assert not [e for e in events if e['type'] == 'drop'], 'the ring was dropped'
+    assert reach > 0.02, 'PSM2 did not move'
+    assert span > 0.02, 'the left hand did not drive'
 
 
 #: Simulated seconds the novice gets (see the test).

@@ -81,7 +81,7 @@ PLACE_STEPS = [(name, step) for name in list_scenarios(DIRECTORY)
 def test_every_place_step_is_judged_here():
     assert {name for name, _ in PLACE_STEPS} >= {
         'sea_spikes_1', 'sea_spikes_2', 'ring_tower_transfer_1', 'ring_tower_transfer_2',
-        'roller_coaster_1', 'roller_coaster_2'}
+        'roller_coaster_1', 'roller_coaster_2', 'ring_handover_1'}
 
 
 @pytest.mark.parametrize('name, step', PLACE_STEPS,

@@ -290,8 +290,9 @@ def test_a_ring_pulled_out_of_shut_jaws_is_not_taken_again_at_once(grasp_world):
 def test_a_ring_handed_from_psm1_to_psm2_is_held_by_both_then_by_psm2_and_never_dropped(
         grasp_world):
     """PSM1 takes the ring off its peg; PSM2's open jaws come onto its rim a quarter turn
-    away (along PSM1's wrist z) and close: both hold it; PSM1 opens: a release, no drop
-    (a handover); it withdraws, and PSM2 carries the ring away."""
+    away (along PSM1's wrist z) and close: PSM2 holds it and PSM1's grasp ends, a release
+    (``handed_over``) and no drop; PSM1 opens and withdraws, and PSM2 carries the ring
+    away."""
     world, mover = grasp_world
     world.set_scene(ring_on_peg_scene(world))
     mover.run(200)
@@ -322,13 +323,16 @@ def test_a_ring_handed_from_psm1_to_psm2_is_held_by_both_then_by_psm2_and_never_
     world.set_jaw_setpoint('PSM2', 0.0)
     left.run(300)
     assert world.arm_state('PSM2').grasping == 'ring', types(left.events)
-    assert world.arm_state('PSM1').grasping == 'ring', 'both hold it'
+    # one weld holds the ring: PSM1's grasp passes to PSM2, no drop, PSM1's jaws still shut
+    handed = [(e.type, e.instrument, e.reason) for e in left.events
+              if e.type in ('grasp', 'release', 'drop', 'placed')]
+    assert handed == [('release', 'PSM1', 'handed_over'), ('grasp', 'PSM2', None)]
+    assert world.arm_state('PSM1').grasping is None
     left.events.clear()
     world.set_jaw_setpoint('PSM1', JAW_OPEN_RAD)
     left.run(300)
-    released = [e for e in left.events if e.type == 'release']
-    assert [(e.instrument, e.reason) for e in released] == [('PSM1', 'jaw_opened')]
-    assert not [e for e in left.events if e.type in ('drop', 'placed')], 'a handover'
+    assert not [e for e in left.events if e.type in ('grasp', 'release', 'drop', 'placed')], \
+        'PSM1 opening takes nothing and lets nothing fall'
     assert world.arm_state('PSM2').grasping == 'ring'
     mover.move_by(-0.02 * wrist_pose(world)[:3, 1])
     assert world.arm_state('PSM2').grasping == 'ring', 'PSM1 withdrew its open jaws'
